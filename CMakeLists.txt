@@ -1,0 +1,95 @@
+cmake_minimum_required(VERSION 3.16)
+project(rgbdvio VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Tightly-coupled RGB-D visual-inertial odometry")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(BUILD_SHARED_LIBS "Build shared libraries" ON)
+option(RGBDVIO_BUILD_TESTS "Build the unit tests" ON)
+option(RGBDVIO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(RGBDVIO_BUILD_TOOLS "Build the command-line tools (rgbdvio_sim, rgbdvio_eval, ...)" ON)
+option(RGBDVIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RGBDVIO_WERROR "Treat the project's own warnings as errors" OFF)
+
+include(GNUInstallDirs)
+include(cmake/RgbdvioHelpers.cmake)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.0 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
+find_package(Threads REQUIRED)
+
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rgbdvio/version.h @ONLY)
+
+# ---- core library: every src/<module>/*.cpp except the simulator --------------------------
+file(GLOB RGBDVIO_CORE_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/geometry/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/imu/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/eval/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/frontend/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/init/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/factors/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/estimator/*.cpp)
+add_library(rgbdvio ${RGBDVIO_CORE_SOURCES})
+add_library(rgbdvio::rgbdvio ALIAS rgbdvio)
+target_include_directories(rgbdvio PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Eigen and OpenCV types appear in public headers; Ceres only inside src/ (kept out of headers
+# so that most translation units compile without it), but a static build still needs it at link.
+target_link_libraries(rgbdvio
+  PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
+  PRIVATE Ceres::ceres Threads::Threads)
+target_include_directories(rgbdvio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+set_target_properties(rgbdvio PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+                                         EXPORT_NAME rgbdvio POSITION_INDEPENDENT_CODE ON)
+rgbdvio_set_warnings(rgbdvio)
+
+# ---- simulator library ------------------------------------------------------------------
+file(GLOB RGBDVIO_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
+if(RGBDVIO_SIM_SOURCES)
+  add_library(rgbdvio_sim ${RGBDVIO_SIM_SOURCES})
+  add_library(rgbdvio::sim ALIAS rgbdvio_sim)
+  target_link_libraries(rgbdvio_sim PUBLIC rgbdvio)
+  set_target_properties(rgbdvio_sim PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+                                               EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
+  rgbdvio_set_warnings(rgbdvio_sim)
+  set(RGBDVIO_EXPORTED_TARGETS rgbdvio rgbdvio_sim)
+else()
+  set(RGBDVIO_EXPORTED_TARGETS rgbdvio)
+endif()
+
+if(RGBDVIO_BUILD_TOOLS)
+  add_subdirectory(examples/tools)
+endif()
+if(RGBDVIO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RGBDVIO_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# ---- install and CMake package ----------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS ${RGBDVIO_EXPORTED_TARGETS} EXPORT rgbdvioTargets
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/rgbdvio DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/rgbdvio/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rgbdvio)
+install(EXPORT rgbdvioTargets NAMESPACE rgbdvio:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rgbdvio)
+configure_package_config_file(cmake/rgbdvioConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/rgbdvioConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rgbdvio)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rgbdvioConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rgbdvioConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/rgbdvioConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rgbdvio)

@@ -1,0 +1,26 @@
+# Warning and sanitizer flags shared by every target of the project.
+function(rgbdvio_set_warnings target)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+    if(RGBDVIO_WERROR)
+      target_compile_options(${target} PRIVATE -Werror)
+    endif()
+  endif()
+endfunction()
+
+if(RGBDVIO_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# One executable per tools/tests/benchmarks source file, named after the file.
+function(rgbdvio_add_programs out_var prefix)
+  set(names)
+  foreach(src ${ARGN})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${prefix}${name} ${src})
+    rgbdvio_set_warnings(${prefix}${name})
+    list(APPEND names ${prefix}${name})
+  endforeach()
+  set(${out_var} ${names} PARENT_SCOPE)
+endfunction()

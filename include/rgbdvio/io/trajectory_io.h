@@ -1,0 +1,48 @@
+// Trajectory files: TUM (`t tx ty tz qx qy qz qw`, seconds) and the VINS csv output
+// (`t_ns, px, py, pz, qw, qx, qy, qz, vx, vy, vz,`), read, written and told apart.
+#pragma once
+
+#include <rgbdvio/geometry/transform.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace rgbdvio {
+
+struct StampedPose {
+  int64_t t_ns = 0;
+  Transform T_w_b;
+  /// Velocity in W when the file has one (VINS csv), NaN otherwise.
+  Eigen::Vector3d v_w_b = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
+using Trajectory = std::vector<StampedPose>;
+
+enum class TrajectoryFormat { tum, vins_csv };
+
+/// Reads a TUM file. Lines starting with '#' and blank lines are skipped. Throws DataError
+/// naming the file and line for a malformed row, a non-unit quaternion (|q| off by > 1e-3) or
+/// a timestamp not after the previous one.
+Trajectory readTumTrajectory(const std::string& path);
+
+/// Reads a VINS csv file (a trailing comma is allowed; velocity columns optional). Same errors.
+Trajectory readVinsCsvTrajectory(const std::string& path);
+
+/// Detects the format from the first data row (comma-separated with an integer nanosecond
+/// stamp → VINS csv, else TUM) and reads it.
+Trajectory readTrajectory(const std::string& path, TrajectoryFormat* detected = nullptr);
+
+/// Writes TUM with nanosecond-exact seconds (9 decimals) and 9-digit poses.
+void writeTumTrajectory(const std::string& path, const Trajectory& trajectory);
+/// Writes VINS csv (velocity written as 0 where unknown).
+void writeVinsCsvTrajectory(const std::string& path, const Trajectory& trajectory);
+
+/// Seconds (double) ↔ nanoseconds, rounding to the nearest nanosecond.
+int64_t secondsToNs(double seconds);
+double nsToSeconds(int64_t t_ns);
+
+}  // namespace rgbdvio

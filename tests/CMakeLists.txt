@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB RGBDVIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+rgbdvio_add_programs(test_targets "" ${RGBDVIO_TEST_SOURCES})
+
+# Tests may read ../shared (real data beside the project); they skip with a message without it.
+get_filename_component(RGBDVIO_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
+foreach(t ${test_targets})
+  target_link_libraries(${t} PRIVATE rgbdvio GTest::gtest GTest::gtest_main GTest::gmock)
+  if(TARGET rgbdvio_sim)
+    target_link_libraries(${t} PRIVATE rgbdvio_sim)
+  endif()
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${t} PRIVATE
+    RGBDVIO_SHARED_DIR="${RGBDVIO_SHARED_DIR}"
+    RGBDVIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    RGBDVIO_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# The installed CMake package works for a user project: install into a scratch prefix,
+# configure and build tests/consumer against it with find_package(rgbdvio 0.1), run it.
+add_test(NAME consumer_package_builds_and_runs
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

@@ -1,0 +1,10 @@
+# A user project: it knows nothing of the rgbdvio source tree, only the installed package.
+cmake_minimum_required(VERSION 3.16)
+project(rgbdvio_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+find_package(rgbdvio 0.1 REQUIRED)
+
+add_executable(rgbdvio_consumer main.cpp)
+target_link_libraries(rgbdvio_consumer PRIVATE rgbdvio::rgbdvio)
