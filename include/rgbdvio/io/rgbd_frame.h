@@ -1,0 +1,22 @@
+// One RGB-D camera frame as it enters the front end: the colour (or grey) image and the
+// depth image aligned to it, with the capture time on the IMU clock.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+
+namespace rgbdvio {
+
+struct RgbdFrame {
+  int64_t t_ns = 0;
+  /// CV_8UC1 (grey) or CV_8UC3 (BGR), the camera's full resolution.
+  cv::Mat image;
+  /// CV_32FC1 depth in metres aligned pixel-for-pixel to `image`; 0 or NaN = no measurement.
+  /// Empty when the frame has no depth (monocular input or a depth outage).
+  cv::Mat depth;
+
+  bool hasDepth() const { return !depth.empty(); }
+};
+
+}  // namespace rgbdvio
