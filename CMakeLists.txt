@@ -52,6 +52,8 @@ target_include_directories(rgbdvio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(rgbdvio PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
                                          EXPORT_NAME rgbdvio POSITION_INDEPENDENT_CODE ON)
 rgbdvio_set_warnings(rgbdvio)
+# Optional readers compiled in when their dependencies are installed (ROS1 bags).
+include(cmake/RgbdvioRosbag.cmake OPTIONAL)
 
 # ---- simulator library ------------------------------------------------------------------
 file(GLOB RGBDVIO_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
