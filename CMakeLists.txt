@@ -52,6 +52,11 @@ target_include_directories(rgbdvio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(rgbdvio PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
                                          EXPORT_NAME rgbdvio POSITION_INDEPENDENT_CODE ON)
 rgbdvio_set_warnings(rgbdvio)
+# A shared library must not leave symbols for its users to resolve (catches a missing
+# Eigen module include at the library's link, not at some test's).
+if(BUILD_SHARED_LIBS AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_link_options(rgbdvio PRIVATE -Wl,--no-undefined)
+endif()
 # Optional readers compiled in when their dependencies are installed (ROS1 bags).
 include(cmake/RgbdvioRosbag.cmake OPTIONAL)
 

@@ -2,6 +2,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <Eigen/LU>
+
 #include <cmath>
 #include <fstream>
 #include <vector>
