@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of rgbdvio from Debian 12's packages, by name.
+# Idempotent and quiet: when everything is present it only prints one line.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config git
+  libeigen3-dev libceres-dev libopencv-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+# Optional extras named in RGBDVIO_EXTRA_PACKAGES (space separated) are installed too.
+if [[ -n "${RGBDVIO_EXTRA_PACKAGES:-}" ]]; then
+  read -r -a extra <<< "${RGBDVIO_EXTRA_PACKAGES}"
+  packages+=("${extra[@]}")
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+sudo_cmd=()
+if [[ $(id -u) -ne 0 ]]; then sudo_cmd=(sudo); fi
+
+if [[ ${#missing[@]} -gt 0 ]]; then
+  echo "rgbdvio: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" > /dev/null
+fi
+
+# Real photographs for the simulator's textures (scikit-image's data images); the simulator
+# falls back to procedural textures without them.
+if [[ -x "$(dirname "$0")/../cmake/fetch_textures.sh" || -f "$(dirname "$0")/../cmake/fetch_textures.sh" ]]; then
+  bash "$(dirname "$0")/../cmake/fetch_textures.sh" || echo "rgbdvio: textures not installed (procedural fallback)"
+fi
+echo "rgbdvio: dependencies present"
