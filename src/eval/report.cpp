@@ -250,16 +250,25 @@ void drawErrorPanel(cv::Mat& img, const cv::Rect& panel, const EvaluationResult&
   }
   const int v_rmse = toPixel(t0, ate.position_m.rmse).y;
   dashedLine(img, {panel.x, v_rmse}, {panel.x + panel.width, v_rmse}, kRmseColor, 2);
-  putTextAligned(img, format("RMSE %.3f m", ate.position_m.rmse), {panel.x + panel.width - 8, v_rmse - 8}, 0.5,
-                 kRmseColor, false);
+  const std::string rmse_text = format("RMSE %.3f m", ate.position_m.rmse);
+  int baseline = 0;
+  const cv::Size text_size = cv::getTextSize(rmse_text, kFont, 0.5, 1, &baseline);
+  const cv::Point text_org(panel.x + panel.width - 8 - text_size.width, std::max(panel.y + 16, v_rmse - 8));
+  cv::rectangle(img,
+                cv::Rect(text_org.x - 4, text_org.y - text_size.height - 4, text_size.width + 8, text_size.height + 8),
+                cv::Scalar(255, 255, 255), cv::FILLED);
+  putText(img, rmse_text, text_org, 0.5, kRmseColor);
   putText(img, "position error [m]", {panel.x - 60, panel.y - 8}, 0.55, kBlack);
   putTextAligned(img, "time since first matched pose [s]", {panel.x + panel.width / 2, panel.y + panel.height + 40},
                  0.55, kBlack, true);
 }
 
-std::string baseName(const std::string& path) {
+/// The file name with its parent folder ("vins-mono/lab_simple1.csv"): peers' files share names.
+std::string shortName(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? path : path.substr(slash + 1);
+  if (slash == std::string::npos || slash == 0) return path;
+  const std::size_t parent = path.find_last_of('/', slash - 1);
+  return parent == std::string::npos ? path : path.substr(parent + 1);
 }
 
 }  // namespace
@@ -338,7 +347,7 @@ void writeEvaluationPlot(const std::string& png_path, const EvaluationResult& re
   const cv::Rect bottom(90, 880, 1080, 220);
   cv::Mat img(1170, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const AteResult& a = result.ate;
-  putText(img, format("%s vs %s", baseName(info.est_path).c_str(), baseName(info.gt_path).c_str()), {90, 30}, 0.65,
+  putText(img, format("%s vs %s", shortName(info.est_path).c_str(), shortName(info.gt_path).c_str()), {90, 30}, 0.65,
           kBlack, 1);
   putText(img,
           format("ATE RMSE %.3f m (%.2f %% of %.2f m), median %.3f m, max %.3f m, %zu matched poses over %.1f s",
