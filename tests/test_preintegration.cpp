@@ -117,12 +117,14 @@ TEST(Preintegration, FirstOrderBiasCorrectionApproachesRepropagation) {
   const Eigen::Vector3d dv_corr = p.correctedDeltaV(ba1, bg1);
   const Eigen::Quaterniond dq_corr = p.correctedDeltaQ(bg1);
   const Eigen::Vector3d dp_before = p.deltaP();
+  const Eigen::Vector3d dv_before = p.deltaV();
+  const Eigen::Quaterniond dq_before = p.deltaQ();
   p.repropagate(ba1, bg1);
-  // Corrected values agree with the re-integrated ones to second order in δb (|δb|² ~ 1e-3
-  // scaled by the motion), far closer than the uncorrected values.
-  EXPECT_LT((dp_corr - p.deltaP()).norm(), 1e-2 * (dp_before - p.deltaP()).norm());
-  EXPECT_LT((dv_corr - p.deltaV()).norm(), 2e-5);
-  EXPECT_LT(rotationAngle(dq_corr, p.deltaQ()), 1e-6);
+  // The first-order correction leaves an error of second order in δb: at |δb_g| ≈ 5e-3 rad/s
+  // and 1 s it must remove at least 98 % of the change that re-integration makes.
+  EXPECT_LT((dp_corr - p.deltaP()).norm(), 0.02 * (dp_before - p.deltaP()).norm());
+  EXPECT_LT((dv_corr - p.deltaV()).norm(), 0.02 * (dv_before - p.deltaV()).norm());
+  EXPECT_LT(rotationAngle(dq_corr, p.deltaQ()), 0.02 * rotationAngle(dq_before, p.deltaQ()));
   EXPECT_EQ(p.linearizationAccelBias(), ba1);
 }
 
@@ -181,6 +183,7 @@ TEST(Preintegration, CovarianceMatchesMonteCarlo) {
   double nees = 0.0;
   for (const Vector15d& e : errors) nees += e.dot(ldlt.solve(e));
   nees /= runs;
+  std::cout << "Monte Carlo: mean NEES " << nees << " (expected 15)\n";
   EXPECT_NEAR(nees, 15.0, 0.8);
 }
 
@@ -286,9 +289,10 @@ TEST(Preintegration, RealEurocRotationsMatchVicon) {
   const double p95 = errors_deg[errors_deg.size() * 95 / 100];
   // Budget per 1 s window: gyro white noise 1.7e-4 rad/√s → 0.01°, residual bias drift
   // ~2e-3 rad/s → 0.1°, Vicon orientation noise and the ~ms Vicon-IMU offset at rates up to
-  // 1 rad/s → a few 0.1°. Median below 0.3°, 95th percentile below 0.8°.
+  // 1 rad/s → a few 0.1°. Median below 0.3°, 95th percentile below 0.6°
+  // (measured here: 0.11° and 0.22°).
   std::cout << "EuRoC 1 s windows: median " << median << " deg, p95 " << p95 << " deg, bias " << bg.transpose()
             << "\n";
   EXPECT_LT(median, 0.3);
-  EXPECT_LT(p95, 0.8);
+  EXPECT_LT(p95, 0.6);
 }

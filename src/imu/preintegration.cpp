@@ -94,12 +94,20 @@ void Preintegration::integrateStep(const ImuSample& s0, const ImuSample& s1) {
   F.block<3, 3>(kV, kBa) = dt * dA_dBa;
   F.block<3, 3>(kV, kBg) = dt * dA_dBg;
 
+  // The covariance describes e = [Δ̂ − Δ (δθ = Log(ΔRᵀ ΔR̂)), b_true − b_lin]: how far the
+  // measured deltas and the bias drift are from the truth, which is what the IMU residual
+  // [Δ̂ − Δ(x_i, x_j), b_j − b_i] sees. A true bias above b_lin moves Δ̂ opposite to
+  // d Δ / d b_lin, so its coupling is F's bias columns negated. A bias step w inside the
+  // interval reaches the mid-point only half-way (it changes the second sample of the pair).
+  Matrix15d F_cov = F;
+  F_cov.block<9, 6>(kP, kBa) = -F.block<9, 6>(kP, kBa);
   Eigen::Matrix<double, 15, 12> G = Eigen::Matrix<double, 15, 12>::Zero();
   G.block<3, 3>(kP, 0) = hdt2 * dA_dNa;
   G.block<3, 3>(kP, 3) = hdt2 * dA_dNg;
   G.block<3, 3>(kR, 3) = Jr * dt;
   G.block<3, 3>(kV, 0) = dt * dA_dNa;
   G.block<3, 3>(kV, 3) = dt * dA_dNg;
+  G.block<9, 6>(kP, 6) = 0.5 * F_cov.block<9, 6>(kP, kBa);
   G.block<3, 3>(kBa, 6) = I;
   G.block<3, 3>(kBg, 9) = I;
 
@@ -109,7 +117,7 @@ void Preintegration::integrateStep(const ImuSample& s0, const ImuSample& s1) {
       Vector3d::Constant(noise_.accel_random_walk * noise_.accel_random_walk * dt),
       Vector3d::Constant(noise_.gyro_random_walk * noise_.gyro_random_walk * dt);
 
-  covariance_ = F * covariance_ * F.transpose() + G * q_diag.asDiagonal() * G.transpose();
+  covariance_ = F_cov * covariance_ * F_cov.transpose() + G * q_diag.asDiagonal() * G.transpose();
   jacobian_ = F * jacobian_;
 
   delta_p_ += delta_v_ * dt + hdt2 * acc_mid;

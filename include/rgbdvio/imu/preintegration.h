@@ -63,7 +63,8 @@ class Preintegration {
   const Eigen::Vector3d& linearizationAccelBias() const { return ba_lin_; }
   const Eigen::Vector3d& linearizationGyroBias() const { return bg_lin_; }
 
-  /// Covariance of the error state [δp, δθ, δv, δb_a, δb_g] at t_j.
+  /// Covariance at t_j of [Δp̂ − Δp, Log(ΔRᵀ ΔR̂), Δv̂ − Δv, b_a(t_j) − b_a,lin, b_g(t_j) − b_g,lin]
+  /// (measured deltas against the truth, and the bias drift): the covariance of the residual().
   const Matrix15d& covariance() const { return covariance_; }
   /// d(error state at t_j)/d(error state at t_i); its bias columns are the bias Jacobians.
   const Matrix15d& jacobian() const { return jacobian_; }
