@@ -64,8 +64,9 @@ TEST(Association, AcceptsUpToToleranceAndUsesEachGroundTruthPoseOnce) {
   est.push_back(pose(297000000, Eigen::Vector3d::Zero()));  // 3 ms before gt 3, but ...
   est.push_back(pose(302000000, Eigen::Vector3d::Zero()));  // ... 2 ms after gt 3 wins it
   est.push_back(pose(420000001, Eigen::Vector3d::Zero()));  // 20 ms + 1 ns → rejected
+  est.push_back(pose(480000000, Eigen::Vector3d::Zero()));  // exactly 20 ms before gt 5 → accepted
   const std::vector<PoseMatch> m = associate(gt, est, AssociationOptions{0.02});
-  ASSERT_EQ(m.size(), 3u);
+  ASSERT_EQ(m.size(), 4u);
   EXPECT_EQ(m[0].gt_index, 0u);
   EXPECT_EQ(m[0].est_index, 0u);
   EXPECT_EQ(m[0].dt_ns, 5000000);
@@ -74,9 +75,12 @@ TEST(Association, AcceptsUpToToleranceAndUsesEachGroundTruthPoseOnce) {
   EXPECT_EQ(m[2].gt_index, 3u);
   EXPECT_EQ(m[2].est_index, 4u);
   EXPECT_EQ(m[2].dt_ns, 2000000);
-  // A wider tolerance picks up the 25 ms pair too but still never reuses gt 3.
+  EXPECT_EQ(m[3].gt_index, 5u);
+  EXPECT_EQ(m[3].est_index, 6u);
+  EXPECT_EQ(m[3].dt_ns, -20000000);
+  // A wider tolerance picks up the 25 ms and 20.000001 ms pairs too but still never reuses gt 3.
   const std::vector<PoseMatch> wide = associate(gt, est, AssociationOptions{0.03});
-  ASSERT_EQ(wide.size(), 5u);
+  ASSERT_EQ(wide.size(), 6u);  // + 125 ms ↔ gt 1 and 420 ms ↔ gt 4
   for (std::size_t k = 1; k < wide.size(); ++k) {
     EXPECT_LT(wide[k - 1].gt_index, wide[k].gt_index);
     EXPECT_LT(wide[k - 1].est_index, wide[k].est_index);
