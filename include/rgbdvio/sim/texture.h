@@ -1,0 +1,136 @@
+// Textures of the simulator's scene: mip-mapped BGR images (real photographs from a folder, or a
+// procedural fallback) sampled bilinearly / trilinearly with wrap-around addressing.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <Eigen/Core>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace rgbdvio::sim {
+
+/// One texture with its mip pyramid. Texel (i, j) of level l covers [i, i+1) × [j, j+1) in that
+/// level's texel units and its centre is at (i + 0.5, j + 0.5). Sizes are powers of two, so
+/// wrap-around (repeat) addressing is a bit mask. Colours are BGR in [0, 255].
+class Texture {
+ public:
+  /// Builds the pyramid from an 8-bit grey or BGR(A) image, resized (INTER_AREA) to the nearest
+  /// power-of-two size not above max_size per side. Throws InputError for an empty image.
+  static Texture fromImage(const cv::Mat& image, const std::string& name, const std::string& origin,
+                           int max_size = 512);
+
+  const std::string& name() const { return name_; }
+  /// Where it came from: the file path, or "procedural:<pattern>".
+  const std::string& origin() const { return origin_; }
+  int width() const { return w_[0]; }
+  int height() const { return h_[0]; }
+  int levels() const { return static_cast<int>(data_.size()); }
+  /// The level-l image as a CV_8UC3 header over the texture's own memory (for tests and tools).
+  cv::Mat level(int l) const;
+
+  /// Bilinear sample at (s, t) given in texels of LEVEL 0, read from level l, wrapped.
+  Eigen::Vector3f sampleBilinear(float s, float t, int l) const {
+    const float scale = 1.0f / static_cast<float>(1 << l);
+    const float x = s * scale - 0.5f;
+    const float y = t * scale - 0.5f;
+    const float xf = std::floor(x);
+    const float yf = std::floor(y);
+    const float ax = x - xf;
+    const float ay = y - yf;
+    // Casting through int64 keeps negative coordinates correct under the mask (two's complement).
+    const int64_t xi = static_cast<int64_t>(xf);
+    const int64_t yi = static_cast<int64_t>(yf);
+    const int mx = w_[l] - 1;
+    const int my = h_[l] - 1;
+    const int x0 = static_cast<int>(xi & mx);
+    const int x1 = static_cast<int>((xi + 1) & mx);
+    const int y0 = static_cast<int>(yi & my);
+    const int y1 = static_cast<int>((yi + 1) & my);
+    const uint8_t* base = data_[l].data();
+    const int stride = 3 * w_[l];
+    const uint8_t* p00 = base + y0 * stride + 3 * x0;
+    const uint8_t* p01 = base + y0 * stride + 3 * x1;
+    const uint8_t* p10 = base + y1 * stride + 3 * x0;
+    const uint8_t* p11 = base + y1 * stride + 3 * x1;
+    const float w00 = (1.0f - ax) * (1.0f - ay);
+    const float w01 = ax * (1.0f - ay);
+    const float w10 = (1.0f - ax) * ay;
+    const float w11 = ax * ay;
+    return {w00 * p00[0] + w01 * p01[0] + w10 * p10[0] + w11 * p11[0],
+            w00 * p00[1] + w01 * p01[1] + w10 * p10[1] + w11 * p11[1],
+            w00 * p00[2] + w01 * p01[2] + w10 * p10[2] + w11 * p11[2]};
+  }
+
+  /// Trilinear (mip-mapped) sample: lod = log2 of the pixel footprint in level-0 texels. lod ≤ 0
+  /// reads level 0 only (exactly sampleBilinear(s, t, 0)); above the top level, the top level.
+  Eigen::Vector3f sample(float s, float t, float lod) const {
+    if (!(lod > 0.0f)) return sampleBilinear(s, t, 0);
+    const int top = levels() - 1;
+    if (lod >= static_cast<float>(top)) return sampleBilinear(s, t, top);
+    const int l0 = static_cast<int>(lod);
+    const float a = lod - static_cast<float>(l0);
+    const Eigen::Vector3f c0 = sampleBilinear(s, t, l0);
+    if (a < 1.0f / 64.0f) return c0;
+    return (1.0f - a) * c0 + a * sampleBilinear(s, t, l0 + 1);
+  }
+
+  /// Mean colour of the whole texture (its top mip level).
+  Eigen::Vector3f meanColor() const;
+
+ private:
+  std::string name_;
+  std::string origin_;
+  std::vector<std::vector<uint8_t>> data_;  // BGR, row-major, one vector per level
+  std::vector<int> w_;
+  std::vector<int> h_;
+};
+
+/// Procedural texture patterns used when a photograph is missing; all rich in corners except
+/// `blank` (painted wall with faint low-frequency shading, for feature-poor regions).
+enum class ProceduralPattern { value_noise, tiles, blobs, blank };
+
+/// A deterministic procedural texture of size×size (a power of two): multi-scale value noise
+/// (octaves of bilinearly interpolated lattice noise), irregular tiles with noisy grout, or
+/// noisy blobs, coloured by `base_bgr`.
+Texture makeProceduralTexture(ProceduralPattern pattern, const std::string& name, uint64_t seed,
+                              const Eigen::Vector3f& base_bgr, int size = 256);
+
+/// The set of textures a scene uses, looked up by name ("brick", "gravel", ...).
+class TextureLibrary {
+ public:
+  /// The folder the textures are read from: `dir` when non-empty, else $RGBDVIO_TEXTURE_DIR,
+  /// else /usr/local/share/rgbdvio/textures (where cmake/fetch_textures.sh installs them).
+  static std::string resolveDirectory(const std::string& dir);
+
+  /// Loads each named image (<name>.png or <name>.jpg) from resolveDirectory(dir); a missing
+  /// or unreadable one is replaced by a procedural texture (and reported by description()).
+  /// `use_photographs = false` forces the procedural fallback for all of them.
+  static std::shared_ptr<TextureLibrary> load(const std::string& dir, const std::vector<std::string>& names,
+                                              bool use_photographs = true, int max_size = 512);
+
+  /// Adds a texture and returns its index (a texture of the same name is replaced).
+  int add(Texture texture);
+  /// Index of a texture by name, or -1.
+  int find(const std::string& name) const;
+  const Texture& at(int index) const { return textures_.at(static_cast<size_t>(index)); }
+  int size() const { return static_cast<int>(textures_.size()); }
+
+  /// How many textures are photographs and how many procedural.
+  int photographCount() const;
+  int proceduralCount() const { return size() - photographCount(); }
+  /// One line for a dataset's metadata, e.g. "photographs from /usr/local/share/rgbdvio/textures
+  /// (brick, gravel, ...); procedural fallback: none".
+  std::string description() const;
+  const std::string& directory() const { return directory_; }
+
+ private:
+  std::vector<Texture> textures_;
+  std::string directory_;
+};
+
+}  // namespace rgbdvio::sim
