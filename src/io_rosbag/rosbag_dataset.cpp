@@ -395,12 +395,12 @@ void RosbagWriter::writeFrame(const RgbdFrame& frame) {
   msg.height = static_cast<uint32_t>(im.rows);
   msg.width = static_cast<uint32_t>(im.cols);
   msg.is_bigendian = 0;
-  cv::Mat out = im;
-  if (im.channels() == 1) {
-    msg.encoding = "mono8";
+  cv::Mat out;  // never an alias of `im`: converting in place would alter the caller's image
+  msg.encoding = im.channels() == 1 ? "mono8" : impl_->options.color_encoding;
+  if (msg.encoding == "rgb8") {
+    cv::cvtColor(im, out, cv::COLOR_BGR2RGB);
   } else {
-    msg.encoding = impl_->options.color_encoding;
-    if (msg.encoding == "rgb8") cv::cvtColor(im, out, cv::COLOR_BGR2RGB);
+    out = im;
   }
   if (!out.isContinuous()) out = out.clone();
   msg.step = static_cast<uint32_t>(out.cols * out.elemSize());
