@@ -18,6 +18,12 @@ std::string secondsText(int64_t t_ns) {
   return buf;
 }
 
+std::string toleranceText(double s) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%g s", s);
+  return buf;
+}
+
 std::string spanText(const Trajectory& traj) {
   return "[" + secondsText(traj.front().t_ns) + ", " + secondsText(traj.back().t_ns) + "] s";
 }
@@ -146,12 +152,12 @@ EvaluationResult evaluateTrajectory(const Trajectory& gt, const Trajectory& est,
   if (r.matches.empty()) {
     const bool overlap = est.front().t_ns <= gt.back().t_ns && gt.front().t_ns <= est.back().t_ns;
     throw InputError(std::string(overlap ? "no estimate pose lies within " : "no time overlap: ") +
-                     (overlap ? std::to_string(options.association.max_diff_s) + " s of a ground-truth pose; " : "") +
+                     (overlap ? toleranceText(options.association.max_diff_s) + " of a ground-truth pose; " : "") +
                      spans);
   }
   if (r.matches.size() < 3) {
     throw InputError("only " + std::to_string(r.matches.size()) + " pose pair(s) matched within " +
-                     std::to_string(options.association.max_diff_s) + " s; at least 3 are needed (" + spans + ")");
+                     toleranceText(options.association.max_diff_s) + "; at least 3 are needed (" + spans + ")");
   }
 
   std::vector<int64_t> t_ns;
