@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "shared_data.h"
@@ -43,6 +44,8 @@ TEST(EvalPeers, ReproducesTheReferenceAteOfFourPeersToTheMillimetre) {
     // The reference has 3 decimals: agreement to the millimetre means |ours − ref| ≤ 0.5 mm.
     EXPECT_NEAR(r.ate.position_m.rmse, ref.ate_rmse_m, 0.0005 + 1e-12) << ref.sequence << " " << ref.peer;
     EXPECT_GT(r.ate.matched, 300u) << ref.sequence << " " << ref.peer;
+    std::printf("%-12s %-10s ATE RMSE %.4f m (reference %.3f m), %zu matched\n", ref.sequence, ref.peer,
+                r.ate.position_m.rmse, ref.ate_rmse_m, r.ate.matched);
   }
 }
 
@@ -59,9 +62,14 @@ TEST(EvalPeers, GravityFromThreePeersAgreesOnLabSimple1) {
     // 1°: the peers' own tilt errors (each estimates gravity from its IMU) plus the 2-decimal
     // rounding of the expected vector (≤ 0.4°).
     EXPECT_LT(angleDeg(g[k], expected), 1.0) << peers[k] << " g = " << g[k].transpose();
+    std::printf("%-10s g_gt = (%.4f, %.4f, %.4f), %.2f deg from (-0.98, -0.05, -0.19)\n", peers[k], g[k].x(), g[k].y(),
+                g[k].z(), angleDeg(g[k], expected));
   }
   for (int a = 0; a < 3; ++a) {
-    for (int b = a + 1; b < 3; ++b) EXPECT_LT(angleDeg(g[a], g[b]), 1.0) << peers[a] << " vs " << peers[b];
+    for (int b = a + 1; b < 3; ++b) {
+      EXPECT_LT(angleDeg(g[a], g[b]), 1.0) << peers[a] << " vs " << peers[b];
+      std::printf("%s vs %s: %.2f deg\n", peers[a], peers[b], angleDeg(g[a], g[b]));
+    }
   }
 }
 
