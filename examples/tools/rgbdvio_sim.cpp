@@ -1,0 +1,247 @@
+// rgbdvio_sim: generates an RGB-D-inertial dataset in the project's format from a ground-truth
+// trajectory (TUM or VINS csv) or a built-in one; also derives the gravity direction of a
+// ground-truth frame from a peer's gravity-aligned estimate. Thin: parses arguments, calls
+// rgbdvio::sim.
+#include <rgbdvio/error.h>
+#include <rgbdvio/io/trajectory_io.h>
+#include <rgbdvio/sim/builtin_trajectories.h>
+#include <rgbdvio/sim/gravity.h>
+#include <rgbdvio/sim/renderer.h>
+#include <rgbdvio/sim/scene.h>
+#include <rgbdvio/sim/se3_spline.h>
+#include <rgbdvio/sim/sequence_writer.h>
+#include <rgbdvio/sim/sim_config.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace rgbdvio;
+using namespace rgbdvio::sim;
+
+constexpr int kExitBadArguments = 2;
+
+struct UsageError : Error {
+  using Error::Error;
+};
+
+void printHelp() {
+  std::cout <<
+      R"(rgbdvio_sim: simulate an RGB-D-inertial sequence (Structure Core rig) in the project's dataset format.
+
+Usage:
+  rgbdvio_sim --out DIR [--trajectory GT.tum | --builtin NAME] [--gravity X,Y,Z] [--seed N]
+              [--config FILE] [--duration S] [--quiet]
+  rgbdvio_sim --gravity-from-peer PEER.csv --trajectory GT.tum
+
+Options:
+  --out DIR          output folder (cam0/, depth0/, imu0/, state_groundtruth_estimate0/,
+                     groundtruth.tum, calibration.yaml, metadata.yaml)
+  --trajectory FILE  ground truth of the body (TUM, or VINS csv), fitted with a C2 SE(3) spline;
+                     omitted: a built-in trajectory
+  --builtin NAME     built-in trajectory (default handheld_loop):
+)";
+  for (const auto& name : builtinTrajectoryNames()) {
+    std::cout << "                       " << name << ": " << builtinTrajectoryDescription(name) << "\n";
+  }
+  std::cout <<
+      R"(  --gravity X,Y,Z    gravity direction in the trajectory's frame; default for a file: held
+                     upright, (-1,0,0) (VCU-RVI's frame is the first body pose); built-in: (0,0,-1)
+  --seed N           seed of every random effect (default 1); same seed, same files
+  --config FILE      OpenCV YAML with sections spline, imu, camera, sequence, scene, render
+                     (docs/simulator.md lists every field; metadata.yaml of a run shows them all)
+  --duration S       simulate only the first S seconds
+  --quiet            no progress on stderr
+  --gravity-from-peer PEER
+                     print the gravity direction X,Y,Z in the frame of --trajectory, from the
+                     Umeyama alignment of the ground truth onto a peer's gravity-aligned estimate
+  --help             this text
+
+Exit status: 0 success, 2 bad arguments or configuration, 1 any other error.
+)";
+}
+
+struct Arguments {
+  std::string out;
+  std::string trajectory;
+  std::string builtin;
+  std::string config;
+  std::string gravity;
+  std::string seed;
+  std::string duration;
+  std::string peer;
+  bool quiet = false;
+  bool help = false;
+};
+
+Arguments parse(int argc, char** argv) {
+  Arguments a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const auto value = [&](std::string* out) {
+      if (i + 1 >= argc) throw UsageError("option " + arg + " needs a value");
+      *out = argv[++i];
+    };
+    if (arg == "--help" || arg == "-h") {
+      a.help = true;
+    } else if (arg == "--out") {
+      value(&a.out);
+    } else if (arg == "--trajectory") {
+      value(&a.trajectory);
+    } else if (arg == "--builtin") {
+      value(&a.builtin);
+    } else if (arg == "--config") {
+      value(&a.config);
+    } else if (arg == "--gravity") {
+      value(&a.gravity);
+    } else if (arg == "--seed") {
+      value(&a.seed);
+    } else if (arg == "--duration") {
+      value(&a.duration);
+    } else if (arg == "--gravity-from-peer") {
+      value(&a.peer);
+    } else if (arg == "--quiet") {
+      a.quiet = true;
+    } else {
+      throw UsageError("unknown argument '" + arg + "'");
+    }
+  }
+  return a;
+}
+
+double parsePositive(const std::string& text, const std::string& what) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || !(v > 0.0) || !std::isfinite(v)) {
+    throw UsageError(what + " must be a positive number, got '" + text + "'");
+  }
+  return v;
+}
+
+uint64_t parseSeed(const std::string& text) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos || text.size() > 19) {
+    throw UsageError("--seed must be a non-negative integer, got '" + text + "'");
+  }
+  return std::stoull(text);
+}
+
+int gravityFromPeerCommand(const Arguments& a) {
+  if (a.trajectory.empty()) throw UsageError("--gravity-from-peer needs --trajectory GT (the ground truth)");
+  const Trajectory gt = readTrajectory(a.trajectory);
+  const Trajectory peer = readTrajectory(a.peer);
+  const PeerGravityResult r = gravityFromPeer(gt, peer);
+  std::fprintf(stderr, "aligned %zu poses, ATE after alignment %.4f m\n", r.matched, r.alignment_rmse_m);
+  std::printf("%.4f,%.4f,%.4f\n", r.gravity_dir_t.x(), r.gravity_dir_t.y(), r.gravity_dir_t.z());
+  return 0;
+}
+
+int simulate(const Arguments& a) {
+  if (a.out.empty()) throw UsageError("--out DIR is required");
+  if (!a.trajectory.empty() && !a.builtin.empty()) throw UsageError("give either --trajectory or --builtin, not both");
+  SimConfig cfg;
+  if (!a.config.empty()) cfg.loadYaml(a.config);
+  if (!a.seed.empty()) cfg.seed = parseSeed(a.seed);
+  if (!a.trajectory.empty()) cfg.trajectory = a.trajectory;
+  if (!a.builtin.empty()) {
+    cfg.trajectory.clear();
+    cfg.builtin = a.builtin;
+  }
+  if (!a.gravity.empty()) {
+    try {
+      cfg.gravity_dir = parseVector3(a.gravity, "--gravity");
+    } catch (const InputError& e) {
+      throw UsageError(e.what());
+    }
+    if (cfg.gravity_dir.norm() < 1e-9) throw UsageError("--gravity must not be the zero vector");
+    cfg.gravity_set = true;
+  }
+  if (!a.duration.empty()) cfg.sequence.duration_s = parsePositive(a.duration, "--duration");
+  if (a.quiet) cfg.sequence.show_progress = false;
+  cfg.validate();
+
+  // ---- motion in the gravity-aligned W ----
+  SequenceSource src;
+  const Eigen::Vector3d g_src = cfg.effectiveGravityDirection();
+  src.gravity_dir_source = g_src.normalized();
+  src.T_w_source = Transform(gravityAlignedRotation(g_src), Eigen::Vector3d::Zero());
+  Se3Spline spline_src;
+  if (!cfg.trajectory.empty()) {
+    const Trajectory traj = readTrajectory(cfg.trajectory);
+    if (!a.quiet)
+      std::fprintf(stderr, "fitting the spline to %zu poses of %s ...\n", traj.size(), cfg.trajectory.c_str());
+    spline_src = Se3Spline::fit(traj, cfg.spline, &src.fit_report);
+    src.has_fit_report = true;
+    src.description = "file " + cfg.trajectory;
+    if (!a.quiet) {
+      std::fprintf(stderr,
+                   "spline: %zu knots, RMS residual %.3f mm / %.4f deg, %zu gaps bridged (max %.3f s), %.2f s\n",
+                   src.fit_report.num_control_points, 1e3 * src.fit_report.rms_position_error_m,
+                   src.fit_report.rms_rotation_error_rad * 180.0 / M_PI, src.fit_report.num_gaps_bridged,
+                   src.fit_report.max_gap_s, src.fit_report.solve_time_s);
+    }
+  } else {
+    const double d = cfg.sequence.duration_s > 0.0 ? cfg.sequence.duration_s : 0.0;
+    spline_src = makeBuiltinTrajectory(cfg.builtin, d, cfg.spline.knot_interval_s);
+    src.description = "builtin " + cfg.builtin;
+  }
+  const Se3Spline spline_w = spline_src.transformed(src.T_w_source);
+  src.spline_w_b = &spline_w;
+
+  // ---- scene around the camera path ----
+  const Transform T_b_c = cfg.camera.T_b_c();
+  const double t0 = spline_w.startTime();
+  const double t1 =
+      cfg.sequence.duration_s > 0.0 ? std::min(spline_w.endTime(), t0 + cfg.sequence.duration_s) : spline_w.endTime();
+  std::vector<Transform> camera_poses;
+  for (double t = t0; t <= t1; t += 0.1) camera_poses.push_back(spline_w.pose(t) * T_b_c);
+  const auto scene_start = std::chrono::steady_clock::now();
+  const Scene scene = Scene::buildIndoorRoom(camera_poses, Eigen::Vector3d(0.0, 0.0, -1.0), cfg.scene, cfg.seed);
+  src.has_target = true;
+  src.target = scene.target();
+  src.scene_summary = scene.summary();
+  const RgbdRenderer renderer(scene, cfg.camera.camera(), cfg.camera.depth, cfg.render);
+  const SceneFrameRenderer frame_renderer(renderer);
+  if (!a.quiet) {
+    std::fprintf(stderr, "scene: %zu primitives, built in %.2f s\n", scene.primitives().size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - scene_start).count());
+  }
+
+  const SequenceSummary s =
+      writeSequence(a.out, cfg, src, frame_renderer, cfg.sequence.show_progress ? &std::cerr : nullptr);
+  const double rendered = static_cast<double>(s.frames_written);
+  std::fprintf(stderr,
+               "wrote %s: %zu frames (%zu dropped, %zu without depth), %zu IMU samples, %.1f s of motion; "
+               "rendering %.1f frames/s, overall %.1f frames/s (%.1f s)\n",
+               a.out.c_str(), s.frames_written, s.frames_dropped, s.depth_frames_missing, s.imu_samples,
+               nsToSeconds(s.t_end_ns - s.t_start_ns), s.render_seconds > 0.0 ? rendered / s.render_seconds : 0.0,
+               s.total_seconds > 0.0 ? rendered / s.total_seconds : 0.0, s.total_seconds);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Arguments a;
+  try {
+    a = parse(argc, argv);
+    if (a.help) {
+      printHelp();
+      return 0;
+    }
+    return a.peer.empty() ? simulate(a) : gravityFromPeerCommand(a);
+  } catch (const UsageError& e) {
+    std::cerr << "rgbdvio_sim: " << e.what() << " (see --help)\n";
+    return kExitBadArguments;
+  } catch (const ConfigError& e) {
+    std::cerr << "rgbdvio_sim: configuration error: " << e.what() << "\n";
+    return kExitBadArguments;
+  } catch (const std::exception& e) {
+    std::cerr << "rgbdvio_sim: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,102 @@
+// Every parameter of a simulation run in one place: read from an OpenCV YAML file (sections
+// spline, imu, camera, sequence, scene, render), validated, and written into the generated
+// dataset's metadata.yaml. Defaults are the Structure Core rig of the VCU-RVI benchmark.
+#pragma once
+
+#include <rgbdvio/geometry/pinhole_camera.h>
+#include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/io/calibration.h>
+#include <rgbdvio/sim/imu_synthesizer.h>
+#include <rgbdvio/sim/renderer.h>
+#include <rgbdvio/sim/scene.h>
+#include <rgbdvio/sim/se3_spline.h>
+
+#include <opencv2/core/persistence.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace rgbdvio::sim {
+
+/// The RGB-D camera and its mounting. Defaults: Structure Core colour stream and T_b_c as in
+/// ../shared/data/vcu-rvi/structure_core.yaml (embedded so the tool runs without it).
+struct CameraRigOptions {
+  double rate_hz = 30.0;
+  int width = 640;
+  int height = 480;
+  double fx = 459.357;
+  double fy = 459.764;
+  double cx = 332.695;
+  double cy = 258.998;
+  RadTanDistortion distortion;
+  /// R_b_c row-major and p_b_c (camera → IMU body).
+  std::vector<double> extrinsic_rotation = {0.00193013,  -0.999997,  0.00115338,  -0.999996, -0.0019327,
+                                            -0.00223606, 0.00223829, -0.00114906, -0.999997};
+  std::vector<double> extrinsic_translation = {-0.00817048, 0.015075, -0.0110795};
+  DepthSensorParams depth;
+
+  PinholeCamera camera() const;
+  /// The extrinsic rotation re-orthonormalized (the published matrix is rounded to 6 digits).
+  Transform T_b_c() const;
+  void validate() const;
+};
+
+/// Time interval (seconds from the start of the sequence) without depth images.
+struct DepthOutage {
+  double start_s = 0.0;
+  double end_s = 0.0;
+};
+
+/// How the sequence is cut and what goes wrong in it.
+struct SequenceOptions {
+  double duration_s = 0.0;  ///< 0: the whole trajectory
+  /// The frame exposed at true time t (IMU clock) is stamped t − td, i.e. stamp + td = IMU time
+  /// (VINS' convention for `td`).
+  double time_offset_s = 0.0;
+  /// calibration.yaml's td: 0 (what a user would know) unless this is set, then the true one.
+  bool calibration_reports_true_td = false;
+  /// Each frame starts a burst of dropped frames with this probability; bursts last 1..max.
+  double frame_drop_probability = 0.0;
+  int max_drop_burst = 1;
+  std::vector<DepthOutage> depth_outages;
+  /// VCU-RVI bag convention for imu0/data.csv: accelerometer in g with the sign inverted.
+  bool accel_in_inverted_g = false;
+  double g_unit = 9.8;
+  int png_compression = 1;  ///< 0–9 (OpenCV IMWRITE_PNG_COMPRESSION); 1 is the fastest that compresses
+  bool show_progress = true;
+  void validate() const;
+};
+
+struct SimConfig {
+  uint64_t seed = 1;
+  /// Trajectory file (TUM or VINS csv); empty: the built-in trajectory below.
+  std::string trajectory;
+  std::string builtin = "handheld_loop";
+  /// Gravity direction in the trajectory's frame; unset: held upright (−x of the first body
+  /// frame) for a file, −z for a built-in trajectory (already in W).
+  bool gravity_set = false;
+  Eigen::Vector3d gravity_dir = Eigen::Vector3d(-1.0, 0.0, 0.0);
+
+  Se3SplineFitOptions spline;
+  ImuSynthesisOptions imu;
+  CameraRigOptions camera;
+  SequenceOptions sequence;
+  SceneOptions scene;
+  RenderOptions render;
+
+  /// Gravity direction in the source frame after the defaults above.
+  Eigen::Vector3d effectiveGravityDirection() const;
+
+  /// Overrides fields from an OpenCV YAML file; unknown sections or keys, wrong types and values
+  /// out of range throw ConfigError naming the file and the field.
+  void loadYaml(const std::string& path);
+  /// All of the validate() of the parts; throws ConfigError naming the field.
+  void validate() const;
+  /// Writes every parameter (the same keys loadYaml reads) into an open FileStorage.
+  void write(cv::FileStorage& fs) const;
+};
+
+}  // namespace rgbdvio::sim

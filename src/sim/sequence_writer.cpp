@@ -1,0 +1,333 @@
+#include <rgbdvio/sim/sequence_writer.h>
+
+#include <rgbdvio/error.h>
+#include <rgbdvio/io/imu_csv.h>
+#include <rgbdvio/io/trajectory_io.h>
+#include <rgbdvio/sim/imu_synthesizer.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <random>
+
+namespace rgbdvio::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void makeDir(const fs::path& p) {
+  std::error_code ec;
+  fs::create_directories(p, ec);
+  if (ec || !fs::is_directory(p)) throw DataError(p.string() + ": cannot create the folder (" + ec.message() + ")");
+}
+
+std::ofstream openOut(const fs::path& p) {
+  std::ofstream out(p);
+  if (!out) throw DataError(p.string() + ": cannot open for writing");
+  out.precision(9);
+  return out;
+}
+
+void writePng(const fs::path& p, const cv::Mat& image, int compression) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(p.string(), image, {cv::IMWRITE_PNG_COMPRESSION, compression});
+  } catch (const cv::Exception& e) {
+    throw DataError(p.string() + ": cannot write the image: " + e.what());
+  }
+  if (!ok) throw DataError(p.string() + ": cannot write the image");
+}
+
+// Uniform in [0, 1) from the engine's top 53 bits (identical across standard libraries).
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+}
+
+cv::Mat toCv(const Eigen::MatrixXd& m) {
+  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
+  for (int r = 0; r < out.rows; ++r) {
+    for (int c = 0; c < out.cols; ++c) out.at<double>(r, c) = m(r, c);
+  }
+  return out;
+}
+
+void writePose(cv::FileStorage& fs, const char* name, const Transform& T) {
+  fs << name << "{";
+  fs << "p"
+     << "[:" << T.translation().x() << T.translation().y() << T.translation().z() << "]";
+  const Eigen::Quaterniond& q = T.rotation();
+  fs << "q_wxyz"
+     << "[:" << q.w() << q.x() << q.y() << q.z() << "]";
+  fs << "}";
+}
+
+void writeCalibration(const fs::path& path, const SimConfig& cfg) {
+  cv::FileStorage fs(path.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+  if (!fs.isOpened()) throw DataError(path.string() + ": cannot open for writing");
+  const CameraRigOptions& c = cfg.camera;
+  fs.writeComment("Simulated Structure Core rig (rgbdvio_sim), VINS-style layout: loadVinsConfig() reads it.");
+  fs << "model_type"
+     << "PINHOLE";
+  fs << "camera_name"
+     << "rgbdvio_sim";
+  fs << "image_width" << c.width << "image_height" << c.height;
+  fs << "distortion_parameters"
+     << "{"
+     << "k1" << c.distortion.k1 << "k2" << c.distortion.k2 << "p1" << c.distortion.p1 << "p2" << c.distortion.p2 << "}";
+  fs << "projection_parameters"
+     << "{"
+     << "fx" << c.fx << "fy" << c.fy << "cx" << c.cx << "cy" << c.cy << "}";
+  const Transform T_b_c = c.T_b_c();
+  fs.writeComment("T_b_c: camera -> IMU body (extrinsicRotation = R_b_c, extrinsicTranslation = p_b_c)");
+  fs << "extrinsicRotation" << toCv(T_b_c.rotationMatrix());
+  fs << "extrinsicTranslation" << toCv(T_b_c.translation());
+  fs << "depth_scale" << c.depth.depth_scale << "min_depth_range" << c.depth.min_depth_m << "max_depth_range"
+     << c.depth.max_depth_m << "valid_depth_range" << c.depth.near_depth_m;
+  fs.writeComment("IMU noise: the continuous-time densities the simulation used (not inflated)");
+  fs << "acc_n" << cfg.imu.noise.accel_noise_density << "gyr_n" << cfg.imu.noise.gyro_noise_density << "acc_w"
+     << cfg.imu.noise.accel_random_walk << "gyr_w" << cfg.imu.noise.gyro_random_walk;
+  fs << "g_norm" << cfg.imu.g_norm;
+  fs << "td" << (cfg.sequence.calibration_reports_true_td ? cfg.sequence.time_offset_s : 0.0);
+  fs << "imu_rate_hz" << cfg.imu.rate_hz << "camera_rate_hz" << c.rate_hz;
+  fs << "imu_accel_unit" << (cfg.sequence.accel_in_inverted_g ? "inverted_g" : "m/s^2");
+  fs << "imu_accel_g_unit" << cfg.sequence.g_unit;
+}
+
+class Progress {
+ public:
+  Progress(std::ostream* out, size_t total) : out_(out), total_(total), start_(Clock::now()), last_(start_) {}
+  void update(size_t done, bool final_line = false) {
+    if (out_ == nullptr) return;
+    const auto now = Clock::now();
+    if (!final_line && std::chrono::duration<double>(now - last_).count() < 1.0) return;
+    if (final_line && done == last_done_ && printed_) {
+      *out_ << "\n" << std::flush;
+      return;
+    }
+    last_ = now;
+    last_done_ = done;
+    printed_ = true;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    char line[160];
+    std::snprintf(line, sizeof(line), "\rrgbdvio_sim: frame %zu/%zu (%3.0f%%), %.1f frames/s, %.0f s", done, total_,
+                  total_ > 0 ? 100.0 * static_cast<double>(done) / static_cast<double>(total_) : 100.0,
+                  elapsed > 0.0 ? static_cast<double>(done) / elapsed : 0.0, elapsed);
+    *out_ << line << (final_line ? "\n" : "") << std::flush;
+  }
+
+ private:
+  std::ostream* out_;
+  size_t total_;
+  Clock::time_point start_;
+  Clock::time_point last_;
+  size_t last_done_ = 0;
+  bool printed_ = false;
+};
+
+}  // namespace
+
+uint64_t mixSeed(uint64_t seed, uint64_t index) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ULL * (index + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+cv::Mat depthToUint16(const cv::Mat& depth_m, double depth_scale) {
+  if (depth_m.type() != CV_32FC1) throw InputError("depthToUint16: depth must be CV_32FC1");
+  cv::Mat out(depth_m.size(), CV_16UC1);
+  for (int r = 0; r < depth_m.rows; ++r) {
+    const float* in = depth_m.ptr<float>(r);
+    uint16_t* o = out.ptr<uint16_t>(r);
+    for (int c = 0; c < depth_m.cols; ++c) {
+      const double v = std::round(static_cast<double>(in[c]) * depth_scale);
+      o[c] = (std::isfinite(v) && v > 0.0 && v <= 65535.0) ? static_cast<uint16_t>(v) : 0;
+    }
+  }
+  return out;
+}
+
+SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, const SequenceSource& source,
+                              const FrameRenderer& renderer, std::ostream* progress) {
+  cfg.validate();
+  if (source.spline_w_b == nullptr) throw InputError("writeSequence: no trajectory (spline_w_b is null)");
+  const auto wall_start = Clock::now();
+  const Se3Spline& spline = *source.spline_w_b;
+  const SequenceOptions& seq = cfg.sequence;
+  const fs::path root(out_dir);
+  for (const char* sub : {"cam0/data", "depth0/data", "imu0", "state_groundtruth_estimate0"}) makeDir(root / sub);
+
+  SequenceSummary sum;
+  const double t_begin = spline.startTime();
+  const double t_end = seq.duration_s > 0.0 ? std::min(spline.endTime(), t_begin + seq.duration_s) : spline.endTime();
+  sum.t_start_ns = secondsToNs(t_begin);
+  sum.t_end_ns = secondsToNs(t_end);
+
+  // ---- IMU and ground truth at the IMU rate ----
+  const ImuSynthesizer synth(spline, cfg.imu);
+  const SynthesizedImu imu = synth.generate(sum.t_start_ns, sum.t_end_ns, mixSeed(cfg.seed, 0xfffffffeULL));
+  sum.imu_samples = imu.measured.size();
+  writeEurocImuCsv((root / "imu0/data.csv").string(),
+                   seq.accel_in_inverted_g ? toInvertedGUnits(imu.measured, seq.g_unit) : imu.measured);
+  {
+    std::ofstream gt = openOut(root / "state_groundtruth_estimate0/data.csv");
+    gt << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+          "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+          "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+    Trajectory tum;
+    tum.reserve(imu.measured.size());
+    for (size_t k = 0; k < imu.measured.size(); ++k) {
+      const int64_t t_ns = imu.measured[k].t_ns;
+      const SplineState s = spline.evaluate(nsToSeconds(t_ns));
+      const Eigen::Vector3d& p = s.T_w_b.translation();
+      const Eigen::Quaterniond q = canonicalQuaternion(s.T_w_b.rotation());
+      const Eigen::Vector3d& bg = imu.gyro_bias[k];
+      const Eigen::Vector3d& ba = imu.accel_bias[k];
+      gt << t_ns << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ','
+         << q.z() << ',' << s.v_w.x() << ',' << s.v_w.y() << ',' << s.v_w.z() << ',' << bg.x() << ',' << bg.y() << ','
+         << bg.z() << ',' << ba.x() << ',' << ba.y() << ',' << ba.z() << '\n';
+      StampedPose sp;
+      sp.t_ns = t_ns;
+      sp.T_w_b = Transform(q, p);
+      sp.v_w_b = s.v_w;
+      tum.push_back(sp);
+    }
+    if (!gt) throw DataError((root / "state_groundtruth_estimate0/data.csv").string() + ": write failed");
+    writeTumTrajectory((root / "groundtruth.tum").string(), tum);
+  }
+  writeCalibration(root / "calibration.yaml", cfg);
+
+  // ---- camera frames: true time t_f = t_begin + (f + 1)/rate, stamped t_f − td ----
+  const double period = 1.0 / cfg.camera.rate_hz;
+  const Transform T_b_c = cfg.camera.T_b_c();
+  const auto num_frames = static_cast<size_t>(std::floor((t_end - t_begin) / period + 1e-9));
+  std::ofstream cam_csv = openOut(root / "cam0/data.csv");
+  std::ofstream depth_csv = openOut(root / "depth0/data.csv");
+  cam_csv << "#timestamp [ns],filename\n";
+  depth_csv << "#timestamp [ns],filename\n";
+  std::mt19937_64 drop_rng(mixSeed(cfg.seed, 0xfffffffdULL));
+  int burst_left = 0;
+  Progress bar(progress, num_frames);
+  for (size_t f = 0; f < num_frames; ++f) {
+    const double t_true = t_begin + static_cast<double>(f + 1) * period;
+    if (t_true > t_end + 1e-12) break;
+    const int64_t stamp_ns = secondsToNs(t_true - seq.time_offset_s);
+    if (stamp_ns < sum.t_start_ns || stamp_ns > sum.t_end_ns) continue;  // keep frames inside the IMU span
+    ++sum.frames_scheduled;
+    // Drops are drawn for every scheduled frame, so that they do not depend on the renderer.
+    const double draw = uniform01(drop_rng);
+    const uint64_t burst_draw = drop_rng();
+    bool dropped = false;
+    if (burst_left > 0) {
+      --burst_left;
+      dropped = true;
+    } else if (draw < seq.frame_drop_probability) {
+      burst_left = static_cast<int>(burst_draw % static_cast<uint64_t>(seq.max_drop_burst));  // 0..max−1 more
+      dropped = true;
+    }
+    if (dropped) {
+      ++sum.frames_dropped;
+      sum.dropped_stamps_ns.push_back(stamp_ns);
+      bar.update(f + 1);
+      continue;
+    }
+    const Transform T_w_c = spline.pose(t_true) * T_b_c;
+    const Transform T_w_c_prev = spline.pose(std::max(t_begin, t_true - period)) * T_b_c;
+    const auto render_start = Clock::now();
+    const SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, f));
+    sum.render_seconds += since(render_start);
+    if (img.color.type() != CV_8UC3 || img.color.cols != cfg.camera.width || img.color.rows != cfg.camera.height) {
+      throw InputError("writeSequence: the renderer returned a colour image that is not " +
+                       std::to_string(cfg.camera.width) + "x" + std::to_string(cfg.camera.height) + " CV_8UC3");
+    }
+    const std::string name = std::to_string(stamp_ns) + ".png";
+    writePng(root / "cam0/data" / name, img.color, seq.png_compression);
+    cam_csv << stamp_ns << ',' << name << '\n';
+    const double t_rel = t_true - t_begin;
+    const bool outage = std::any_of(seq.depth_outages.begin(), seq.depth_outages.end(),
+                                    [&](const DepthOutage& o) { return t_rel >= o.start_s && t_rel <= o.end_s; });
+    if (outage || img.depth_m.empty()) {
+      ++sum.depth_frames_missing;
+    } else {
+      writePng(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale),
+               seq.png_compression);
+      depth_csv << stamp_ns << ',' << name << '\n';
+    }
+    ++sum.frames_written;
+    bar.update(f + 1);
+  }
+  bar.update(num_frames, true);
+  cam_csv.close();
+  depth_csv.close();
+  if (!cam_csv || !depth_csv) throw DataError(out_dir + ": writing cam0/data.csv or depth0/data.csv failed");
+  sum.total_seconds = since(wall_start);
+
+  // ---- metadata: every parameter, the source, the truths an estimator must not be told ----
+  const fs::path meta_path = root / "metadata.yaml";
+  cv::FileStorage meta(meta_path.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+  if (!meta.isOpened()) throw DataError(meta_path.string() + ": cannot open for writing");
+  meta.writeComment("rgbdvio_sim: every simulation parameter, the motion source and the hidden truths");
+  meta << "format"
+       << "rgbdvio-asl-rgbd 1";
+  meta << "source" << source.description;
+  meta << "gravity_dir_source"
+       << "[:" << source.gravity_dir_source.x() << source.gravity_dir_source.y() << source.gravity_dir_source.z()
+       << "]";
+  writePose(meta, "T_w_source", source.T_w_source);
+  meta << "true_time_offset_s" << seq.time_offset_s;
+  meta << "t_start_ns" << std::to_string(sum.t_start_ns) << "t_end_ns" << std::to_string(sum.t_end_ns);
+  meta << "frames_scheduled" << static_cast<int>(sum.frames_scheduled) << "frames_written"
+       << static_cast<int>(sum.frames_written) << "frames_dropped" << static_cast<int>(sum.frames_dropped)
+       << "depth_frames_missing" << static_cast<int>(sum.depth_frames_missing) << "imu_samples"
+       << static_cast<int>(sum.imu_samples);
+  meta << "dropped_frame_stamps_ns"
+       << "[:";
+  for (int64_t t : sum.dropped_stamps_ns) meta << std::to_string(t);
+  meta << "]";
+  const Eigen::Vector3d bg0 = imu.gyro_bias.empty() ? Eigen::Vector3d::Zero() : imu.gyro_bias.front();
+  const Eigen::Vector3d ba0 = imu.accel_bias.empty() ? Eigen::Vector3d::Zero() : imu.accel_bias.front();
+  meta << "initial_gyro_bias"
+       << "[:" << bg0.x() << bg0.y() << bg0.z() << "]";
+  meta << "initial_accel_bias"
+       << "[:" << ba0.x() << ba0.y() << ba0.z() << "]";
+  if (source.has_fit_report) {
+    const Se3SplineFitReport& r = source.fit_report;
+    meta << "spline_fit"
+         << "{"
+         << "samples" << static_cast<int>(r.num_samples) << "control_points" << static_cast<int>(r.num_control_points)
+         << "rms_position_error_m" << r.rms_position_error_m << "max_position_error_m" << r.max_position_error_m
+         << "rms_rotation_error_rad" << r.rms_rotation_error_rad << "max_gap_s" << r.max_gap_s << "gaps_bridged"
+         << static_cast<int>(r.num_gaps_bridged) << "}";
+  }
+  if (source.has_target) {
+    meta << "target"
+         << "{"
+         << "name" << source.target.name;
+    writePose(meta, "T_w_o", source.target.T_w_o);
+    meta << "center_w"
+         << "[:" << source.target.center_w.x() << source.target.center_w.y() << source.target.center_w.z() << "]";
+    meta << "radius_m" << source.target.radius_m << "height_m" << source.target.height_m << "}";
+  }
+  if (!source.scene_summary.empty()) meta << "scene_summary" << source.scene_summary;
+  // No timings here: the same seed must give byte-identical files.
+  meta << "config"
+       << "{";
+  cfg.write(meta);
+  meta << "}";
+  meta.release();
+  return sum;
+}
+
+}  // namespace rgbdvio::sim
