@@ -43,11 +43,11 @@ target_include_directories(rgbdvio PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Eigen and OpenCV types appear in public headers; Ceres only inside src/ (kept out of headers
-# so that most translation units compile without it), but a static build still needs it at link.
+# Eigen and OpenCV types appear in public headers, Ceres in the factor headers (factors/,
+# estimator internals) only: geometry/ and imu/ compile without either.
 target_link_libraries(rgbdvio
-  PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE Ceres::ceres Threads::Threads)
+  PUBLIC Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres
+  PRIVATE Threads::Threads)
 target_include_directories(rgbdvio SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 set_target_properties(rgbdvio PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
                                          EXPORT_NAME rgbdvio POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,55 @@
+// The visual factors of the paper's cost (eq. 4), all on the inverse depth λ of a landmark in
+// its anchor keyframe i:
+//   pr_kj  ReprojectionFactor   reprojection into keyframe j of a feature without depth there
+//   dr_k   InverseDepthPrior    (1/Z_k − λ_k)/σ_λ from the anchor's depth measurement
+//   dr_kj  DepthEdgeFactor      Σ^(-1/2)[X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] in keyframe j
+// Parameter blocks: pose_i (7), pose_j (7), λ (1), t_d (1) (hold t_d constant when the time
+// offset is not estimated). Jacobians in the tangent convention of state_blocks.h.
+#pragma once
+
+#include <rgbdvio/factors/anchored_point.h>
+#include <rgbdvio/factors/depth_noise_model.h>
+
+#include <ceres/sized_cost_function.h>
+
+namespace rgbdvio {
+
+class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 1, 1> {
+ public:
+  /// σ in normalized-plane units: σ_τ (px) / f.
+  ReprojectionFactor(const AnchoredObservation& obs, const Transform& T_b_c, double sigma_normalized);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  AnchoredObservation obs_;
+  Transform T_b_c_;
+  double sqrt_info_;
+};
+
+class InverseDepthPrior final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  InverseDepthPrior(double measured_depth_m, double sigma_inverse_depth);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  double measured_inverse_depth_;
+  double sqrt_info_;
+};
+
+class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1> {
+ public:
+  /// `depth_j_m`: the depth measured at the feature in keyframe j; σx = σy = Z_j σ_τ / f,
+  /// σ_λ = noise.sigmaInverseDepth(Z_j).
+  DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Transform& T_b_c, double sigma_normalized,
+                  const DepthNoiseModel& noise);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  AnchoredObservation obs_;
+  double depth_j_;
+  Transform T_b_c_;
+  double inv_sigma_xy_;
+  double inv_sigma_lambda_;
+};
+
+}  // namespace rgbdvio

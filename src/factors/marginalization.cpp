@@ -1,0 +1,194 @@
+#include <rgbdvio/factors/marginalization.h>
+
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/geometry/so3.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rgbdvio {
+namespace {
+
+int tangentSizeOf(int ambient) {
+  return ambient == kPoseSize ? kPoseTangentSize : ambient;
+}
+
+// x ⊟ x₀ for one block, and d(x ⊟ x₀)/dδ (tangent × tangent).
+void blockDifference(const double* x, const std::vector<double>& x0, int ambient, double* dx, Eigen::MatrixXd* J) {
+  const int n = tangentSizeOf(ambient);
+  if (ambient == kPoseSize) {
+    const Eigen::Quaterniond q0(Eigen::Map<const Eigen::Quaterniond>(x0.data() + 3));
+    const Eigen::Quaterniond q(poseRotation(x));
+    Eigen::Map<Eigen::Matrix<double, 6, 1>> d(dx);
+    d.head<3>() = posePosition(x) - Eigen::Map<const Eigen::Vector3d>(x0.data());
+    d.tail<3>() = logQuaternion(q0.conjugate() * q);
+    if (J != nullptr) {
+      J->setIdentity(6, 6);
+      J->bottomRightCorner<3, 3>() = rightJacobianInverseSO3(d.tail<3>());
+    }
+  } else {
+    for (int k = 0; k < n; ++k) dx[k] = x[k] - x0[static_cast<size_t>(k)];
+    if (J != nullptr) J->setIdentity(n, n);
+  }
+}
+
+// Ceres' robust-loss correction, so that the linearized block has the curvature Ceres uses:
+// with s = |r|², r ← √ρ'/(1 − α) r and J ← √ρ' (I − α r rᵀ/|r|²) J, α = 1 − √(1 + 2 s ρ''/ρ').
+void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+  if (loss == nullptr) return;
+  const double s = r->squaredNorm();
+  double rho[3];
+  loss->Evaluate(s, rho);
+  const double sqrt_rho1 = std::sqrt(std::max(rho[1], 0.0));
+  double alpha = 0.0;
+  if (s > 0.0 && rho[2] < 0.0) {
+    const double d = 1.0 + 2.0 * s * rho[2] / rho[1];
+    alpha = d > 0.0 ? 1.0 - std::sqrt(d) : 1.0 - 1e-6;
+  }
+  if (s > 0.0 && alpha != 0.0) {
+    const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(r->size(), r->size()) - (alpha / s) * (*r) * r->transpose();
+    *J = sqrt_rho1 * P * (*J);
+    *r *= sqrt_rho1 / (1.0 - alpha);
+  } else {
+    *J *= sqrt_rho1;
+    *r *= sqrt_rho1;
+  }
+}
+
+}  // namespace
+
+void Marginalizer::addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
+                                    const std::vector<double*>& parameter_blocks) {
+  residuals_.push_back({cost, loss, parameter_blocks});
+}
+
+std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const double*>& marginalized,
+                                                           const std::set<const double*>& constant) const {
+  // Blocks involved: those of residuals touching a marginalized block; marginalized first.
+  std::vector<const Residual*> used;
+  std::map<const double*, int> ambient;
+  for (const Residual& res : residuals_) {
+    const bool touches =
+        std::any_of(res.blocks.begin(), res.blocks.end(), [&](double* b) { return marginalized.count(b) > 0; });
+    if (!touches) continue;
+    used.push_back(&res);
+    for (size_t k = 0; k < res.blocks.size(); ++k) ambient[res.blocks[k]] = res.cost->parameter_block_sizes()[k];
+  }
+  if (used.empty()) return nullptr;
+
+  std::vector<const double*> order;
+  for (const auto& [b, size] : ambient) {
+    if (marginalized.count(b) > 0) order.push_back(b);
+  }
+  const size_t num_marg_blocks = order.size();
+  for (const auto& [b, size] : ambient) {
+    if (marginalized.count(b) == 0 && constant.count(b) == 0) order.push_back(b);
+  }
+  std::map<const double*, int> offset;
+  int dim = 0;
+  int marg_dim = 0;
+  for (size_t k = 0; k < order.size(); ++k) {
+    offset[order[k]] = dim;
+    dim += tangentSizeOf(ambient[order[k]]);
+    if (k + 1 == num_marg_blocks) marg_dim = dim;
+  }
+
+  // H = Σ JᵀJ, b = Σ Jᵀr over the tangent spaces (pose Jacobians: first 6 of 7 columns).
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  for (const Residual* res : used) {
+    const int m = res->cost->num_residuals();
+    const std::vector<int32_t>& sizes = res->cost->parameter_block_sizes();
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(sizes.size());
+    std::vector<double*> jac_ptrs(sizes.size());
+    std::vector<const double*> params(res->blocks.begin(), res->blocks.end());
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      jac[k].resize(m, sizes[k]);
+      jac_ptrs[k] = jac[k].data();
+    }
+    Eigen::VectorXd r(m);
+    if (!res->cost->Evaluate(params.data(), r.data(), jac_ptrs.data())) continue;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, dim);
+    for (size_t k = 0; k < sizes.size(); ++k) {
+      const auto it = offset.find(res->blocks[k]);
+      if (it == offset.end()) continue;  // constant block
+      J.middleCols(it->second, tangentSizeOf(sizes[k])) = jac[k].leftCols(tangentSizeOf(sizes[k]));
+    }
+    applyLoss(res->loss, &r, &J);
+    H.noalias() += J.transpose() * J;
+    g.noalias() += J.transpose() * r;
+  }
+
+  // Schur complement: H* = H_kk − H_km H_mm⁺ H_mk, g* = g_k − H_km H_mm⁺ g_m.
+  const int keep_dim = dim - marg_dim;
+  const Eigen::MatrixXd Hmm =
+      0.5 * (H.topLeftCorner(marg_dim, marg_dim) + H.topLeftCorner(marg_dim, marg_dim).transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es_m(Hmm);
+  const double eps = 1e-8;
+  const Eigen::VectorXd inv_vals = (es_m.eigenvalues().array() > eps).select(es_m.eigenvalues().cwiseInverse(), 0.0);
+  const Eigen::MatrixXd Hmm_inv = es_m.eigenvectors() * inv_vals.asDiagonal() * es_m.eigenvectors().transpose();
+  const Eigen::MatrixXd Hkm = H.bottomLeftCorner(keep_dim, marg_dim);
+  const Eigen::MatrixXd H_star = H.bottomRightCorner(keep_dim, keep_dim) - Hkm * Hmm_inv * Hkm.transpose();
+  const Eigen::VectorXd g_star = g.tail(keep_dim) - Hkm * Hmm_inv * g.head(marg_dim);
+
+  // H* = Jᵀ J with J = √S Vᵀ (positive eigenvalues only), r₀ = √S⁻¹ Vᵀ g*, so that
+  // ½|r₀ + J dx|² = ½ dxᵀ H* dx + g*ᵀ dx + const.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (H_star + H_star.transpose()));
+  const Eigen::VectorXd vals = es.eigenvalues();
+  int rank = 0;
+  for (int k = 0; k < vals.size(); ++k) rank += vals(k) > eps ? 1 : 0;
+  auto prior = std::make_shared<LinearizedPrior>();
+  prior->J.resize(rank, keep_dim);
+  prior->r0.resize(rank);
+  int row = 0;
+  for (int k = 0; k < vals.size(); ++k) {
+    if (vals(k) <= eps) continue;
+    const double s = std::sqrt(vals(k));
+    prior->J.row(row) = s * es.eigenvectors().col(k).transpose();
+    prior->r0(row) = es.eigenvectors().col(k).dot(g_star) / s;
+    ++row;
+  }
+  int col = 0;
+  for (size_t k = num_marg_blocks; k < order.size(); ++k) {
+    double* b = const_cast<double*>(order[k]);
+    const int a = ambient[order[k]];
+    prior->blocks.push_back(b);
+    prior->ambient_sizes.push_back(a);
+    prior->tangent_offsets.push_back(col);
+    prior->x0.emplace_back(b, b + a);
+    col += tangentSizeOf(a);
+  }
+  return prior;
+}
+
+MarginalizationFactor::MarginalizationFactor(std::shared_ptr<const LinearizedPrior> prior) : prior_(std::move(prior)) {
+  for (int a : prior_->ambient_sizes) mutable_parameter_block_sizes()->push_back(a);
+  set_num_residuals(static_cast<int>(prior_->r0.size()));
+}
+
+bool MarginalizationFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const LinearizedPrior& p = *prior_;
+  const int n = p.tangentSize();
+  Eigen::VectorXd dx(n);
+  std::vector<Eigen::MatrixXd> dJ(p.blocks.size());
+  for (size_t k = 0; k < p.blocks.size(); ++k) {
+    blockDifference(parameters[k], p.x0[k], p.ambient_sizes[k], dx.data() + p.tangent_offsets[k],
+                    jacobians != nullptr ? &dJ[k] : nullptr);
+  }
+  const int m = static_cast<int>(p.r0.size());
+  Eigen::Map<Eigen::VectorXd>{residuals, m} = p.r0 + p.J * dx;
+  if (jacobians == nullptr) return true;
+  for (size_t k = 0; k < p.blocks.size(); ++k) {
+    if (jacobians[k] == nullptr) continue;
+    const int a = p.ambient_sizes[k];
+    const int t = tangentSizeOf(a);
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[k], m, a);
+    J.setZero();
+    J.leftCols(t) = p.J.middleCols(p.tangent_offsets[k], t) * dJ[k];
+  }
+  return true;
+}
+
+}  // namespace rgbdvio

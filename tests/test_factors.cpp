@@ -1,0 +1,389 @@
+// Every factor's analytic Jacobians against numeric differentiation on the manifold, with the
+// shared helper; residual values against their definitions.
+#include "jacobian_check.h"
+
+#include <rgbdvio/factors/imu_factor.h>
+#include <rgbdvio/factors/pose_manifold.h>
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/factors/vision_factors.h>
+#include <rgbdvio/geometry/so3.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+using namespace rgbdvio;
+using rgbdvio::test::jacobianMatches;
+using rgbdvio::test::numericJacobian;
+
+namespace {
+
+using Blocks = std::vector<std::vector<double>>;
+
+// Residual of `cost` at `blocks`, with block k moved by δ on its manifold.
+Eigen::VectorXd evaluateMoved(const ceres::CostFunction& cost, Blocks blocks, size_t k, const Eigen::VectorXd& d) {
+  if (blocks[k].size() == 7) {
+    std::vector<double> moved(7);
+    PoseManifold().Plus(blocks[k].data(), d.data(), moved.data());
+    blocks[k] = moved;
+  } else {
+    for (size_t i = 0; i < blocks[k].size(); ++i) blocks[k][i] += d(static_cast<Eigen::Index>(i));
+  }
+  std::vector<const double*> ptrs;
+  for (const auto& b : blocks) ptrs.push_back(b.data());
+  Eigen::VectorXd r(cost.num_residuals());
+  EXPECT_TRUE(cost.Evaluate(ptrs.data(), r.data(), nullptr));
+  return r;
+}
+
+// Asserts every block's analytic Jacobian (tangent columns) against central differences, and
+// that the unused 7th column of pose blocks is zero.
+void expectJacobiansMatch(const ceres::CostFunction& cost, const Blocks& blocks, double rel_tol = 1e-5,
+                          double abs_tol = 1e-6) {
+  const int m = cost.num_residuals();
+  std::vector<const double*> ptrs;
+  std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jac(blocks.size());
+  std::vector<double*> jac_ptrs;
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    ptrs.push_back(blocks[k].data());
+    jac[k].resize(m, static_cast<Eigen::Index>(blocks[k].size()));
+    jac_ptrs.push_back(jac[k].data());
+  }
+  Eigen::VectorXd r(m);
+  ASSERT_TRUE(cost.Evaluate(ptrs.data(), r.data(), jac_ptrs.data()));
+  for (size_t k = 0; k < blocks.size(); ++k) {
+    const int tangent = blocks[k].size() == 7 ? 6 : static_cast<int>(blocks[k].size());
+    const auto f = [&](const Eigen::VectorXd& d) { return evaluateMoved(cost, blocks, k, d); };
+    const Eigen::MatrixXd numeric = numericJacobian(f, tangent, 1e-6);
+    EXPECT_TRUE(jacobianMatches(jac[k].leftCols(tangent), numeric, rel_tol, abs_tol)) << "parameter block " << k;
+    if (blocks[k].size() == 7) {
+      EXPECT_EQ(jac[k].col(6).norm(), 0.0) << "parameter block " << k;
+    }
+  }
+}
+
+std::vector<double> poseBlock(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  std::vector<double> b(7);
+  packPose(p, q, b.data());
+  return b;
+}
+
+const Transform& structureCoreExtrinsic() {
+  // R_b_c and p_b_c of the VCU-RVI Structure Core calibration (rounded).
+  static const Transform T_b_c((Eigen::Matrix3d() << 0.00193013, -0.999997, 0.00115338, -0.999996, -0.0019327,
+                                -0.00223606, 0.00223829, -0.00114906, -0.999997)
+                                   .finished(),
+                               Eigen::Vector3d(-0.00817048, 0.015075, -0.0110795));
+  return T_b_c;
+}
+
+std::vector<ImuSample> wiggly(int n) {
+  std::vector<ImuSample> out;
+  for (int k = 0; k < n; ++k) {
+    const double t = 0.005 * k;
+    out.push_back({k * 5'000'000LL, Eigen::Vector3d(0.7 * std::sin(2 * t), -0.4 + 0.5 * std::cos(1.3 * t), 0.9),
+                   Eigen::Vector3d(1.1 * std::cos(1.7 * t), 9.4, -1.5 * std::sin(t))});
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(PoseManifold, PlusMinusRoundTripAndPlusJacobianConvention) {
+  const PoseManifold m;
+  const std::vector<double> x = poseBlock({1, 2, 3}, expQuaternion({0.3, -0.2, 0.5}));
+  const Eigen::Matrix<double, 6, 1> d = (Eigen::Matrix<double, 6, 1>() << 0.1, -0.2, 0.3, 0.05, 0.02, -0.04).finished();
+  std::vector<double> y(7);
+  ASSERT_TRUE(m.Plus(x.data(), d.data(), y.data()));
+  Eigen::Matrix<double, 6, 1> back;
+  ASSERT_TRUE(m.Minus(y.data(), x.data(), back.data()));
+  EXPECT_LT((back - d).norm(), 1e-12);
+  EXPECT_NEAR(Eigen::Map<const Eigen::Quaterniond>(y.data() + 3).norm(), 1.0, 1e-12);
+  Eigen::Matrix<double, 7, 6, Eigen::RowMajor> J;
+  ASSERT_TRUE(m.PlusJacobian(x.data(), J.data()));
+  EXPECT_TRUE(J.topRows<6>().isIdentity());
+  EXPECT_TRUE(J.row(6).isZero());
+}
+
+TEST(ImuFactor, ResidualIsWhitenedPreintegrationResidual) {
+  auto pre = std::make_shared<Preintegration>(Eigen::Vector3d(0.02, -0.01, 0.03), Eigen::Vector3d(0.002, 0.001, -0.003),
+                                              ImuNoise{});
+  for (const ImuSample& s : wiggly(41)) ASSERT_EQ(pre->add(s), ImuSampleStatus::ok);
+  NavState si;
+  si.q_w_b = expQuaternion({0.2, 0.4, -0.1});
+  si.p_w_b = {0.5, -1.0, 1.2};
+  si.v_w_b = {0.3, 0.1, -0.2};
+  si.accel_bias = {0.03, -0.02, 0.01};
+  si.gyro_bias = {0.004, -0.002, 0.001};
+  NavState sj = pre->predict(si, gravityVector());
+  sj.p_w_b += Eigen::Vector3d(0.01, -0.02, 0.005);
+  sj.q_w_b = sj.q_w_b * expQuaternion({0.01, 0.02, -0.01});
+  const ImuFactor factor(pre, gravityVector());
+  std::vector<double> pi(7), sbi(9), pj(7), sbj(9);
+  packState(si, pi.data(), sbi.data());
+  packState(sj, pj.data(), sbj.data());
+  const double* params[] = {pi.data(), sbi.data(), pj.data(), sbj.data()};
+  Vector15d r;
+  ASSERT_TRUE(factor.Evaluate(params, r.data(), nullptr));
+  const Vector15d expected = ImuFactor::sqrtInformation(*pre) * pre->residual(si, sj, gravityVector());
+  EXPECT_LT((r - expected).norm(), 1e-9 * expected.norm());
+}
+
+TEST(ImuFactor, JacobiansMatchNumeric) {
+  auto pre = std::make_shared<Preintegration>(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoise{});
+  for (const ImuSample& s : wiggly(41)) ASSERT_EQ(pre->add(s), ImuSampleStatus::ok);
+  const ImuFactor factor(pre, gravityVector());
+  // A state away from the optimum (non-zero residual, biases away from the linearization).
+  const Blocks blocks = {poseBlock({0.1, 0.2, 0.3}, expQuaternion({0.3, -0.5, 0.2})),
+                         {0.5, -0.3, 0.1, 0.05, -0.02, 0.03, 0.01, -0.02, 0.015},
+                         poseBlock({0.2, 0.25, 0.2}, expQuaternion({0.35, -0.4, 0.4})),
+                         {0.4, -0.2, 0.2, 0.06, -0.01, 0.02, 0.012, -0.018, 0.01}};
+  // The whitened Jacobians reach 1e4–1e5 (information of a 0.2 s interval), so the
+  // finite-difference noise floor is ~1e-5 absolute.
+  expectJacobiansMatch(factor, blocks, 1e-5, 1e-3);
+}
+
+TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
+  const Transform& T_b_c = structureCoreExtrinsic();
+  const Transform T_w_bi(expQuaternion({0.1, -0.2, 0.3}), Eigen::Vector3d(0.3, -0.2, 1.0));
+  const Transform T_w_bj(expQuaternion({0.15, -0.1, 0.35}), Eigen::Vector3d(0.5, -0.1, 1.1));
+  const Eigen::Vector3d P_ci(0.4, -0.3, 2.5);
+  const Eigen::Vector3d P_cj = (T_w_bj * T_b_c).inverse() * ((T_w_bi * T_b_c) * P_ci);
+  AnchoredObservation obs;
+  obs.xy_i = P_ci.head<2>() / P_ci.z();
+  obs.xy_j = P_cj.head<2>() / P_cj.z();
+  obs.velocity_i = {0.3, -0.1};
+  obs.velocity_j = {-0.2, 0.4};
+  obs.td_reference_s = 0.0;
+  const ReprojectionFactor factor(obs, T_b_c, 1.5 / 460.0);
+  Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
+                   poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
+                   {1.0 / P_ci.z()},
+                   {0.0}};
+  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  Eigen::Vector2d r;
+  ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-9);
+  // Away from the optimum, with a time offset in play.
+  blocks[2][0] = 0.33;
+  blocks[3][0] = 0.012;
+  expectJacobiansMatch(factor, blocks);
+}
+
+TEST(InverseDepthPrior, ResidualAndJacobian) {
+  const InverseDepthPrior prior(2.0, 0.01);
+  Blocks blocks = {{0.45}};
+  const double* p[] = {blocks[0].data()};
+  double r = 0.0;
+  ASSERT_TRUE(prior.Evaluate(p, &r, nullptr));
+  EXPECT_NEAR(r, (0.5 - 0.45) / 0.01, 1e-12);
+  expectJacobiansMatch(prior, blocks);
+}
+
+TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
+  const Transform& T_b_c = structureCoreExtrinsic();
+  const Transform T_w_bi(expQuaternion({0.0, 0.1, 0.2}), Eigen::Vector3d(0.0, 0.0, 1.0));
+  const Transform T_w_bj(expQuaternion({0.05, 0.15, 0.18}), Eigen::Vector3d(0.1, 0.05, 1.02));
+  const Eigen::Vector3d P_ci(-0.2, 0.1, 1.8);
+  const Eigen::Vector3d P_cj = (T_w_bj * T_b_c).inverse() * ((T_w_bi * T_b_c) * P_ci);
+  AnchoredObservation obs;
+  obs.xy_i = P_ci.head<2>() / P_ci.z();
+  obs.xy_j = P_cj.head<2>() / P_cj.z();
+  obs.velocity_i = {0.1, 0.2};
+  obs.velocity_j = {0.3, -0.2};
+  const DepthNoiseModel noise;
+  const double sigma = 1.5 / 460.0;
+  const double measured_z = P_cj.z() + 0.01;  // a 1 cm depth error in keyframe j
+  const DepthEdgeFactor factor(obs, measured_z, T_b_c, sigma, noise);
+  Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
+                   poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
+                   {1.0 / P_ci.z()},
+                   {0.0}};
+  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  Eigen::Vector3d r;
+  ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
+  // dr_kj = Σ^(-1/2) [X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] with X_j = Z_j x_j.
+  const double sx = measured_z * sigma;
+  const Eigen::Vector3d expected((measured_z * obs.xy_j.x() - P_cj.x()) / sx,
+                                 (measured_z * obs.xy_j.y() - P_cj.y()) / sx,
+                                 (1.0 / measured_z - 1.0 / P_cj.z()) / noise.sigmaInverseDepth(measured_z));
+  EXPECT_LT((r - expected).norm(), 1e-8);
+  blocks[2][0] = 0.6;
+  blocks[3][0] = -0.008;
+  expectJacobiansMatch(factor, blocks);
+}
+
+TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {
+  DepthNoiseModel m;
+  EXPECT_DOUBLE_EQ(m.sigmaDepth(0.5), 0.0007);
+  EXPECT_NEAR(m.sigmaDepth(2.0), 0.00155816 * 4 - 0.00362021 * 2 + 0.00452812, 1e-15);
+  EXPECT_NEAR(m.sigmaInverseDepth(2.0), m.sigmaDepth(2.0) / 4.0, 1e-15);
+  m.kind = DepthNoiseModel::Kind::disparity;
+  // σ_λ is constant in the disparity model: σ_γ/(f·l).
+  EXPECT_NEAR(m.sigmaInverseDepth(1.0), m.sigmaInverseDepth(4.0), 1e-15);
+  EXPECT_NEAR(m.sigmaInverseDepth(3.0), m.disparity_std_px / (m.focal_px * m.baseline_m), 1e-15);
+  m.baseline_m = -1.0;
+  EXPECT_THROW(m.validate(), ConfigError);
+  EXPECT_THROW(parseDepthNoiseKind("kinect"), ConfigError);
+}
+
+// ---- marginalization -------------------------------------------------------------------
+
+#include <rgbdvio/factors/marginalization.h>
+
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+namespace {
+
+// r = Σ_k A_k x_k − b over Euclidean blocks: a linear-Gaussian factor.
+class LinearCost final : public ceres::CostFunction {
+ public:
+  LinearCost(std::vector<Eigen::MatrixXd> A, Eigen::VectorXd b) : A_(std::move(A)), b_(std::move(b)) {
+    for (const auto& a : A_) mutable_parameter_block_sizes()->push_back(static_cast<int32_t>(a.cols()));
+    set_num_residuals(static_cast<int>(b_.size()));
+  }
+  bool Evaluate(double const* const* x, double* residuals, double** jacobians) const override {
+    Eigen::Map<Eigen::VectorXd> r(residuals, b_.size());
+    r = -b_;
+    for (size_t k = 0; k < A_.size(); ++k) {
+      r += A_[k] * Eigen::Map<const Eigen::VectorXd>(x[k], A_[k].cols());
+      if (jacobians != nullptr && jacobians[k] != nullptr) {
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[k], A_[k].rows(),
+                                                                                           A_[k].cols()) = A_[k];
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::vector<Eigen::MatrixXd> A_;
+  Eigen::VectorXd b_;
+};
+
+void solve(ceres::Problem* problem) {
+  ceres::Solver::Options options;
+  options.max_num_iterations = 50;
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, problem, &summary);
+}
+
+}  // namespace
+
+TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProblem) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const auto randm = [&](int r, int c) {
+    Eigen::MatrixXd m(r, c);
+    for (int i = 0; i < r; ++i) {
+      for (int j = 0; j < c; ++j) m(i, j) = n(rng);
+    }
+    return m;
+  };
+  const auto randv = [&](int r) { return Eigen::VectorXd(randm(r, 1)); };
+  // Blocks x0 (2), x1 (3), x2 (2), x3 (1); x0 and x1 will be marginalized.
+  std::vector<std::vector<double>> x = {{0, 0}, {0, 0, 0}, {0, 0}, {0}};
+  std::vector<std::unique_ptr<LinearCost>> costs;
+  const std::vector<std::vector<int>> links = {{0, 1}, {0, 2}, {1, 2, 3}, {1, 3}, {2, 3}, {2}, {0}, {3}};
+  for (const auto& link : links) {
+    std::vector<Eigen::MatrixXd> A;
+    for (int b : link) A.push_back(randm(3, static_cast<int>(x[b].size())));
+    costs.push_back(std::make_unique<LinearCost>(A, randv(3)));
+  }
+  // Full problem: the optimum of x2, x3 with x0, x1 solved jointly.
+  std::vector<std::vector<double>> full = x;
+  {
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    for (size_t c = 0; c < links.size(); ++c) {
+      std::vector<double*> blocks;
+      for (int b : links[c]) blocks.push_back(full[b].data());
+      problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
+    }
+    solve(&problem);
+  }
+  // Marginalize x0, x1 at the (arbitrary) linearization point x = 0, then solve x2, x3 with
+  // the prior and the factors that do not touch x0, x1.
+  Marginalizer marginalizer;
+  std::vector<std::vector<double>> reduced = x;
+  for (size_t c = 0; c < links.size(); ++c) {
+    std::vector<double*> blocks;
+    for (int b : links[c]) blocks.push_back(reduced[b].data());
+    marginalizer.addResidualBlock(costs[c].get(), nullptr, blocks);
+  }
+  const auto prior = marginalizer.marginalize({reduced[0].data(), reduced[1].data()});
+  ASSERT_NE(prior, nullptr);
+  EXPECT_EQ(prior->blocks.size(), 2u);
+  EXPECT_EQ(prior->tangentSize(), 3);
+  {
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    MarginalizationFactor prior_factor(prior);
+    problem.AddResidualBlock(&prior_factor, nullptr, prior->blocks);
+    for (size_t c = 0; c < links.size(); ++c) {
+      const bool touches =
+          std::count(links[c].begin(), links[c].end(), 0) + std::count(links[c].begin(), links[c].end(), 1);
+      if (touches) continue;
+      std::vector<double*> blocks;
+      for (int b : links[c]) blocks.push_back(reduced[b].data());
+      problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
+    }
+    solve(&problem);
+  }
+  for (int b : {2, 3}) {
+    for (size_t i = 0; i < x[b].size(); ++i) EXPECT_NEAR(reduced[b][i], full[b][i], 1e-8) << "block " << b;
+  }
+}
+
+TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {
+  // A prior built on a pose and a Euclidean block, evaluated away from its linearization point.
+  const Transform& T_b_c = structureCoreExtrinsic();
+  const Transform T_w_bi(expQuaternion({0.1, -0.2, 0.3}), Eigen::Vector3d(0.3, -0.2, 1.0));
+  const Transform T_w_bj(expQuaternion({0.15, -0.1, 0.35}), Eigen::Vector3d(0.5, -0.1, 1.1));
+  AnchoredObservation obs;
+  obs.xy_i = {0.1, -0.1};
+  obs.xy_j = {0.12, -0.05};
+  ReprojectionFactor f1(obs, T_b_c, 1.5 / 460.0);
+  obs.xy_j = {0.08, -0.12};
+  ReprojectionFactor f2(obs, T_b_c, 1.5 / 460.0);
+  std::vector<double> pi = poseBlock(T_w_bi.translation(), T_w_bi.rotation());
+  std::vector<double> pj = poseBlock(T_w_bj.translation(), T_w_bj.rotation());
+  std::vector<double> lambda = {0.4};
+  std::vector<double> lambda2 = {0.5};
+  std::vector<double> td = {0.0};
+  InverseDepthPrior p1(2.4, 0.01);
+  Marginalizer m;
+  m.addResidualBlock(&f1, nullptr, {pi.data(), pj.data(), lambda.data(), td.data()});
+  m.addResidualBlock(&f2, nullptr, {pi.data(), pj.data(), lambda2.data(), td.data()});
+  m.addResidualBlock(&p1, nullptr, {lambda.data()});
+  const auto prior = m.marginalize({lambda.data()}, {td.data()});
+  ASSERT_NE(prior, nullptr);
+  // f2 does not touch λ and stays out: the prior covers pose_i and pose_j only (td constant).
+  EXPECT_EQ(prior->tangentSize(), 6 + 6);
+  EXPECT_EQ(prior->J.rows(), 2);  // one 2-d reprojection linearized: rank 2
+  MarginalizationFactor factor(prior);
+  // Blocks in the prior's order, moved away from x₀.
+  Blocks blocks;
+  for (size_t k = 0; k < prior->blocks.size(); ++k) {
+    std::vector<double> b = prior->x0[k];
+    if (b.size() == 7) {
+      std::vector<double> moved(7);
+      const Eigen::Matrix<double, 6, 1> d =
+          (Eigen::Matrix<double, 6, 1>() << 0.1, -0.05, 0.02, 0.3, -0.2, 0.25).finished();
+      PoseManifold().Plus(b.data(), d.data(), moved.data());
+      b = moved;
+    } else {
+      for (double& v : b) v += 0.05;
+    }
+    blocks.push_back(b);
+  }
+  expectJacobiansMatch(factor, blocks);
+}
