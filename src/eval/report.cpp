@@ -250,14 +250,11 @@ void drawErrorPanel(cv::Mat& img, const cv::Rect& panel, const EvaluationResult&
   }
   const int v_rmse = toPixel(t0, ate.position_m.rmse).y;
   dashedLine(img, {panel.x, v_rmse}, {panel.x + panel.width, v_rmse}, kRmseColor, 2);
-  const std::string rmse_text = format("RMSE %.3f m", ate.position_m.rmse);
-  int baseline = 0;
-  const cv::Size text_size = cv::getTextSize(rmse_text, kFont, 0.5, 1, &baseline);
-  const cv::Point text_org(panel.x + panel.width - 8 - text_size.width, std::max(panel.y + 16, v_rmse - 8));
-  cv::rectangle(img,
-                cv::Rect(text_org.x - 4, text_org.y - text_size.height - 4, text_size.width + 8, text_size.height + 8),
-                cv::Scalar(255, 255, 255), cv::FILLED);
-  putText(img, rmse_text, text_org, 0.5, kRmseColor);
+  // The RMSE label sits above the panel, beside a dashed sample, so that it hides no data.
+  const int label_y = panel.y - 8;
+  dashedLine(img, {panel.x + panel.width - 190, label_y - 5}, {panel.x + panel.width - 130, label_y - 5}, kRmseColor,
+             2);
+  putText(img, format("RMSE %.3f m", ate.position_m.rmse), {panel.x + panel.width - 120, label_y}, 0.5, kRmseColor);
   putText(img, "position error [m]", {panel.x - 60, panel.y - 8}, 0.55, kBlack);
   putTextAligned(img, "time since first matched pose [s]", {panel.x + panel.width / 2, panel.y + panel.height + 40},
                  0.55, kBlack, true);
