@@ -1,0 +1,52 @@
+// Input types of the initializer: per-frame feature observations (as the front end produces
+// them), two-view correspondences built from them, and the depth noise model used for weights.
+#pragma once
+
+#include <rgbdvio/error.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace rgbdvio {
+
+/// One tracked feature in one frame: undistorted normalized coordinates (x/z, y/z) and the
+/// sensor depth at its pixel (0 = no valid depth).
+struct FeatureObservation {
+  uint64_t id = 0;
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  double depth_m = 0.0;
+
+  bool hasDepth() const { return depth_m > 0.0; }
+};
+
+using FrameObservations = std::vector<FeatureObservation>;
+
+/// The same feature seen in frame i and frame j.
+struct TwoViewCorrespondence {
+  uint64_t id = 0;
+  Eigen::Vector2d xy_i = Eigen::Vector2d::Zero();
+  Eigen::Vector2d xy_j = Eigen::Vector2d::Zero();
+  double depth_i_m = 0.0;  ///< 0 = no depth in frame i
+  double depth_j_m = 0.0;  ///< 0 = no depth in frame j
+};
+
+/// The features of `frame_i` that are also in `frame_j`, in the order of `frame_i`.
+/// Throws InputError when an id repeats within one frame.
+std::vector<TwoViewCorrespondence> matchFrames(const FrameObservations& frame_i, const FrameObservations& frame_j);
+
+/// Standard deviation of one depth reading as a function of depth. Default: the Structure Core
+/// fit used by the paper's authors, σ_z(z) = a z² + b z + c for z > z_near, else σ_near.
+struct InitDepthNoise {
+  double a = 0.00155816;
+  double b = -0.00362021;
+  double c = 0.00452812;
+  double near_limit_m = 0.75;
+  double sigma_near_m = 0.0007;
+
+  double sigma(double z_m) const { return z_m > near_limit_m ? a * z_m * z_m + b * z_m + c : sigma_near_m; }
+  void validate() const;
+};
+
+}  // namespace rgbdvio
