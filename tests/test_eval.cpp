@@ -245,7 +245,8 @@ TEST(Ate, GravityDirectionIsTheAlignmentRotationOfMinusZ) {
 
 TEST(Rpe, TranslationErrorIsExactOnAScaledStraightLine) {
   // 1 m/s along x sampled every 0.125 s (binary-exact steps of 0.125 m); the estimate covers
-  // 1.1 m per metre. Segments of 1 m → pairs (0,8), (8,16), ..., (72,80), each 0.1 m off.
+  // 1.1 m per metre. Segments of 1 m, evo's rule: the first starts where the path reaches 1 m
+  // (index 8) → pairs (8,16), (16,24), ..., (72,80), each 0.1 m off.
   Trajectory gt;
   Trajectory est;
   for (int i = 0; i <= 80; ++i) {
@@ -255,10 +256,10 @@ TEST(Rpe, TranslationErrorIsExactOnAScaledStraightLine) {
   }
   RpeResult r;
   ASSERT_TRUE(computeRpe(gt, est, RpeUnit::meters, 1.0, 1.0, &r));
-  ASSERT_EQ(r.first.size(), 10u);
+  ASSERT_EQ(r.first.size(), 9u);
   for (std::size_t k = 0; k < r.first.size(); ++k) {
-    EXPECT_EQ(r.first[k], 8 * k);
-    EXPECT_EQ(r.second[k], 8 * k + 8);
+    EXPECT_EQ(r.first[k], 8 * k + 8);
+    EXPECT_EQ(r.second[k], 8 * k + 16);
     EXPECT_NEAR(r.translation_errors_m[k], 0.1, 1e-12);
     EXPECT_NEAR(r.rotation_errors_deg[k], 0.0, 1e-12);
   }
@@ -266,12 +267,15 @@ TEST(Rpe, TranslationErrorIsExactOnAScaledStraightLine) {
   // The Sim(3) scale multiplies the estimate's relative translations: 1/1.1 removes the error.
   ASSERT_TRUE(computeRpe(gt, est, RpeUnit::meters, 1.0, 1.0 / 1.1, &r));
   EXPECT_LT(r.translation_m.max, 1e-12);
-  // A 2.5 m segment: pairs (0,20), (20,40), (40,60), (60,80), each 0.25 m off.
+  // A 2.5 m segment: pairs (20,40), (40,60), (60,80), each 0.25 m off.
   ASSERT_TRUE(computeRpe(gt, est, RpeUnit::meters, 2.5, 1.0, &r));
-  ASSERT_EQ(r.first.size(), 4u);
+  ASSERT_EQ(r.first.size(), 3u);
+  EXPECT_EQ(r.first[0], 20u);
   EXPECT_NEAR(r.translation_m.mean, 0.25, 1e-12);
-  // Longer than the whole path (10 m): no segment.
-  EXPECT_FALSE(computeRpe(gt, est, RpeUnit::meters, 10.5, 1.0, &r));
+  // 5 m: one pair (40,80); 5.5 m: the second segment cannot be completed, no pair.
+  ASSERT_TRUE(computeRpe(gt, est, RpeUnit::meters, 5.0, 1.0, &r));
+  EXPECT_EQ(r.first.size(), 1u);
+  EXPECT_FALSE(computeRpe(gt, est, RpeUnit::meters, 5.5, 1.0, &r));
 }
 
 TEST(Rpe, RotationErrorIsExactForAConstantYawDriftOverTime) {

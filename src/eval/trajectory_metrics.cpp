@@ -107,24 +107,26 @@ bool computeRpe(const std::vector<StampedPose>& gt, const std::vector<StampedPos
   result->delta = delta;
   const int64_t delta_ns = std::llround(delta * 1e9);
 
-  std::size_t i = 0;
-  while (i + 1 < gt.size()) {
-    // j: the first index after i whose path (or time) from i reaches delta. The path is summed
-    // segment by segment from i, as evo does.
-    std::size_t j = i + 1;
+  // The first index after i whose path (segment by segment from i, as evo sums it) or time
+  // from i reaches delta; gt.size() when none does.
+  auto nextIndex = [&](std::size_t i) {
     double path = 0.0;
-    bool reached = false;
-    for (; j < gt.size(); ++j) {
+    for (std::size_t j = i + 1; j < gt.size(); ++j) {
       if (unit == RpeUnit::meters) {
         path += (gt[j].T_w_b.translation() - gt[j - 1].T_w_b.translation()).norm();
-        reached = path >= delta;
-      } else {
-        reached = gt[j].t_ns - gt[i].t_ns >= delta_ns;
+        if (path >= delta) return j;
+      } else if (gt[j].t_ns - gt[i].t_ns >= delta_ns) {
+        return j;
       }
-      if (reached) break;
     }
-    if (!reached) break;
-
+    return gt.size();
+  };
+  // evo's distance rule (filter_pairs_by_path): the first segment starts where the path from
+  // the first pose reaches delta. Time segments start at the first pose.
+  std::size_t i = unit == RpeUnit::meters ? nextIndex(0) : 0;
+  while (i < gt.size()) {
+    const std::size_t j = nextIndex(i);
+    if (j >= gt.size()) break;
     const Transform Q_ij = gt[i].T_w_b.inverse() * gt[j].T_w_b;
     Transform P_ij = est[i].T_w_b.inverse() * est[j].T_w_b;
     P_ij.translation() *= scale;

@@ -61,9 +61,10 @@ enum class RpeUnit { meters, seconds };
 /// E_ij = (Q_i⁻¹ Q_j)⁻¹ (P_i⁻¹ P_j), Q ground truth, P estimate (its translation multiplied by
 /// the alignment scale under Sim(3); a rigid alignment cancels in P_i⁻¹ P_j).
 /// Translation error |trans(E_ij)| [m], rotation error angle(rot(E_ij)) [deg].
-/// Segments: i_0 = 0; j = the first index after i whose ground-truth path length from i
-/// (unit meters) or time from i (unit seconds) reaches delta; then i_{k+1} = j. The segments
-/// are consecutive and do not overlap.
+/// Segments: next(i) = the first index after i whose ground-truth path length from i (unit
+/// meters, summed pose to pose) or time from i (unit seconds) reaches delta. Pairs are
+/// (i_k, i_{k+1} = next(i_k)), consecutive and not overlapping, with i_0 = next(0) for meters
+/// (exactly evo's filter_pairs_by_path without all_pairs) and i_0 = 0 for seconds.
 struct RpeResult {
   RpeUnit unit = RpeUnit::meters;
   double delta = 0.0;
