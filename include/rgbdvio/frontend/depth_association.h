@@ -1,0 +1,32 @@
+// Robust depth of a feature from the aligned depth image: the median of the valid readings in a
+// small window, refused on depth discontinuities, with too few readings or outside the valid range.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <Eigen/Core>
+
+namespace rgbdvio {
+
+struct DepthAssociationOptions {
+  /// Half-size of the square window (radius r → (2r+1)² pixels); 0 uses the single pixel.
+  int window_radius_px = 2;
+  /// Readings outside [min_depth_m, max_depth_m] count as invalid (the sensor's range).
+  double min_depth_m = 0.3;
+  double max_depth_m = 5.0;
+  /// At least this fraction of the window must hold valid readings.
+  double min_valid_fraction = 0.5;
+  /// Refused when the valid readings spread by more than this fraction of their median
+  /// ((max − min) / median): the window straddles a depth edge.
+  double max_relative_spread = 0.08;
+  void validate() const;
+};
+
+/// The largest window_radius_px accepted (the median buffer is fixed-size, no allocation).
+inline constexpr int kMaxDepthWindowRadius = 4;
+
+/// Robust depth (metres) at pixel uv of a CV_32FC1 depth image (0 or NaN = no reading), or 0
+/// when refused. Options are not re-validated here (hot path); validate them once.
+double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options);
+
+}  // namespace rgbdvio

@@ -1,0 +1,148 @@
+// The visual front end (paper section V): Shi-Tomasi corners tracked frame to frame by pyramidal
+// KLT, a forward-backward check, fundamental-matrix RANSAC, and a robust depth for each feature.
+#pragma once
+
+#include <rgbdvio/frontend/depth_association.h>
+#include <rgbdvio/geometry/pinhole_camera.h>
+#include <rgbdvio/io/rgbd_frame.h>
+
+#include <opencv2/core/mat.hpp>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace rgbdvio {
+
+struct FeatureTrackerOptions {
+  // ---- detection (Shi-Tomasi, cv::goodFeaturesToTrack) ----
+  int max_features = 150;         ///< features kept per frame; new corners fill up to this
+  double min_distance_px = 30.0;  ///< minimum spacing between features (tracked and new)
+  double quality_level = 0.01;    ///< corner response relative to the frame's best corner
+  int detector_block_size = 3;    ///< window of the structure tensor, pixels
+  /// Drop the shorter of two tracks closer than min_distance_px (keeps the spread uniform).
+  bool thin_tracks = true;
+  /// No new corners in a frame whose grey-level standard deviation is below this (a blank wall
+  /// or darkness, where corners would be sensor noise); 0 disables the check.
+  double min_contrast_stddev = 2.0;
+  // ---- tracking (cv::calcOpticalFlowPyrLK) ----
+  int klt_window_px = 21;       ///< side of the KLT window, odd
+  int klt_pyramid_levels = 3;   ///< pyramid levels above full resolution
+  int klt_max_iterations = 30;  ///< per level
+  double klt_epsilon = 0.01;    ///< stop when the update is below this, pixels
+  /// Track back from the current frame; drop a track whose round trip misses by more than this.
+  double forward_backward_max_px = 0.5;
+  int border_px = 2;  ///< features closer to the image border are dropped
+  /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
+  bool use_gyro_prediction = true;
+  // ---- outlier rejection (cv::findFundamentalMat, FM_RANSAC) ----
+  double ransac_threshold_px = 1.0;  ///< epipolar distance, pixels of the virtual camera below
+  double ransac_confidence = 0.99;
+  int ransac_max_iterations = 200;
+  /// Focal length of the virtual undistorted camera the RANSAC works in; 0 = the camera's
+  /// mean focal length, so the threshold is in (undistorted) image pixels.
+  double ransac_virtual_focal_px = 0.0;
+  // ---- depth ----
+  DepthAssociationOptions depth;
+
+  /// Throws ConfigError naming the field and the expected range.
+  void validate() const;
+};
+
+/// One feature in one frame.
+struct TrackedFeature {
+  uint64_t id = 0;                               ///< persistent over the track, unique over the tracker's life
+  int track_length = 1;                          ///< frames this feature has been seen in, this one included
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();  ///< pixel (distorted image)
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();  ///< undistorted normalized coordinates (x/z, y/z)
+  Eigen::Vector2d velocity_px_s = Eigen::Vector2d::Zero();  ///< d(uv)/dt; zero on a new feature
+  Eigen::Vector2d velocity_xy_s = Eigen::Vector2d::Zero();  ///< d(xy)/dt (for time-offset estimation)
+  double depth_m = 0.0;                                     ///< robust depth from the aligned depth image; 0 = none
+};
+
+/// Wall-clock time of each stage of one track() call (std::chrono::steady_clock), milliseconds.
+struct FrontendTiming {
+  double detect_ms = 0.0;  ///< grey conversion, mask, goodFeaturesToTrack
+  double track_ms = 0.0;   ///< pyramid, forward and backward KLT, border check
+  double ransac_ms = 0.0;  ///< undistortion and findFundamentalMat
+  double depth_ms = 0.0;   ///< depth association of every feature
+  double total_ms = 0.0;   ///< the whole call
+};
+
+/// The front end's output for one frame. `features` is sorted by ascending id.
+struct FrameFeatures {
+  int64_t t_ns = 0;
+  std::vector<TrackedFeature> features;
+  FrontendTiming timing;
+  int num_tracked = 0;          ///< features carried over from the previous frame
+  int num_new = 0;              ///< corners detected in this frame
+  int num_lost_klt = 0;         ///< KLT failed (status 0) in the forward or backward pass
+  int num_rejected_fb = 0;      ///< forward-backward round trip above the threshold
+  int num_rejected_border = 0;  ///< left the image (border_px)
+  int num_rejected_ransac = 0;  ///< outliers of the fundamental-matrix RANSAC
+  int num_thinned = 0;          ///< dropped for crowding a longer track
+  int num_with_depth = 0;       ///< features with depth_m > 0
+};
+
+class FeatureTracker {
+ public:
+  /// Throws ConfigError on invalid options.
+  FeatureTracker(const PinholeCamera& camera, const FeatureTrackerOptions& options = {});
+
+  /// Tracks the previous frame's features into `frame`, rejects outliers, tops up with new
+  /// corners and associates depth. R_cprev_ccur (optional, e.g. the gyroscope's rotation mapped
+  /// through T_b_c) is the rotation of the current camera in the previous one; with
+  /// use_gyro_prediction it predicts KLT's starting points. Throws InputError on an empty image,
+  /// a size or type other than the camera's (CV_8UC1 or CV_8UC3 image, CV_32FC1 depth) or a
+  /// timestamp not after the previous frame's.
+  FrameFeatures track(const RgbdFrame& frame, const Eigen::Matrix3d* R_cprev_ccur = nullptr);
+
+  /// Forgets all tracks (the next frame starts afresh); ids keep increasing.
+  void reset();
+
+  const PinholeCamera& camera() const { return camera_; }
+  const FeatureTrackerOptions& options() const { return options_; }
+
+ private:
+  void trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out);
+  void rejectWithRansac(FrameFeatures& out);
+  void thinAndDetect(FrameFeatures& out);
+  /// Keeps entries i with keep_[i] != 0 in every per-track array, in order.
+  void compact();
+
+  PinholeCamera camera_;
+  FeatureTrackerOptions options_;
+  cv::Size klt_window_;
+  double ransac_focal_px_ = 0.0;
+
+  // State carried from the previous frame (parallel arrays, ascending id).
+  bool has_previous_ = false;
+  int64_t prev_t_ns_ = 0;
+  std::vector<cv::Mat> prev_pyramid_;
+  std::vector<cv::Point2f> prev_pts_;
+  std::vector<Eigen::Vector2d> prev_xy_;
+  std::vector<uint64_t> ids_;
+  std::vector<int> lengths_;
+  uint64_t next_id_ = 0;
+
+  // Per-frame work buffers, reserved once.
+  cv::Mat grey_;
+  cv::Mat mask_;
+  std::vector<cv::Mat> cur_pyramid_;
+  std::vector<cv::Point2f> cur_pts_;
+  std::vector<Eigen::Vector2d> cur_xy_;
+  std::vector<cv::Point2f> back_pts_;
+  std::vector<cv::Point2f> corners_;
+  std::vector<cv::Point2f> ransac_prev_;
+  std::vector<cv::Point2f> ransac_cur_;
+  std::vector<uchar> status_;
+  std::vector<uchar> back_status_;
+  std::vector<uchar> keep_;
+  std::vector<uchar> inlier_mask_;
+  std::vector<float> err_;
+  std::vector<int> order_;
+  std::vector<int> ransac_index_;
+};
+
+}  // namespace rgbdvio

@@ -1,0 +1,393 @@
+// Front end on known geometry: textured planes rendered with exact homographies (no simulator),
+// so every tracked pixel and depth has a ground truth.
+#include "shared_data.h"
+#include "test_frontend_scene.h"
+
+#include <rgbdvio/error.h>
+#include <rgbdvio/frontend/depth_association.h>
+#include <rgbdvio/frontend/feature_tracker.h>
+#include <rgbdvio/frontend/keyframe_selector.h>
+#include <rgbdvio/geometry/so3.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <vector>
+
+namespace rgbdvio {
+namespace {
+
+using test::PlaneScene;
+using test::TexturedPlane;
+
+constexpr int64_t kFramePeriodNs = 33'333'333;  // 30 Hz
+
+double deg(double d) {
+  return d * M_PI / 180.0;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
+}
+
+/// A slow hand-held sideways sweep: 1 cm and a little yaw and roll per frame.
+Transform sweepPose(int k) {
+  const Eigen::Matrix3d R = expSO3(Eigen::Vector3d(0.0, deg(0.15) * k, deg(0.05) * k));
+  return Transform(R, Eigen::Vector3d(0.01 * k, 0.002 * k, 0.0));
+}
+
+TEST(FeatureTrackerOptions, ValidateRejectsOutOfRangeFields) {
+  FeatureTrackerOptions o;
+  EXPECT_NO_THROW(o.validate());
+  o.klt_window_px = 20;  // even
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.ransac_threshold_px = 0.0;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.depth.max_depth_m = 0.1;  // below min_depth_m
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.max_features = 0;
+  EXPECT_THROW(FeatureTracker(PinholeCamera(640, 480, 500, 500, 320, 240), o), ConfigError);
+}
+
+TEST(FeatureTracker, RejectsFramesThatBreakTheContract) {
+  FeatureTracker tracker(PinholeCamera(640, 480, 500, 500, 320, 240));
+  RgbdFrame f;
+  f.t_ns = 10;
+  EXPECT_THROW(tracker.track(f), InputError);  // empty image
+  f.image = cv::Mat::zeros(240, 320, CV_8UC1);
+  EXPECT_THROW(tracker.track(f), InputError);  // wrong size
+  f.image = cv::Mat::zeros(480, 640, CV_16UC1);
+  EXPECT_THROW(tracker.track(f), InputError);  // wrong type
+  f.image = cv::Mat::zeros(480, 640, CV_8UC1);
+  f.depth = cv::Mat::zeros(480, 640, CV_16UC1);
+  EXPECT_THROW(tracker.track(f), InputError);  // depth not metres in float
+  f.depth = cv::Mat();
+  EXPECT_NO_THROW(tracker.track(f));
+  EXPECT_THROW(tracker.track(f), InputError);  // same timestamp again
+}
+
+TEST(DepthAssociation, MedianWithinRangeAndRefusedOnEdgesAndHoles) {
+  DepthAssociationOptions o;  // 5×5 window, [0.3, 5] m, ≥ 50 % valid, spread ≤ 8 %
+  cv::Mat depth(100, 100, CV_32F, cv::Scalar(2.0f));
+  depth(cv::Rect(50, 0, 50, 100)).setTo(3.0f);  // a step edge at u = 50
+  depth.at<float>(20, 20) = 9.0f;               // one wild reading: the median ignores it...
+  depth.at<float>(20, 21) = std::numeric_limits<float>::quiet_NaN();
+  // ...but not the spread check, so place the outlier where the range check drops it (9 > 5 m).
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {20.0, 20.0}, o), 2.0);
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {75.0, 50.0}, o), 3.0);
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {50.0, 50.0}, o), 0.0);  // straddles the edge
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {48.0, 50.0}, o), 0.0);  // still within 2 px of it
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {47.0, 50.0}, o), 2.0);  // window clear of the edge
+
+  cv::Mat holes(100, 100, CV_32F, cv::Scalar(0.0f));
+  for (int v = 0; v < 100; v += 2) holes.row(v).setTo(1.0f);      // even rows valid
+  EXPECT_DOUBLE_EQ(associateDepth(holes, {10.0, 11.0}, o), 0.0);  // 10/25 valid < 50 %
+  EXPECT_DOUBLE_EQ(associateDepth(holes, {10.0, 10.0}, o), 1.0);  // 15/25 valid
+
+  cv::Mat near(10, 10, CV_32F, cv::Scalar(0.2f));  // closer than the sensor's minimum
+  EXPECT_DOUBLE_EQ(associateDepth(near, {5.0, 5.0}, o), 0.0);
+  EXPECT_DOUBLE_EQ(associateDepth(cv::Mat(), {5.0, 5.0}, o), 0.0);
+  EXPECT_DOUBLE_EQ(associateDepth(depth, {-3.0, 5.0}, o), 0.0);
+}
+
+struct SweepStats {
+  std::vector<double> errors_px;
+  std::vector<double> depth_errors_m;
+  int num_with_depth = 0;
+  int num_tracked_obs = 0;
+  int initial_survivors = 0;
+  int initial_count = 0;
+};
+
+/// Tracks the two-plane scene along the sweep and compares every feature with its ray-cast truth.
+SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_m, bool colour) {
+  FeatureTracker tracker(scene.camera);
+  std::map<uint64_t, Eigen::Vector3d> X_w_of_id;
+  std::map<uint64_t, int> last_length;
+  SweepStats s;
+  std::vector<uint64_t> initial_ids;
+  FrameFeatures last;
+  for (int k = 0; k < num_frames; ++k) {
+    const Transform T_w_c = sweepPose(k);
+    RgbdFrame frame = scene.render(T_w_c, k * kFramePeriodNs, depth_noise_m, 100 + k);
+    if (colour) cv::cvtColor(frame.image, frame.image, cv::COLOR_GRAY2BGR);
+    const FrameFeatures ff = tracker.track(frame);
+    uint64_t prev_id = 0;
+    for (size_t i = 0; i < ff.features.size(); ++i) {
+      const TrackedFeature& f = ff.features[i];
+      if (i > 0) {
+        EXPECT_GT(f.id, prev_id) << "features must be sorted by unique id";
+      }
+      prev_id = f.id;
+      if (f.track_length == 1) {
+        EXPECT_EQ(X_w_of_id.count(f.id), 0u) << "a new feature reused id " << f.id;
+        Eigen::Vector3d X;
+        if (scene.raycast(T_w_c, f.uv, &X, nullptr)) X_w_of_id[f.id] = X;
+      } else {
+        EXPECT_EQ(f.track_length, last_length[f.id] + 1) << "id " << f.id << " skipped a frame";
+        const auto it = X_w_of_id.find(f.id);
+        if (it != X_w_of_id.end()) {
+          const Eigen::Vector3d X_c = T_w_c.inverse() * it->second;
+          s.errors_px.push_back((scene.camera.project(X_c) - f.uv).norm());
+          ++s.num_tracked_obs;
+          if (f.depth_m > 0.0) s.depth_errors_m.push_back(std::abs(f.depth_m - X_c.z()));
+        }
+      }
+      if (f.depth_m > 0.0) ++s.num_with_depth;
+      // xy is the undistorted ray of uv.
+      EXPECT_LT((scene.camera.normalizedToPixel(f.xy) - f.uv).norm(), 1e-6);
+      last_length[f.id] = f.track_length;
+    }
+    if (k == 0) {
+      for (const auto& f : ff.features) initial_ids.push_back(f.id);
+    }
+    last = ff;
+  }
+  s.initial_count = static_cast<int>(initial_ids.size());
+  for (const auto& f : last.features) {
+    if (std::find(initial_ids.begin(), initial_ids.end(), f.id) != initial_ids.end()) ++s.initial_survivors;
+  }
+  return s;
+}
+
+TEST(FeatureTracker, TracksAgreeWithTrueProjectionsAndIdsAreStable) {
+  const PlaneScene scene = test::twoPlaneScene();
+  const double sigma_depth = 0.01;
+  const SweepStats s = runSweep(scene, 20, sigma_depth, false);
+  const double med = median(s.errors_px);
+  const double p95 = quantile(s.errors_px, 0.95);
+  std::printf(
+      "[ frontend ] sweep: %d tracked observations, error median %.3f px, p95 %.3f px; %d/%d frame-0 "
+      "features alive at frame 19\n",
+      s.num_tracked_obs, med, p95, s.initial_survivors, s.initial_count);
+  ASSERT_GT(s.num_tracked_obs, 1000);
+  // Frame-to-frame KLT on a sharp, noise-free texture is sub-pixel; 0.2 px median over tracks of
+  // up to 19 frames allows the random-walk drift of ~0.03 px per step.
+  EXPECT_LT(med, 0.2);
+  // The tail holds the features at the near card's occlusion edge; 95 % must still be within 1 px.
+  EXPECT_LT(p95, 1.0);
+  // The sweep moves the view by ~40 px at 4 m and ~130 px at 1.5 m: most frame-0 features stay
+  // in view and must keep their ids (thinning and edges lose a few).
+  EXPECT_GT(s.initial_survivors, 0.6 * s.initial_count);
+
+  // Depth: the median of ≥ 13 readings with σ = 1 cm has σ_med ≈ 1.25 σ / √13 ≈ 3.5 mm; 1.5 cm
+  // is > 4 σ_med. Features whose window straddles the card edge are refused, not averaged.
+  ASSERT_GT(s.depth_errors_m.size(), 0.9 * s.num_tracked_obs);
+  const double depth_p99 = quantile(s.depth_errors_m, 0.99);
+  std::printf("[ frontend ] depth: %zu with depth, error median %.4f m, p99 %.4f m (σ = %.3f m)\n",
+              s.depth_errors_m.size(), median(s.depth_errors_m), depth_p99, sigma_depth);
+  EXPECT_LT(median(s.depth_errors_m), sigma_depth);
+  EXPECT_LT(depth_p99, 1.5 * sigma_depth);
+}
+
+TEST(FeatureTracker, ColourInputTracksLikeGrey) {
+  const PlaneScene scene = test::twoPlaneScene();
+  const SweepStats grey = runSweep(scene, 6, 0.0, false);
+  const SweepStats colour = runSweep(scene, 6, 0.0, true);
+  // BGR2GRAY of a grey image replicated in three channels returns the same grey image.
+  EXPECT_EQ(grey.num_tracked_obs, colour.num_tracked_obs);
+  EXPECT_DOUBLE_EQ(median(grey.errors_px), median(colour.errors_px));
+}
+
+TEST(FeatureTracker, RansacRejectsAPatchMovingAgainstTheScene) {
+  // Three depths (4 m, 1.5 m, 2.2 m): with the background plane alone a patch that moves
+  // coherently would fit F = [e']ₓ H_plane for a wrong epipole e'; the cards pin e' down.
+  PlaneScene scene = test::twoPlaneScene();
+  scene.planes[1] = TexturedPlane::frontoParallel(test::makeTexture(300, 300, 8), {-0.4, 0.0, 1.5}, 0.0025);
+  scene.planes.push_back(TexturedPlane::frontoParallel(test::makeTexture(240, 240, 9), {0.5, 0.45, 2.2}, 0.0025));
+  // A high-contrast random checkerboard (11 px cells, slightly blurred): strong corners that
+  // goodFeaturesToTrack ranks with the scene's best.
+  cv::Mat cells(10, 10, CV_8U);
+  cv::RNG(99).fill(cells, cv::RNG::UNIFORM, 0, 2);
+  cv::Mat patch;
+  cv::resize(cells * 200 + 25, patch, cv::Size(110, 110), 0, 0, cv::INTER_NEAREST);
+  cv::GaussianBlur(patch, patch, cv::Size(0, 0), 1.0);
+  // Room for corners on the patch besides the scene's (the default 150 fill the view at frame 0).
+  FeatureTrackerOptions o;
+  o.max_features = 300;
+  o.min_distance_px = 20.0;
+  FeatureTracker tracker(scene.camera, o);
+  int inside_new = 0;
+  int inside_tracked = 0;
+  int rejected = 0;
+  for (int k = 0; k < 15; ++k) {
+    RgbdFrame frame = scene.render(sweepPose(2 * k), k * kFramePeriodNs, 0.0, 1, false);
+    // The camera moves right 2 cm per frame (scene flows left by 2-7 px, epipolar lines near
+    // horizontal); the patch slides down 8 px per frame, far off every epipolar line. (At 3-5 px
+    // per frame a wrong F that fits the patch and most of the scene sometimes wins at this
+    // baseline: a coherent moving object is F-RANSAC's hard case, see docs/frontend.md.)
+    const cv::Rect roi(420, 40 + 8 * k, patch.cols, patch.rows);
+    patch.copyTo(frame.image(roi));
+    const FrameFeatures ff = tracker.track(frame);
+    rejected += ff.num_rejected_ransac;
+    const cv::Rect inner(roi.x + 12, roi.y + 12, roi.width - 24, roi.height - 24);
+    for (const auto& f : ff.features) {
+      if (!inner.contains(cv::Point(static_cast<int>(f.uv.x()), static_cast<int>(f.uv.y())))) continue;
+      (f.track_length == 1 ? inside_new : inside_tracked)++;
+    }
+  }
+  std::printf("[ frontend ] moving patch: %d new corners on it, %d tracked on it, %d RANSAC rejections\n", inside_new,
+              inside_tracked, rejected);
+  ASSERT_GT(inside_new, 10) << "the patch must offer corners for the test to mean anything";
+  // Every patch corner KLT follows is an outlier; a few can sit near an epipolar line for one
+  // frame (the line through the patch is not exactly horizontal): allow 10 %.
+  EXPECT_LE(inside_tracked, 0.1 * inside_new);
+  EXPECT_GE(rejected, inside_new / 2);
+}
+
+TEST(FeatureTracker, BlankAndDarkFramesGiveFewFeaturesAndRecover) {
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTracker tracker(scene.camera);
+  int64_t t = 0;
+  const FrameFeatures textured = tracker.track(scene.render(sweepPose(0), t += kFramePeriodNs));
+  EXPECT_GT(textured.features.size(), 100u);
+
+  cv::RNG rng(5);
+  std::vector<cv::Mat> poor;
+  poor.push_back(cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)));  // blank wall
+  poor.push_back(cv::Mat::zeros(480, 640, CV_8UC1));            // darkness
+  cv::Mat dark_noise(480, 640, CV_8UC1);
+  rng.fill(dark_noise, cv::RNG::UNIFORM, 0, 3);  // sensor noise in the dark, std ≈ 0.8 levels
+  poor.push_back(dark_noise);
+  for (size_t i = 0; i < poor.size(); ++i) {
+    RgbdFrame f;
+    f.t_ns = t += kFramePeriodNs;
+    f.image = poor[i];
+    f.depth = cv::Mat::zeros(480, 640, CV_32F);
+    const FrameFeatures ff = tracker.track(f);
+    EXPECT_LE(ff.features.size(), 10u) << "poor frame " << i;
+    EXPECT_EQ(ff.num_with_depth, 0) << "poor frame " << i;
+  }
+  // Heavy motion blur (a 61-px horizontal smear) after a sharp frame: the tracks must not survive
+  // as garbage, whatever corners the smear still offers; no throw either way.
+  const FrameFeatures sharp = tracker.track(scene.render(sweepPose(1), t += kFramePeriodNs));
+  EXPECT_GT(sharp.num_new, 100);
+  RgbdFrame smeared = scene.render(sweepPose(2), t += kFramePeriodNs);
+  cv::blur(smeared.image, smeared.image, cv::Size(61, 1));
+  const FrameFeatures after_blur = tracker.track(smeared);
+  std::printf("[ frontend ] motion blur: %d of %zu tracks carried, %d new corners\n", after_blur.num_tracked,
+              sharp.features.size(), after_blur.num_new);
+  const FrameFeatures back = tracker.track(scene.render(sweepPose(3), t += kFramePeriodNs));
+  EXPECT_GT(back.features.size(), 100u) << "tracking must resume when texture returns";
+}
+
+TEST(KeyframeSelector, PureRotationIsNotAKeyframeButTranslationIs) {
+  PlaneScene scene;
+  scene.planes.push_back(TexturedPlane::frontoParallel(test::makeTexture(1600, 1200, 3), {0.0, 0.0, 3.0}, 0.0035));
+  const double f = scene.camera.focalLength();
+
+  // Pure rotation: 0.6° of yaw per frame → ~5 px of raw flow per frame, 50 px after 10 frames.
+  FeatureTracker rot_tracker(scene.camera);
+  KeyframeSelector compensated(f);
+  KeyframeSelector raw(f);
+  int raw_keyframes = 0;
+  for (int k = 0; k <= 10; ++k) {
+    const Transform T_w_c(expSO3(Eigen::Vector3d(0.0, deg(0.6) * k, 0.0)), Eigen::Vector3d::Zero());
+    const FrameFeatures ff = rot_tracker.track(scene.render(T_w_c, k * kFramePeriodNs, 0.0, 1, false));
+    // Rotation since the keyframe (frame 0, the only keyframe when compensation works).
+    const Eigen::Matrix3d R_ckf_ccur = T_w_c.rotationMatrix();
+    const KeyframeDecision d = compensated.decide(ff, &R_ckf_ccur);
+    if (k == 0) {
+      EXPECT_EQ(d.reason, KeyframeReason::first_frame);
+      raw.decide(ff);
+      continue;
+    }
+    EXPECT_FALSE(d.is_keyframe) << "frame " << k << " parallax " << d.mean_parallax_px << " px";
+    // KLT error only (sub-pixel), against 5k px of raw flow.
+    EXPECT_LT(d.mean_parallax_px, 1.0) << "frame " << k;
+    if (raw.decide(ff).is_keyframe) ++raw_keyframes;
+  }
+  EXPECT_GE(raw_keyframes, 1) << "without compensation the rotation must look like parallax";
+
+  // Translation: 2.5 cm per frame sideways at 3 m → 4.2 px per frame; keyframe once ≥ 10 px.
+  FeatureTracker tr_tracker(scene.camera);
+  KeyframeSelector selector(f);
+  int first_parallax_keyframe = -1;
+  for (int k = 0; k <= 8; ++k) {
+    const Transform T_w_c(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.025 * k, 0.0, 0.0));
+    const FrameFeatures ff = tr_tracker.track(scene.render(T_w_c, k * kFramePeriodNs, 0.0, 1, false));
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+    const KeyframeDecision d = selector.decide(ff, &I);
+    if (d.reason == KeyframeReason::parallax && first_parallax_keyframe < 0) first_parallax_keyframe = k;
+  }
+  // 500 px · 0.025 m · k / 3 m = 8.3 px at k = 2, 12.5 px at k = 3.
+  EXPECT_EQ(first_parallax_keyframe, 3);
+
+  // Losing the tracks (a blank frame) forces a keyframe.
+  RgbdFrame blank;
+  blank.t_ns = 100 * kFramePeriodNs;
+  blank.image = cv::Mat(480, 640, CV_8UC1, cv::Scalar(90));
+  const KeyframeDecision lost = selector.decide(tr_tracker.track(blank));
+  EXPECT_TRUE(lost.is_keyframe);
+  EXPECT_EQ(lost.reason, KeyframeReason::few_tracked);
+}
+
+/// Tracks a fast back-and-forth yaw and returns the fraction of features carried frame to frame.
+double keptFractionUnderFastRotation(const PlaneScene& scene, double step_deg, bool use_gyro, int* lost = nullptr) {
+  FeatureTrackerOptions o;
+  o.use_gyro_prediction = use_gyro;
+  FeatureTracker tracker(scene.camera, o);
+  // Yaw in steps of step_deg: 0, +1, +2, +1, 0, −1, −2, −1, 0, ... (a hand shaking the camera).
+  const int pattern[] = {0, 1, 2, 1, 0, -1, -2, -1};
+  int carried = 0;
+  int offered = 0;
+  FrameFeatures previous;
+  Eigen::Matrix3d R_w_cprev = Eigen::Matrix3d::Identity();
+  const double border = o.border_px;
+  for (int k = 0; k < 9; ++k) {
+    const Eigen::Matrix3d R_w_c = expSO3(Eigen::Vector3d(0.0, deg(step_deg) * pattern[k % 8], 0.0));
+    const Eigen::Matrix3d R_cprev_ccur = R_w_cprev.transpose() * R_w_c;
+    const FrameFeatures ff = tracker.track(
+        scene.render(Transform(R_w_c, Eigen::Vector3d::Zero()), k * kFramePeriodNs, 0.0, 1, false), &R_cprev_ccur);
+    if (k > 0) {
+      // Offered: previous features whose true position (pure rotation: the rotated ray) stays a
+      // KLT half-window inside the image; carried: those the tracker kept (before thinning).
+      for (const TrackedFeature& f : previous.features) {
+        const Eigen::Vector3d p = R_cprev_ccur.transpose() * Eigen::Vector3d(f.xy.x(), f.xy.y(), 1.0);
+        if (p.z() > 0.0 && scene.camera.isInImage(scene.camera.project(p), border)) ++offered;
+      }
+      carried += ff.num_tracked + ff.num_thinned;
+    }
+    previous = ff;
+    R_w_cprev = R_w_c;
+  }
+  if (lost != nullptr) *lost = offered - carried;
+  return offered > 0 ? static_cast<double>(carried) / offered : 0.0;
+}
+
+TEST(FeatureTracker, GyroPredictionKeepsTracksUnderFastRotation) {
+  PlaneScene scene;
+  scene.planes.push_back(TexturedPlane::frontoParallel(test::makeTexture(2000, 1400, 11), {0.0, 0.0, 2.0}, 0.003));
+  std::printf("[ frontend ] fast yaw, fraction of tracks carried per frame (without / with gyro prediction):\n");
+  double with_fast = 0.0;
+  double without_fast = 0.0;
+  for (const double step : {3.0, 6.0, 9.0}) {
+    const double without = keptFractionUnderFastRotation(scene, step, false);
+    const double with = keptFractionUnderFastRotation(scene, step, true);
+    std::printf("[ frontend ]   %.0f deg/frame (%.0f px of flow): %.3f / %.3f\n", step,
+                scene.camera.focalLength() * std::tan(deg(step)), without, with);
+    with_fast = with;
+    without_fast = without;
+  }
+  // At 9°/frame (~80 px of flow) the rotation-predicted start is exact up to the scene's finite
+  // depth, which pure rotation does not see: ≥ 90 % must be carried (the rest leave the view).
+  EXPECT_GT(with_fast, 0.9);
+  EXPECT_GE(with_fast, without_fast);
+}
+
+}  // namespace
+}  // namespace rgbdvio
