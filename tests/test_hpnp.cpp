@@ -71,10 +71,10 @@ TEST(HybridPnP, TwoDepthPointsSufficeForMetricTranslation) {
   }
 }
 
-TEST(HybridPnP, JointRotationRefinementIsExactOnNoiseFreeViews) {
+TEST(HybridPnP, FixedRotationVariantIsExactOnNoiseFreeViews) {
   std::mt19937_64 rng(3);
   HybridPnPOptions o = hpnpOptions();
-  o.refine_rotation = true;
+  o.refine_rotation = false;  // the paper's eq. 3 alone: t refined, R kept from E
   const HybridPnP solver(o);
   const TwoViewProblem p = makeTwoViewProblem(noiseFree(3), rng);
   const RelativePoseResult r = solver.solve(p.correspondences);

@@ -30,8 +30,9 @@ struct HybridPnPOptions {
   bool refine_essential = true;
   bool refine = true;  ///< LM refinement of t (robust, weighted) after linear LS
   /// Jointly refine R with t: reprojection of the depth inliers plus the Sampson error of every
-  /// essential inlier. Off by default (the benchmark measures both).
-  bool refine_rotation = false;
+  /// essential inlier. On by default: bench_init_hpnp measures it more accurate than the
+  /// translation-only refinement at every depth count (docs/initialization.md).
+  bool refine_rotation = true;
   double robust_loss_scale = 1.0;  ///< Cauchy scale on the whitened residual (in σ)
   /// After refinement, depth points whose whitened residual exceeds this (σ) are outliers and
   /// the solve is repeated without them once.
@@ -42,7 +43,7 @@ struct HybridPnPOptions {
 class HybridPnP final : public RelativePoseSolver {
  public:
   explicit HybridPnP(const HybridPnPOptions& options = {});
-  std::string name() const override { return options_.refine_rotation ? "hpnp+R" : "hpnp"; }
+  std::string name() const override { return options_.refine_rotation ? "hpnp" : "hpnp-fixedR"; }
   RelativePoseResult solve(const std::vector<TwoViewCorrespondence>& correspondences) const override;
 
   /// Translation step alone (eq. 3) for a known rotation: linear least squares on

@@ -1,0 +1,63 @@
+// Visual-inertial alignment (paper V.A, after VINS-Mono/VINS-RGBD): gyroscope bias from the SfM
+// rotations, velocities and gravity by linear least squares with the metric scale of the depth
+// (scale estimated only as a health check), gravity refined on the sphere |g| = g_norm, and the
+// keyframe states in a gravity-aligned world frame.
+#pragma once
+
+#include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/imu/nav_state.h>
+#include <rgbdvio/imu/preintegration.h>
+#include <rgbdvio/init/init_status.h>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace rgbdvio {
+
+struct VisualInertialAlignmentOptions {
+  double g_norm = 9.81;
+  int gyro_bias_iterations = 2;         ///< solve, repropagate, solve again (first order each time)
+  double max_gyro_bias = 0.2;           ///< rad/s; larger means the rotations do not match the gyro
+  double max_gravity_norm_error = 1.0;  ///< m/s², of the free (unconstrained) gravity estimate
+  double max_scale_error = 0.1;         ///< |s − 1| of the free scale estimate
+  int gravity_refine_iterations = 4;    ///< tangent-space iterations on the sphere
+  /// RMS of the position/velocity equations after the refinement (m and m/s alike).
+  double max_residual_rms = 0.05;
+  void validate() const;
+};
+
+struct VisualInertialAlignmentResult {
+  bool ok = false;
+  InitFailure failure = InitFailure::none;
+  std::string message;
+
+  /// Per keyframe, in W (z up, gravity −z; the first body frame has zero yaw and sits at the origin).
+  std::vector<NavState> states;
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gravity_c0 = Eigen::Vector3d::Zero();  ///< refined gravity in camera-0 coordinates
+  Transform T_w_c0;                                      ///< maps the SfM frame (camera 0) into W
+  double free_scale = 0.0;                               ///< scale estimated freely (health check; the state uses 1)
+  double free_gravity_norm = 0.0;                        ///< |g| estimated freely
+  double residual_rms = 0.0;
+};
+
+/// Aligns keyframe camera poses T_c0_c[k] (metric, from the SfM) with the IMU.
+/// `preintegrations[k]` spans keyframe k to k+1 (size = poses − 1); they are repropagated in
+/// place with the estimated gyro bias. `t_ns[k]` (optional, may be empty) stamps the states.
+/// Throws InputError on inconsistent sizes.
+VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& T_c0_c,
+                                                  std::vector<Preintegration>& preintegrations, const Transform& T_b_c,
+                                                  const std::vector<int64_t>& t_ns = {},
+                                                  const VisualInertialAlignmentOptions& options = {});
+
+/// Step 1 alone: the gyro bias that makes the preintegrated rotations match the visual ones,
+/// min Σ |Log(ΔR̃(b_g)ᵀ R_bkᵀ R_bk+1)|², by Gauss-Newton with dR_dBg (then repropagation).
+Eigen::Vector3d estimateGyroBias(const std::vector<Eigen::Matrix3d>& R_c0_b,
+                                 std::vector<Preintegration>& preintegrations, int iterations);
+
+/// R_w_c0 with R_w_c0 g_c0 ∥ −z and zero yaw for R_w_c0 R_c0_b0 (the first body frame's heading).
+Eigen::Matrix3d gravityAlignedRotation(const Eigen::Vector3d& g_c0, const Eigen::Matrix3d& R_c0_b0);
+
+}  // namespace rgbdvio
