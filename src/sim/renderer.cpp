@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <mutex>
 #include <optional>
 
 namespace rgbdvio::sim {
@@ -52,7 +53,8 @@ class Rng {
 // std::normal_distribution (the renderer draws ~1.3 million per frame).
 class NormalSource {
  public:
-  NormalSource(const std::vector<float>& table, uint64_t seed, uint64_t stream) : table_(table.data()), rng_(seed, stream) {}
+  NormalSource(const std::vector<float>& table, uint64_t seed, uint64_t stream)
+      : table_(table.data()), rng_(seed, stream) {}
   float next() {
     if (left_ == 0) {
       bits_ = rng_.next();
@@ -74,10 +76,10 @@ class NormalSource {
 
 // Acklam's rational approximation of the inverse standard normal CDF (relative error < 1.2e-9).
 double inverseNormalCdf(double p) {
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02,  -2.759285104469687e+02,
                              1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
   static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01,  -1.328068155288572e+01};
+                             6.680131188771972e+01, -1.328068155288572e+01};
   static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
                              -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
   static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
@@ -100,7 +102,8 @@ double inverseNormalCdf(double p) {
 inline float fastLog2(float x) {
   uint32_t bits;
   std::memcpy(&bits, &x, sizeof bits);
-  const float e = static_cast<float>(static_cast<int>((bits >> 23) & 0xffu) - 127);
+  // The cubic approximates log2(m) + 1 on [1, 2), hence the exponent bias of 128.
+  const float e = static_cast<float>(static_cast<int>((bits >> 23) & 0xffu) - 128);
   bits = (bits & 0x007fffffu) | 0x3f800000u;
   float m;
   std::memcpy(&m, &bits, sizeof m);  // m ∈ [1, 2)
@@ -112,7 +115,10 @@ inline float fastLog2(float x) {
 class CorrelatedField {
  public:
   CorrelatedField(int width, int height, int cell, NormalSource* normals)
-      : cell_(cell), gw_(width / cell + 2), gh_(height / cell + 2), grid_(static_cast<size_t>(gw_ * gh_)),
+      : cell_(cell),
+        gw_(width / cell + 2),
+        gh_(height / cell + 2),
+        grid_(static_cast<size_t>(gw_ * gh_)),
         norm_(static_cast<size_t>(cell * cell)) {
     for (float& g : grid_) g = normals->next();
     for (int j = 0; j < cell; ++j) {
@@ -124,13 +130,21 @@ class CorrelatedField {
       }
     }
   }
-  float at(int x, int y) const {
-    const int gx = x / cell_, gy = y / cell_, i = x % cell_, j = y % cell_;
-    const float ax = (i + 0.5f) / cell_, ay = (j + 0.5f) / cell_;
-    const float* g0 = grid_.data() + gy * gw_ + gx;
+  /// The values of row y (width entries), without a division per pixel.
+  void row(int y, int width, float* out) const {
+    const int gy = y / cell_, j = y % cell_;
+    const float ay = (j + 0.5f) / cell_;
+    const float* g0 = grid_.data() + gy * gw_;
     const float* g1 = g0 + gw_;
-    const float v = (1 - ay) * ((1 - ax) * g0[0] + ax * g0[1]) + ay * ((1 - ax) * g1[0] + ax * g1[1]);
-    return v * norm_[static_cast<size_t>(j * cell_ + i)];
+    const float* nrm = norm_.data() + static_cast<size_t>(j * cell_);
+    for (int gx = 0, x = 0; x < width; ++gx) {
+      const float c0 = (1 - ay) * g0[gx] + ay * g1[gx];
+      const float c1 = (1 - ay) * g0[gx + 1] + ay * g1[gx + 1];
+      for (int i = 0; i < cell_ && x < width; ++i, ++x) {
+        const float ax = (i + 0.5f) / cell_;
+        out[x] = ((1 - ax) * c0 + ax * c1) * nrm[i];
+      }
+    }
   }
 
  private:
@@ -193,11 +207,12 @@ void RenderOptions::validate() const {
   require(finite_ge0(vignetting) && vignetting < 1.0, "vignetting", "in [0, 1)");
   require(motion_blur_samples >= 0 && motion_blur_samples <= 64, "motion_blur_samples", "in 0..64");
   require(finite_ge0(motion_blur_exposure) && motion_blur_exposure <= 1.0, "motion_blur_exposure", "in [0, 1]");
-  require(std::isfinite(depth_sigma_a) && std::isfinite(depth_sigma_b) && std::isfinite(depth_sigma_c), "depth_sigma_a/b/c",
-          "finite coefficients");
+  require(std::isfinite(depth_sigma_a) && std::isfinite(depth_sigma_b) && std::isfinite(depth_sigma_c),
+          "depth_sigma_a/b/c", "finite coefficients");
   require(finite_ge0(depth_sigma_near_m), "depth_sigma_near_m", ">= 0");
   require(finite_ge0(depth_sigma_near_limit_m), "depth_sigma_near_limit_m", ">= 0");
-  require(finite_ge0(depth_noise_correlation) && depth_noise_correlation <= 1.0, "depth_noise_correlation", "in [0, 1]");
+  require(finite_ge0(depth_noise_correlation) && depth_noise_correlation <= 1.0, "depth_noise_correlation",
+          "in [0, 1]");
   require(depth_noise_cell_px >= 1 && depth_noise_cell_px <= 256, "depth_noise_cell_px", "in 1..256");
   require(finite_ge0(depth_edge_threshold), "depth_edge_threshold", ">= 0 (0: off)");
   require(depth_edge_band_px >= 0 && depth_edge_band_px <= 20, "depth_edge_band_px", "in 0..20");
@@ -231,10 +246,22 @@ struct RgbdRenderer::Prepared {
 };
 
 struct RgbdRenderer::Buffers {
-  explicit Buffers(size_t n) : z(n, std::numeric_limits<float>::infinity()), u(n), v(n), cosi(n, 1.0f), id(n, -1) {}
+  explicit Buffers(size_t n) : z(n), u(n), v(n), cosi(n), id(n) {}
+  void reset() {
+    std::fill(z.begin(), z.end(), std::numeric_limits<float>::infinity());
+    std::fill(id.begin(), id.end(), -1);
+  }
   std::vector<float> z, u, v, cosi;
-  std::vector<int> id;     // index into prims
+  std::vector<int> id;          // index into prims
   std::vector<Prepared> prims;  // the primitives of the pass, culled and in C
+};
+
+struct RgbdRenderer::ScratchPool {
+  // The motion-blur buffers are sized on first use.
+  explicit ScratchPool(size_t n) : main(n), blur(0), rgb(3 * n) {}
+  std::mutex mutex;
+  Buffers main, blur;
+  std::vector<float> rgb, acc, tmp;
 };
 
 RgbdRenderer::RgbdRenderer(const Scene& scene, const PinholeCamera& camera, const DepthSensorParams& depth,
@@ -244,6 +271,7 @@ RgbdRenderer::RgbdRenderer(const Scene& scene, const PinholeCamera& camera, cons
   depth_.validate();
   opt_.validate();
   const size_t n = static_cast<size_t>(w_) * static_cast<size_t>(h_);
+  scratch_ = std::make_shared<ScratchPool>(n);
   ray_x_.resize(n);
   ray_y_.resize(n);
   vignette_.resize(n);
@@ -351,9 +379,10 @@ void RgbdRenderer::prepare(const Transform& T_w_c, std::vector<Prepared>* out) c
       px1 = py1 = -px0;
       for (int j = 0; j <= 8; ++j) {
         for (int i = 0; i <= 8; ++i) {
-          const Eigen::Vector2d uv =
-              camera_.normalizedToPixel(Eigen::Vector2d(xmin + (xmax - xmin) * i / 8.0, ymin + (ymax - ymin) * j / 8.0));
-          px0 = std::min(px0, uv.x()), px1 = std::max(px1, uv.x()), py0 = std::min(py0, uv.y()), py1 = std::max(py1, uv.y());
+          const Eigen::Vector2d uv = camera_.normalizedToPixel(
+              Eigen::Vector2d(xmin + (xmax - xmin) * i / 8.0, ymin + (ymax - ymin) * j / 8.0));
+          px0 = std::min(px0, uv.x()), px1 = std::max(px1, uv.x()), py0 = std::min(py0, uv.y()),
+          py1 = std::max(py1, uv.y());
         }
       }
       px0 -= 2, py0 -= 2, px1 += 2, py1 += 2;
@@ -420,11 +449,10 @@ void RgbdRenderer::castPrimary(const std::vector<Prepared>& prims, Buffers* b) c
 
 void RgbdRenderer::shadePixel(const Prepared& p, float rx, float ry, float t, float u, float v, const Transform& T_w_c,
                               float* rgb, float* cos_incidence) const {
-  const float rn = std::sqrt(rx * rx + ry * ry + 1.0f);
   const float f = static_cast<float>(camera_.focalLength());
   if (!p.bowl) {
     const float a = std::abs(p.nx * rx + p.ny * ry + p.nz);
-    *cos_incidence = a / rn;
+    *cos_incidence = a / std::sqrt(rx * rx + ry * ry + 1.0f);
     // Pixel footprint on the surface ≈ z / (f |n·r|) metres (1/f rad per pixel at distance t·|r|,
     // foreshortened by the incidence cosine |n·r|/|r|, with the off-axis |r|² of the pixel).
     const float footprint = t / (f * std::max(a, 1e-3f)) * p.texel_per_m;
@@ -435,6 +463,13 @@ void RgbdRenderer::shadePixel(const Prepared& p, float rx, float ry, float t, fl
     rgb[0] = c[0] * tint[0] * light, rgb[1] = c[1] * tint[1] * light, rgb[2] = c[2] * tint[2] * light;
     return;
   }
+  shadeBowl(p, rx, ry, t, T_w_c, rgb, cos_incidence);
+}
+
+void RgbdRenderer::shadeBowl(const Prepared& p, float rx, float ry, float t, const Transform& T_w_c, float* rgb,
+                             float* cos_incidence) const {
+  const float f = static_cast<float>(camera_.focalLength());
+  const float rn = std::sqrt(rx * rx + ry * ry + 1.0f);
   const Eigen::Vector3d p_c(t * rx, t * ry, t);
   const Eigen::Vector3d n_c = (p_c - Eigen::Vector3d(p.cx, p.cy, p.cz)) / p.r;
   const float a = static_cast<float>(std::abs(n_c.dot(Eigen::Vector3d(rx, ry, 1.0))));
@@ -532,8 +567,10 @@ void RgbdRenderer::shade(const std::vector<Prepared>& prims, const Transform& T_
         const float ay = std::abs(o[1]) * static_cast<float>(std::abs(yn - y));
         const size_t i10 = static_cast<size_t>(y) * w_ + xn, i01 = static_cast<size_t>(yn) * w_ + x,
                      i11 = static_cast<size_t>(yn) * w_ + xn;
-        const float rx = (1 - ay) * ((1 - ax) * ray_x_[i] + ax * ray_x_[i10]) + ay * ((1 - ax) * ray_x_[i01] + ax * ray_x_[i11]);
-        const float ry = (1 - ay) * ((1 - ax) * ray_y_[i] + ax * ray_y_[i10]) + ay * ((1 - ax) * ray_y_[i01] + ax * ray_y_[i11]);
+        const float rx =
+            (1 - ay) * ((1 - ax) * ray_x_[i] + ax * ray_x_[i10]) + ay * ((1 - ax) * ray_x_[i01] + ax * ray_x_[i11]);
+        const float ry =
+            (1 - ay) * ((1 - ax) * ray_y_[i] + ax * ray_y_[i10]) + ay * ((1 - ax) * ray_y_[i01] + ax * ray_y_[i11]);
         float c[3];
         traceSample(prims, x, y, rx, ry, T_w_c, c);
         acc[0] += c[0], acc[1] += c[1], acc[2] += c[2];
@@ -544,6 +581,7 @@ void RgbdRenderer::shade(const std::vector<Prepared>& prims, const Transform& T_
 }
 
 void RgbdRenderer::renderColorPass(const Transform& T_w_c, Buffers* b, float* rgb) const {
+  b->reset();
   prepare(T_w_c, &b->prims);
   castPrimary(b->prims, b);
   shade(b->prims, T_w_c, b, rgb);
@@ -556,24 +594,31 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
 RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_c_previous, uint64_t frame_seed,
                                    double exposure_gain) const {
   if (!(exposure_gain > 0.0) || !std::isfinite(exposure_gain)) {
-    throw InputError("RgbdRenderer::render: exposure_gain must be finite and > 0, got " + std::to_string(exposure_gain));
+    throw InputError("RgbdRenderer::render: exposure_gain must be finite and > 0, got " +
+                     std::to_string(exposure_gain));
   }
   const size_t n = static_cast<size_t>(w_) * h_;
-  Buffers b(n);
-  std::vector<float> rgb(3 * n);
+  // The shared scratch buffers when free, private ones when another thread renders meanwhile.
+  std::unique_lock<std::mutex> lock(scratch_->mutex, std::try_to_lock);
+  std::unique_ptr<ScratchPool> own;
+  if (!lock.owns_lock()) own = std::make_unique<ScratchPool>(n);
+  ScratchPool& pool = own ? *own : *scratch_;
+  Buffers& b = pool.main;
+  std::vector<float>& rgb = pool.rgb;
   renderColorPass(T_w_c, &b, rgb.data());
 
   // Motion blur: the shutter is open over a fraction of the inter-frame interval centred on the
   // current pose (so the blurred image stays centred on the ground-truth pose); poses beyond the
   // current one are extrapolated along the same motion.
   if (opt_.motion_blur_samples >= 2 && opt_.motion_blur_exposure > 0.0 && !T_w_c_previous.isApprox(T_w_c, 1e-12)) {
-    std::vector<float> acc(3 * n, 0.0f), tmp(3 * n);
+    if (pool.blur.z.size() != n) pool.blur = Buffers(n), pool.tmp.resize(3 * n);
+    std::vector<float>& acc = pool.acc;
+    acc.assign(3 * n, 0.0f);
     const int k_max = opt_.motion_blur_samples;
     for (int k = 0; k < k_max; ++k) {
       const double s = 1.0 + opt_.motion_blur_exposure * ((k + 0.5) / k_max - 0.5);
-      Buffers bk(n);
-      renderColorPass(interpolate(T_w_c_previous, T_w_c, s), &bk, tmp.data());
-      for (size_t i = 0; i < 3 * n; ++i) acc[i] += tmp[i];
+      renderColorPass(interpolate(T_w_c_previous, T_w_c, s), &pool.blur, pool.tmp.data());
+      for (size_t i = 0; i < 3 * n; ++i) acc[i] += pool.tmp[i];
     }
     const float inv = 1.0f / static_cast<float>(k_max);
     for (size_t i = 0; i < 3 * n; ++i) rgb[i] = acc[i] * inv;
@@ -586,25 +631,30 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
   if (opt_.auto_exposure) {
     double sum = 0.0;
     size_t count = 0;
-    for (size_t i = 0; i < n; i += 7, ++count) sum += 0.114 * rgb[3 * i] + 0.587 * rgb[3 * i + 1] + 0.299 * rgb[3 * i + 2];
+    for (size_t i = 0; i < n; i += 7, ++count)
+      sum += 0.114 * rgb[3 * i] + 0.587 * rgb[3 * i + 1] + 0.299 * rgb[3 * i + 2];
     const double mean = std::max(1.0, gain * sum / static_cast<double>(std::max<size_t>(1, count)));
-    gain *= std::clamp(std::pow(opt_.auto_exposure_target_dn / mean, opt_.auto_exposure_strength), opt_.exposure_gain_min,
-                       opt_.exposure_gain_max);
+    gain *= std::clamp(std::pow(opt_.auto_exposure_target_dn / mean, opt_.auto_exposure_strength),
+                       opt_.exposure_gain_min, opt_.exposure_gain_max);
   }
   out.exposure_gain = gain;
   out.color.create(h_, w_, CV_8UC3);
   const float read2 = static_cast<float>(opt_.read_noise_dn * opt_.read_noise_dn);
   const float shot = static_cast<float>(opt_.shot_noise_gain);
   const bool noisy = read2 > 0.0f || shot > 0.0f;
+  // σ(I) = sqrt(read² + gain · I) tabulated per DN (the signal is clamped to [0, 255] first; a
+  // table look-up instead of a square root per channel).
+  float sigma_table[256];
+  for (int v = 0; v < 256; ++v) sigma_table[v] = std::sqrt(read2 + shot * static_cast<float>(v));
   for (int y = 0; y < h_; ++y) {
     uint8_t* row = out.color.ptr<uint8_t>(y);
     for (int x = 0; x < w_; ++x) {
       const size_t i = static_cast<size_t>(y) * w_ + x;
       const float g = static_cast<float>(gain) * vignette_[i];
       for (int c = 0; c < 3; ++c) {
-        float val = rgb[3 * i + c] * g;
-        if (noisy) val += std::sqrt(read2 + shot * std::max(val, 0.0f)) * color_noise.next();
-        row[3 * x + c] = static_cast<uint8_t>(std::clamp(std::lround(val), 0L, 255L));
+        float val = std::clamp(rgb[3 * i + c] * g, 0.0f, 255.0f);
+        if (noisy) val += sigma_table[static_cast<int>(val + 0.5f)] * color_noise.next();
+        row[3 * x + c] = static_cast<uint8_t>(std::clamp(val, 0.0f, 255.0f) + 0.5f);
       }
     }
   }
@@ -628,7 +678,9 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
   cv::Mat invalid = cv::Mat::zeros(h_, w_, CV_8U);
   if (opt_.depth_edge_threshold > 0.0) {
     const float thr = static_cast<float>(opt_.depth_edge_threshold);
-    const auto jump = [thr](float a, float c) { return (a <= 0.0f) != (c <= 0.0f) || std::abs(a - c) > thr * std::min(a, c); };
+    const auto jump = [thr](float a, float c) {
+      return (a <= 0.0f) != (c <= 0.0f) || std::abs(a - c) > thr * std::min(a, c);
+    };
     for (int y = 0; y < h_; ++y) {
       const float* z0 = out.depth_true_m.ptr<float>(y);
       const float* z1 = y + 1 < h_ ? out.depth_true_m.ptr<float>(y + 1) : nullptr;
@@ -660,21 +712,25 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
   const float cos_min = static_cast<float>(std::cos(opt_.depth_max_incidence_deg * 3.14159265358979 / 180.0));
   const double zmin = depth_.min_depth_m, zmax = depth_.max_depth_m, scale = depth_.depth_scale;
   const double p_drop = opt_.depth_dropout_probability;
+  std::vector<float> field_row(static_cast<size_t>(w_), 0.0f), hole_row(static_cast<size_t>(w_), 0.0f);
   for (int y = 0; y < h_; ++y) {
     const float* zt = out.depth_true_m.ptr<float>(y);
     const uint8_t* bad = invalid.ptr<uint8_t>(y);
     float* zo = out.depth_m.ptr<float>(y);
+    if (field) field->row(y, w_, field_row.data());
+    if (hole_field) hole_field->row(y, w_, hole_row.data());
     for (int x = 0; x < w_; ++x) {
       const size_t i = static_cast<size_t>(y) * w_ + x;
       double z = zt[x];
       if (opt_.depth_noise && z > 0.0) {
-        const float nrm = correlated ? w_white * depth_noise.next() + w_corr * field->at(x, y) : depth_noise.next();
+        const float nrm =
+            correlated ? w_white * depth_noise.next() + w_corr * field_row[static_cast<size_t>(x)] : depth_noise.next();
         z += depthSigma(opt_, z) * nrm;
       }
-      if (opt_.quantize_depth) z = std::round(z * scale) / scale;
+      if (opt_.quantize_depth) z = std::floor(z * scale + 0.5) / scale;
       bool valid = zt[x] > 0.0f && z >= zmin && z <= zmax && !bad[x] && b.cosi[i] >= cos_min;
       if (valid && p_drop > 0.0 && hole_noise.uniform() < p_drop) valid = false;
-      if (valid && holes && hole_field->at(x, y) > hole_threshold) valid = false;
+      if (valid && holes && hole_row[static_cast<size_t>(x)] > hole_threshold) valid = false;
       zo[x] = valid ? static_cast<float>(z) : 0.0f;
     }
   }

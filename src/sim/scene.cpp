@@ -22,7 +22,8 @@ void requirePositive(double v, const char* field) {
 }
 void requireNonNegative(double v, const char* field) {
   if (!(v >= 0.0) || !std::isfinite(v)) {
-    throw ConfigError(std::string("SceneOptions.") + field + ": expected a finite value >= 0, got " + std::to_string(v));
+    throw ConfigError(std::string("SceneOptions.") + field + ": expected a finite value >= 0, got " +
+                      std::to_string(v));
   }
 }
 
@@ -30,9 +31,9 @@ void requireNonNegative(double v, const char* field) {
 // a procedural texture.
 const std::vector<std::string>& roomTextureNames() {
   static const std::vector<std::string> names = {
-      "brick",   "gravel", "grass", "moon",   "coffee",     "chelsea", "astronaut",         "rocket",
-      "camera",  "page",   "text",  "coins",  "motorcycle_left",     "motorcycle_right", "hubble_deep_field",
-      "retina",  "color",  "ihc"};
+      "brick",  "gravel", "grass", "moon",  "coffee",          "chelsea",          "astronaut",         "rocket",
+      "camera", "page",   "text",  "coins", "motorcycle_left", "motorcycle_right", "hubble_deep_field", "retina",
+      "color",  "ihc"};
   return names;
 }
 
@@ -59,7 +60,8 @@ void SceneOptions::validate() const {
   requirePositive(bowl_radius_m, "bowl_radius_m");
   requirePositive(table_height_m, "table_height_m");
   if (table_height_m >= floor_below_m + 0.5) {
-    throw ConfigError("SceneOptions.table_height_m: expected below floor_below_m + 0.5 (the table would be above the camera)");
+    throw ConfigError(
+        "SceneOptions.table_height_m: expected below floor_below_m + 0.5 (the table would be above the camera)");
   }
   requireNonNegative(ambient_light, "ambient_light");
   requireNonNegative(lamp_intensity, "lamp_intensity");
@@ -79,19 +81,6 @@ Eigen::Vector2d ScenePrimitive::textureCoords(const Eigen::Vector3d& p_w, int te
   const double phi = std::atan2(d.dot(axis_v_w), d.dot(axis_u_w)) + kPi;
   const double theta = std::acos(std::clamp(-d.dot(normal_w), -1.0, 1.0));
   return {phi / (2.0 * kPi) * 2.0 * texture_width, theta / kPi * texture_height};
-}
-
-float ScenePrimitive::lightAt(double u, double v) const {
-  if (lightmap.empty()) return 1.0f;
-  const double x = std::clamp(u / size_u_m, 0.0, 1.0) * (light_nu - 1);
-  const double y = std::clamp(v / size_v_m, 0.0, 1.0) * (light_nv - 1);
-  const int x0 = std::min(static_cast<int>(x), light_nu - 2);
-  const int y0 = std::min(static_cast<int>(y), light_nv - 2);
-  const float ax = static_cast<float>(x - x0);
-  const float ay = static_cast<float>(y - y0);
-  const float* row0 = lightmap.data() + y0 * light_nu + x0;
-  const float* row1 = row0 + light_nu;
-  return (1 - ay) * ((1 - ax) * row0[0] + ax * row0[1]) + ay * ((1 - ax) * row1[0] + ax * row1[1]);
 }
 
 bool intersectPrimitive(const ScenePrimitive& prim, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
@@ -128,8 +117,10 @@ bool intersectPrimitive(const ScenePrimitive& prim, const Eigen::Vector3d& o, co
 // ---------------------------------------------------------------------------------------------
 Scene::Scene(std::shared_ptr<const TextureLibrary> textures, const Eigen::Vector3d& up_w)
     : textures_(std::move(textures)), up_w_(up_w.normalized()) {
-  if (!textures_ || textures_->size() == 0) throw InputError("Scene: needs a texture library with at least one texture");
-  if (!up_w.allFinite() || up_w.norm() < 1e-9) throw InputError("Scene: the up direction must be a finite non-zero vector");
+  if (!textures_ || textures_->size() == 0)
+    throw InputError("Scene: needs a texture library with at least one texture");
+  if (!up_w.allFinite() || up_w.norm() < 1e-9)
+    throw InputError("Scene: the up direction must be a finite non-zero vector");
 }
 
 int Scene::addQuad(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& axis_u_w, const Eigen::Vector3d& axis_v_w,
@@ -174,10 +165,10 @@ void Scene::addBox(const Transform& T_w_box, const Eigen::Vector3d& size_m, cons
   const Eigen::Vector3d c = T_w_box.translation();
   // Side faces: u horizontal, v down (−z), so that normal = u × v points outward.
   const Eigen::Vector3d top = c + h * ez;
-  addQuad(top + hx * ex + hy * ey, -ey, -ez, size_m.y(), h, tex(0), tile_m, tile_m, tint, label);  // +x
-  addQuad(top - hx * ex - hy * ey, ey, -ez, size_m.y(), h, tex(1), tile_m, tile_m, tint, label);   // −x
-  addQuad(top - hx * ex + hy * ey, ex, -ez, size_m.x(), h, tex(2), tile_m, tile_m, tint, label);   // +y
-  addQuad(top + hx * ex - hy * ey, -ex, -ez, size_m.x(), h, tex(3), tile_m, tile_m, tint, label);  // −y
+  addQuad(top + hx * ex + hy * ey, -ey, -ez, size_m.y(), h, tex(0), tile_m, tile_m, tint, label);         // +x
+  addQuad(top - hx * ex - hy * ey, ey, -ez, size_m.y(), h, tex(1), tile_m, tile_m, tint, label);          // −x
+  addQuad(top - hx * ex + hy * ey, ex, -ez, size_m.x(), h, tex(2), tile_m, tile_m, tint, label);          // +y
+  addQuad(top + hx * ex - hy * ey, -ex, -ez, size_m.x(), h, tex(3), tile_m, tile_m, tint, label);         // −y
   addQuad(top - hx * ex - hy * ey, ex, ey, size_m.x(), size_m.y(), tex(4), tile_m, tile_m, tint, label);  // top
   if (with_bottom) {
     addQuad(c - hx * ex + hy * ey, ex, -ey, size_m.x(), size_m.y(), tex(5), tile_m, tile_m, tint, label);
@@ -207,11 +198,12 @@ int Scene::addBowl(const Eigen::Vector3d& bottom_w, double sphere_radius_m, doub
 
   TargetObject t;
   t.name = name;
-  t.T_w_o = Transform(Eigen::Matrix3d((Eigen::Matrix3d() << primitives_.back().axis_u_w, primitives_.back().axis_v_w, up_w_)
-                                          .finished()),
-                      bottom_w);
-  t.radius_m = std::sqrt(std::max(0.0, sphere_radius_m * sphere_radius_m -
-                                           (depth_m - sphere_radius_m) * (depth_m - sphere_radius_m)));
+  t.T_w_o =
+      Transform(Eigen::Matrix3d(
+                    (Eigen::Matrix3d() << primitives_.back().axis_u_w, primitives_.back().axis_v_w, up_w_).finished()),
+                bottom_w);
+  t.radius_m = std::sqrt(
+      std::max(0.0, sphere_radius_m * sphere_radius_m - (depth_m - sphere_radius_m) * (depth_m - sphere_radius_m)));
   if (depth_m > sphere_radius_m) t.radius_m = sphere_radius_m;  // deeper than a hemisphere: widest at the equator
   t.height_m = depth_m;
   t.center_w = bottom_w + 0.5 * depth_m * up_w_;
@@ -219,7 +211,8 @@ int Scene::addBowl(const Eigen::Vector3d& bottom_w, double sphere_radius_m, doub
   return static_cast<int>(primitives_.size()) - 1;
 }
 
-void Scene::setLighting(double ambient, double lamp_intensity, double lamp_falloff_m, std::vector<Eigen::Vector3d> lamps_w) {
+void Scene::setLighting(double ambient, double lamp_intensity, double lamp_falloff_m,
+                        std::vector<Eigen::Vector3d> lamps_w) {
   ambient_ = ambient;
   lamp_intensity_ = lamp_intensity;
   lamp_falloff_m_ = lamp_falloff_m;
@@ -268,7 +261,9 @@ SceneHit Scene::raycast(const Eigen::Vector3d& origin_w, const Eigen::Vector3d& 
   return best;
 }
 
-std::string Scene::summary() const { return summary_; }
+std::string Scene::summary() const {
+  return summary_;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Lays out the room in its own frame R (x along the trajectory's principal horizontal axis,
@@ -291,10 +286,10 @@ class SceneBuilder {
 
   Scene build() {
     auto lib = TextureLibrary::load(opt_.texture_dir, roomTextureNames(), opt_.use_photographs, opt_.texture_max_size);
-    tex_ceiling_ = lib->add(makeProceduralTexture(ProceduralPattern::tiles, "ceiling_panels", 7,
-                                                  Eigen::Vector3f(215, 215, 210), 256));
-    tex_blank_ = lib->add(makeProceduralTexture(ProceduralPattern::blank, "blank_paint", 11,
-                                                Eigen::Vector3f(200, 205, 210), 64));
+    tex_ceiling_ = lib->add(
+        makeProceduralTexture(ProceduralPattern::tiles, "ceiling_panels", 7, Eigen::Vector3f(215, 215, 210), 256));
+    tex_blank_ = lib->add(
+        makeProceduralTexture(ProceduralPattern::blank, "blank_paint", 11, Eigen::Vector3f(200, 205, 210), 64));
     lib_ = lib;
     Scene scene(lib, up_w_);
     frame();
@@ -357,15 +352,16 @@ class SceneBuilder {
     size_ = Eigen::Vector3d(x1 - x0, y1 - y0, z1 - z0);
     points_r_.reserve(points_w_.size());
     const size_t step = std::max<size_t>(1, points_w_.size() / 3000);
-    for (size_t i = 0; i < points_w_.size(); i += step) points_r_.push_back(R_w_r_.transpose() * (points_w_[i] - p_w_r_));
+    for (size_t i = 0; i < points_w_.size(); i += step)
+      points_r_.push_back(R_w_r_.transpose() * (points_w_[i] - p_w_r_));
   }
 
   void walls(Scene& scene) {
     const double X = size_.x(), Y = size_.y(), Z = size_.z();
     const Eigen::Vector3d ex = Eigen::Vector3d::UnitX(), ey = Eigen::Vector3d::UnitY(), ez = Eigen::Vector3d::UnitZ();
     // Floor: u = x, v = −y (normal x × −y = −z? we want +z: u = x, v = y).
-    scene.addQuad(toW({0, 0, 0}), dirW(ex), dirW(ey), X, Y, tex("gravel"), 1.2, 1.2, Eigen::Vector3f(0.75f, 0.85f, 0.95f),
-                  "floor");
+    scene.addQuad(toW({0, 0, 0}), dirW(ex), dirW(ey), X, Y, tex("gravel"), 1.2, 1.2,
+                  Eigen::Vector3f(0.75f, 0.85f, 0.95f), "floor");
     const int ceiling_tex = opt_.blank_ceiling ? tex_blank_ : tex_ceiling_;
     // The ceiling gets little direct light from lamps hanging just below it; brighten it for the
     // light it receives by reflection.
@@ -376,26 +372,27 @@ class SceneBuilder {
       Eigen::Vector3d origin, u;
       double length;
     };
-    const Wall w[4] = {{{0, 0, Z}, ex, X},    // y = 0, normal +y: ex × −ez = +ey
-                       {{X, Y, Z}, -ex, X},   // y = Y, normal −y
-                       {{0, Y, Z}, -ey, Y},   // x = 0, normal +x: −ey × −ez = +ex
-                       {{X, 0, Z}, ey, Y}};   // x = X, normal −x
+    const Wall w[4] = {{{0, 0, Z}, ex, X},   // y = 0, normal +y: ex × −ez = +ey
+                       {{X, Y, Z}, -ex, X},  // y = Y, normal −y
+                       {{0, Y, Z}, -ey, Y},  // x = 0, normal +x: −ey × −ez = +ex
+                       {{X, 0, Z}, ey, Y}};  // x = X, normal −x
     std::vector<int> order = {0, 1, 2, 3};
     std::shuffle(order.begin(), order.end(), rng_);
     const char* wall_textures[] = {"brick", "moon", "grass", "brick"};
-    const Eigen::Vector3f wall_tints[] = {{0.55f, 0.65f, 0.95f}, {0.85f, 0.9f, 0.95f}, {0.8f, 0.95f, 0.85f},
-                                          {0.7f, 0.75f, 0.9f}};
-    const char* posters[] = {"astronaut", "chelsea", "coffee", "rocket", "motorcycle_left", "camera",
-                             "hubble_deep_field", "coins", "retina", "color", "page", "ihc"};
+    const Eigen::Vector3f wall_tints[] = {
+        {0.55f, 0.65f, 0.95f}, {0.85f, 0.9f, 0.95f}, {0.8f, 0.95f, 0.85f}, {0.7f, 0.75f, 0.9f}};
+    const char* posters[] = {
+        "astronaut", "chelsea", "coffee", "rocket", "motorcycle_left", "camera", "hubble_deep_field", "coins",
+        "retina",    "color",   "page",   "ihc"};
     int poster_index = static_cast<int>(uniform(0, 12));
     for (int k = 0; k < 4; ++k) {
       const int i = order[static_cast<size_t>(k)];
       const bool blank = k < opt_.blank_walls;
       const Eigen::Vector3d n = w[i].u.cross(-ez);
       blank_[static_cast<size_t>(i)] = blank;
-      scene.addQuad(toW(w[i].origin), dirW(w[i].u), dirW(-ez), w[i].length, Z, blank ? tex_blank_ : tex(wall_textures[i]),
-                    blank ? 3.0 : 2.0, blank ? 3.0 : 2.0, blank ? Eigen::Vector3f::Ones() : wall_tints[i],
-                    blank ? "wall_blank" : "wall");
+      scene.addQuad(toW(w[i].origin), dirW(w[i].u), dirW(-ez), w[i].length, Z,
+                    blank ? tex_blank_ : tex(wall_textures[i]), blank ? 3.0 : 2.0, blank ? 3.0 : 2.0,
+                    blank ? Eigen::Vector3f::Ones() : wall_tints[i], blank ? "wall_blank" : "wall");
       if (blank) continue;
       // Posters: non-overlapping spans along the wall, 1.0–1.9 m above the floor.
       std::vector<std::pair<double, double>> spans;
@@ -412,7 +409,8 @@ class SceneBuilder {
         spans.emplace_back(a, a + width);
         const double top = std::min(Z - 0.2, uniform(1.6, 2.1));
         const Eigen::Vector3d o = w[i].origin + a * w[i].u - (Z - top) * ez + 0.01 * n;
-        scene.addQuad(toW(o), dirW(w[i].u), dirW(-ez), width, height, t, width, height, Eigen::Vector3f::Ones(), "poster");
+        scene.addQuad(toW(o), dirW(w[i].u), dirW(-ez), width, height, t, width, height, Eigen::Vector3f::Ones(),
+                      "poster");
         ++poster_index;
         ++p;
       }
@@ -441,7 +439,8 @@ class SceneBuilder {
     const double cy = std::cos(yaw), sy = std::sin(yaw);
     for (int sx : {-1, 1}) {
       for (int sz : {-1, 1}) {
-        const Eigen::Vector2d q = c + Eigen::Vector2d(cy * sx * half.x() - sy * sz * half.y(), sy * sx * half.x() + cy * sz * half.y());
+        const Eigen::Vector2d q =
+            c + Eigen::Vector2d(cy * sx * half.x() - sy * sz * half.y(), sy * sx * half.x() + cy * sz * half.y());
         if (q.x() < 0.01 || q.y() < 0.01 || q.x() > size_.x() - 0.01 || q.y() > size_.y() - 0.01) return false;
       }
     }
@@ -454,13 +453,14 @@ class SceneBuilder {
     const double slab = 0.04, leg = 0.05;
     const Eigen::Vector3f wood(0.45f, 0.6f, 0.8f);
     scene.addBox(T_w_t * Transform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, height - slab)),
-                 {size.x(), size.y(), slab}, {tex("coins"), tex("coins"), tex("coins"), tex("coins"), tex("grass"), tex("coins")}, 0.8,
-                 wood, "table", true);
+                 {size.x(), size.y(), slab},
+                 {tex("coins"), tex("coins"), tex("coins"), tex("coins"), tex("grass"), tex("coins")}, 0.8, wood,
+                 "table", true);
     for (int sx : {-1, 1}) {
       for (int sy : {-1, 1}) {
         const Eigen::Vector3d at(sx * (0.5 * size.x() - leg), sy * (0.5 * size.y() - leg), 0.0);
-        scene.addBox(T_w_t * Transform(Eigen::Quaterniond::Identity(), at), {leg, leg, height - slab}, {tex("moon")}, 0.5,
-                     Eigen::Vector3f(0.35f, 0.35f, 0.4f), "table_leg");
+        scene.addBox(T_w_t * Transform(Eigen::Quaterniond::Identity(), at), {leg, leg, height - slab}, {tex("moon")},
+                     0.5, Eigen::Vector3f(0.35f, 0.35f, 0.4f), "table_leg");
       }
     }
   }
@@ -535,8 +535,9 @@ class SceneBuilder {
   }
 
   void furniture(Scene& scene) {
-    const char* box_textures[] = {"camera", "page", "text", "chelsea", "astronaut", "coins", "rocket", "color",
-                                  "motorcycle_right", "ihc", "retina", "hubble_deep_field"};
+    const char* box_textures[] = {"camera",           "page",  "text",   "chelsea",
+                                  "astronaut",        "coins", "rocket", "color",
+                                  "motorcycle_right", "ihc",   "retina", "hubble_deep_field"};
     for (int k = 0, tries = 0; k < opt_.furniture_count && tries < 60 * (opt_.furniture_count + 1); ++tries) {
       const int kind = k % 4;  // 0 shelf, 1 table, 2 cabinet, 3 stack of boxes
       Eigen::Vector3d size;
@@ -550,16 +551,22 @@ class SceneBuilder {
       if (kind == 0 || kind == 2 || uniform(0, 1) < 0.3) {
         const int wall = static_cast<int>(uniform(0, 4)) % 4;
         const double off = 0.5 * size.y() + 0.02;
-        if (wall == 0) c = {uniform(0.5, size_.x() - 0.5), off}, yaw = 0.0;
-        else if (wall == 1) c = {uniform(0.5, size_.x() - 0.5), size_.y() - off}, yaw = kPi;
-        else if (wall == 2) c = {off, uniform(0.5, size_.y() - 0.5)}, yaw = -0.5 * kPi;
-        else c = {size_.x() - off, uniform(0.5, size_.y() - 0.5)}, yaw = 0.5 * kPi;
+        if (wall == 0)
+          c = {uniform(0.5, size_.x() - 0.5), off}, yaw = 0.0;
+        else if (wall == 1)
+          c = {uniform(0.5, size_.x() - 0.5), size_.y() - off}, yaw = kPi;
+        else if (wall == 2)
+          c = {off, uniform(0.5, size_.y() - 0.5)}, yaw = -0.5 * kPi;
+        else
+          c = {size_.x() - off, uniform(0.5, size_.y() - 0.5)}, yaw = 0.5 * kPi;
       } else {
         c = {uniform(0.5, size_.x() - 0.5), uniform(0.5, size_.y() - 0.5)};
         yaw = uniform(-kPi, kPi);
       }
       const double radius = 0.5 * std::hypot(size.x(), size.y());
-      if (!freeOfFurniture(c, 0.5 * size.head<2>(), yaw) || clearance(c, 0.5 * size.head<2>(), yaw) < opt_.furniture_clearance_m) continue;
+      if (!freeOfFurniture(c, 0.5 * size.head<2>(), yaw) ||
+          clearance(c, 0.5 * size.head<2>(), yaw) < opt_.furniture_clearance_m)
+        continue;
       placed_.emplace_back(c, radius);
       ++k;
       ++furniture_placed_;
@@ -599,8 +606,8 @@ class SceneBuilder {
     // Each lamp is also a bright panel on the ceiling (saturates to white in the image).
     for (const Eigen::Vector3d& l : lamps) {
       const Eigen::Vector3d o = R_w_r_.transpose() * (l - p_w_r_) + Eigen::Vector3d(-0.3, 0.3, 0.04);
-      scene.addQuad(toW(o), dirW(Eigen::Vector3d::UnitX()), dirW(-Eigen::Vector3d::UnitY()), 0.6, 0.6, tex_blank_, 0.6, 0.6,
-                    Eigen::Vector3f::Constant(4.0f), "lamp");
+      scene.addQuad(toW(o), dirW(Eigen::Vector3d::UnitX()), dirW(-Eigen::Vector3d::UnitY()), 0.6, 0.6, tex_blank_, 0.6,
+                    0.6, Eigen::Vector3f::Constant(4.0f), "lamp");
     }
     // Normalized so that the total irradiance stays comparable for any room size.
     const double per_lamp = opt_.lamp_intensity * 4.0 / std::max(4, nx * ny);
@@ -625,8 +632,8 @@ class SceneBuilder {
   std::string target_note_;
 };
 
-Scene Scene::buildIndoorRoom(const std::vector<Eigen::Vector3d>& trajectory_points_w, const Eigen::Vector3d& gravity_dir_w,
-                             const SceneOptions& options, uint64_t seed) {
+Scene Scene::buildIndoorRoom(const std::vector<Eigen::Vector3d>& trajectory_points_w,
+                             const Eigen::Vector3d& gravity_dir_w, const SceneOptions& options, uint64_t seed) {
   return SceneBuilder(trajectory_points_w, nullptr, gravity_dir_w, options, seed).build();
 }
 

@@ -133,7 +133,11 @@ Texture makeProceduralTexture(ProceduralPattern pattern, const std::string& name
     case ProceduralPattern::value_noise:
       pattern_name = "value_noise";
       for (int y = 0; y < size; ++y) {
-        for (int x = 0; x < size; ++x) put(x, y, 0.35 + 1.3 * fractalNoise(seed, size, x, y, 4, 0.7));
+        for (int x = 0; x < size; ++x) {
+          // Octave sums concentrate around 0.5: stretch the contrast (clamped) for strong corners.
+          const double v = std::clamp(0.5 + 2.5 * (fractalNoise(seed, size, x, y, 4, 0.7) - 0.5), 0.0, 1.0);
+          put(x, y, 0.3 + 1.3 * v);
+        }
       }
       break;
     case ProceduralPattern::tiles: {

@@ -12,15 +12,16 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace rgbdvio::sim {
 
 struct RenderOptions {
   // ---- colour ----
-  bool anti_aliasing = true;  ///< 4 rotated-grid samples on pixels along silhouettes and creases
-  double lod_bias = 0.0;      ///< added to the mip level (log2 of the pixel footprint in texels)
-  bool lighting = true;       ///< the scene's baked lighting; false: texture × tint only
+  bool anti_aliasing = true;      ///< 4 rotated-grid samples on pixels along silhouettes and creases
+  double lod_bias = 0.0;          ///< added to the mip level (log2 of the pixel footprint in texels)
+  bool lighting = true;           ///< the scene's baked lighting; false: texture × tint only
   double read_noise_dn = 1.5;     ///< Gaussian read noise σ, in 8-bit digital numbers
   double shot_noise_gain = 0.04;  ///< shot noise variance per DN of signal (σ² = read² + gain · I)
   /// Auto-exposure as the camera does it: gain = (target / mean grey)^strength, clamped, from
@@ -71,10 +72,10 @@ struct RenderOptions {
 double depthSigma(const RenderOptions& options, double z_m);
 
 struct RenderedFrame {
-  cv::Mat color;         ///< CV_8UC3 BGR
-  cv::Mat depth_m;       ///< CV_32F, noisy, 0 = invalid
-  cv::Mat depth_true_m;  ///< CV_32F, exact z (along the optical axis) of the surface hit, 0 = nothing
-  cv::Mat primitive;     ///< CV_32S, index of the scene primitive hit at the pixel centre, −1 = none
+  cv::Mat color;               ///< CV_8UC3 BGR
+  cv::Mat depth_m;             ///< CV_32F, noisy, 0 = invalid
+  cv::Mat depth_true_m;        ///< CV_32F, exact z (along the optical axis) of the surface hit, 0 = nothing
+  cv::Mat primitive;           ///< CV_32S, index of the scene primitive hit at the pixel centre, −1 = none
   double exposure_gain = 1.0;  ///< the total gain applied to this frame
 };
 
@@ -97,6 +98,7 @@ class RgbdRenderer {
  private:
   struct Prepared;
   struct Buffers;
+  struct ScratchPool;
   void prepare(const Transform& T_w_c, std::vector<Prepared>* prims) const;
   void castPrimary(const std::vector<Prepared>& prims, Buffers* b) const;
   void shade(const std::vector<Prepared>& prims, const Transform& T_w_c, Buffers* b, float* rgb) const;
@@ -104,6 +106,8 @@ class RgbdRenderer {
                    float* rgb) const;
   void shadePixel(const Prepared& p, float rx, float ry, float t, float u, float v, const Transform& T_w_c, float* rgb,
                   float* cos_incidence) const;
+  void shadeBowl(const Prepared& p, float rx, float ry, float t, const Transform& T_w_c, float* rgb,
+                 float* cos_incidence) const;
   void renderColorPass(const Transform& T_w_c, Buffers* b, float* rgb) const;
 
   const Scene* scene_;
@@ -112,11 +116,14 @@ class RgbdRenderer {
   RenderOptions opt_;
   int w_;
   int h_;
-  std::vector<float> ray_x_;     // undistorted normalized ray (x, y, 1) through each pixel centre
+  std::vector<float> ray_x_;  // undistorted normalized ray (x, y, 1) through each pixel centre
   std::vector<float> ray_y_;
   std::vector<float> vignette_;  // per-pixel gain
   float ray_x_min_, ray_x_max_, ray_y_min_, ray_y_max_;
   std::vector<float> normal_table_;  // Φ⁻¹((i + 0.5) / 65536), for fast Gaussian noise
+  // Frame buffers reused from one render() to the next (a fresh 10 MB per frame costs more in
+  // page faults than the ray casting); guarded by a mutex, so concurrent render() calls stay safe.
+  std::shared_ptr<ScratchPool> scratch_;
 };
 
 }  // namespace rgbdvio::sim

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -92,7 +93,18 @@ struct ScenePrimitive {
   /// Level-0 texel coordinates (s, t) of a point on the surface.
   Eigen::Vector2d textureCoords(const Eigen::Vector3d& p_w, int texture_width, int texture_height) const;
   /// Baked irradiance at surface coordinates (u, v) of a quad (bilinear); 1 when not baked.
-  float lightAt(double u, double v) const;
+  float lightAt(float u, float v) const {
+    if (lightmap.empty()) return 1.0f;
+    const float x = std::min(std::max(u / static_cast<float>(size_u_m), 0.0f), 1.0f) * static_cast<float>(light_nu - 1);
+    const float y = std::min(std::max(v / static_cast<float>(size_v_m), 0.0f), 1.0f) * static_cast<float>(light_nv - 1);
+    const int x0 = std::min(static_cast<int>(x), light_nu - 2);
+    const int y0 = std::min(static_cast<int>(y), light_nv - 2);
+    const float ax = x - static_cast<float>(x0);
+    const float ay = y - static_cast<float>(y0);
+    const float* row0 = lightmap.data() + y0 * light_nu + x0;
+    const float* row1 = row0 + light_nu;
+    return (1 - ay) * ((1 - ax) * row0[0] + ax * row0[1]) + ay * ((1 - ax) * row1[0] + ax * row1[1]);
+  }
 };
 
 /// Result of a ray cast against the scene.
@@ -105,7 +117,8 @@ struct SceneHit {
 
 class Scene {
  public:
-  explicit Scene(std::shared_ptr<const TextureLibrary> textures, const Eigen::Vector3d& up_w = Eigen::Vector3d::UnitZ());
+  explicit Scene(std::shared_ptr<const TextureLibrary> textures,
+                 const Eigen::Vector3d& up_w = Eigen::Vector3d::UnitZ());
 
   /// Builds a room around the trajectory: walls, floor, ceiling, furniture-like boxes, and a
   /// target object (a bowl on a table) whose pose is known. gravity_dir_w: unit vector of
@@ -126,8 +139,8 @@ class Scene {
               const Eigen::Vector3f& tint = Eigen::Vector3f::Ones(), const std::string& label = "quad");
   /// Adds the 5 (or 6) outward faces of a box of size (x, y, z) whose frame has its origin at the
   /// centre of the bottom face and z up; `textures` per face: +x, −x, +y, −y, top (, bottom).
-  void addBox(const Transform& T_w_box, const Eigen::Vector3d& size_m, const std::vector<int>& textures,
-              double tile_m, const Eigen::Vector3f& tint, const std::string& label, bool with_bottom = false);
+  void addBox(const Transform& T_w_box, const Eigen::Vector3d& size_m, const std::vector<int>& textures, double tile_m,
+              const Eigen::Vector3f& tint, const std::string& label, bool with_bottom = false);
   /// Adds a bowl with its bottom at bottom_w, opening along up_w(), and makes it the target.
   int addBowl(const Eigen::Vector3d& bottom_w, double sphere_radius_m, double depth_m, int texture,
               const Eigen::Vector3f& tint, const std::string& name = "bowl");

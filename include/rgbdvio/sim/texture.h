@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -66,17 +67,20 @@ class Texture {
             w00 * p00[2] + w01 * p01[2] + w10 * p10[2] + w11 * p11[2]};
   }
 
-  /// Trilinear (mip-mapped) sample: lod = log2 of the pixel footprint in level-0 texels. lod ≤ 0
-  /// reads level 0 only (exactly sampleBilinear(s, t, 0)); above the top level, the top level.
+  /// Mip-mapped sample: lod = log2 of the pixel footprint in level-0 texels. lod ≤ 0 reads level
+  /// 0 only (exactly sampleBilinear(s, t, 0)); above the top level, the top level; between levels
+  /// l and l+1, level l up to l + 0.25, level l+1 from l + 0.75, a linear blend in between.
   Eigen::Vector3f sample(float s, float t, float lod) const {
     if (!(lod > 0.0f)) return sampleBilinear(s, t, 0);
     const int top = levels() - 1;
     if (lod >= static_cast<float>(top)) return sampleBilinear(s, t, top);
     const int l0 = static_cast<int>(lod);
-    const float a = lod - static_cast<float>(l0);
-    const Eigen::Vector3f c0 = sampleBilinear(s, t, l0);
-    if (a < 1.0f / 64.0f) return c0;
-    return (1.0f - a) * c0 + a * sampleBilinear(s, t, l0 + 1);
+    // Blend the two levels over the middle half of the interval only ("brilinear", as GPUs do):
+    // still continuous in lod, and half the pixels read one level instead of two.
+    const float a = std::min(1.0f, std::max(0.0f, 2.0f * (lod - static_cast<float>(l0)) - 0.5f));
+    if (a <= 0.0f) return sampleBilinear(s, t, l0);
+    if (a >= 1.0f) return sampleBilinear(s, t, l0 + 1);
+    return (1.0f - a) * sampleBilinear(s, t, l0) + a * sampleBilinear(s, t, l0 + 1);
   }
 
   /// Mean colour of the whole texture (its top mip level).

@@ -1,0 +1,93 @@
+// Speed of the simulator's RGB-D renderer on one core: 640×480 frames of the indoor room along a
+// handheld-like synthetic walk (frames/s in the "fps" counter), with the default sensor effects,
+// with everything off, and with 4-pose motion blur; plus building the room.
+//   build/bin/bench_sim_render [--benchmark_filter=...]
+#include <rgbdvio/sim/renderer.h>
+#include <rgbdvio/sim/scene.h>
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+namespace {
+
+using rgbdvio::PinholeCamera;
+using rgbdvio::Transform;
+using namespace rgbdvio::sim;
+
+// 30 s at 30 Hz: an ellipse 4 m × 2 m at 1.4 m, the camera looking ahead and 25° outward,
+// swaying (yaw ± 0.3 rad, pitch ± 0.15 rad) as a hand does.
+std::vector<Transform> walk() {
+  std::vector<Transform> poses;
+  const double pi = 3.14159265358979323846;
+  for (int k = 0; k < 900; ++k) {
+    const double s = 2.0 * pi * k / 900.0;
+    const Eigen::Vector3d p(2.0 * std::cos(s), 1.0 * std::sin(s), 1.4 + 0.05 * std::sin(7 * s));
+    const double heading = std::atan2(std::cos(s), -2.0 * std::sin(s)) - 0.45 + 0.3 * std::sin(3 * s);
+    const double pitch = -0.1 + 0.15 * std::sin(5 * s);
+    const Eigen::Vector3d z_c(std::cos(heading) * std::cos(pitch), std::sin(heading) * std::cos(pitch),
+                              std::sin(pitch));
+    const Eigen::Vector3d x_c = z_c.cross(Eigen::Vector3d::UnitZ()).normalized();
+    Eigen::Matrix3d R;
+    R << x_c, z_c.cross(x_c), z_c;
+    poses.emplace_back(R, p);
+  }
+  return poses;
+}
+
+struct Fixture {
+  Fixture() : poses(walk()), scene(Scene::buildIndoorRoom(poses, Eigen::Vector3d(0, 0, -1), SceneOptions{}, 1)) {}
+  std::vector<Transform> poses;
+  Scene scene;
+  PinholeCamera camera{640, 480, 459.357, 459.764, 332.695, 258.998};
+};
+
+const Fixture& fixture() {
+  static const Fixture f;  // built once, read-only afterwards
+  return f;
+}
+
+void renderLoop(benchmark::State& state, const RenderOptions& options) {
+  const Fixture& f = fixture();
+  const RgbdRenderer renderer(f.scene, f.camera, rgbdvio::DepthSensorParams{}, options);
+  size_t k = 1;
+  for (auto _ : state) {
+    const RenderedFrame frame = renderer.render(f.poses[k], f.poses[k - 1], k);
+    benchmark::DoNotOptimize(frame.color.data);
+    k = k + 1 < f.poses.size() ? k + 1 : 1;
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["fps"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_RenderDefault(benchmark::State& state) {
+  renderLoop(state, RenderOptions{});
+}
+BENCHMARK(BM_RenderDefault)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+void BM_RenderIdeal(benchmark::State& state) {
+  renderLoop(state, RenderOptions::ideal());
+}
+BENCHMARK(BM_RenderIdeal)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+void BM_RenderMotionBlur4(benchmark::State& state) {
+  RenderOptions o;
+  o.motion_blur_samples = 4;
+  renderLoop(state, o);
+}
+BENCHMARK(BM_RenderMotionBlur4)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+void BM_BuildRoom(benchmark::State& state) {
+  const std::vector<Transform> poses = walk();
+  uint64_t seed = 1;
+  for (auto _ : state) {
+    const Scene scene = Scene::buildIndoorRoom(poses, Eigen::Vector3d(0, 0, -1), SceneOptions{}, seed++);
+    benchmark::DoNotOptimize(scene.primitives().data());
+  }
+}
+BENCHMARK(BM_BuildRoom)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
