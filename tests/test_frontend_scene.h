@@ -4,6 +4,7 @@
 
 #include <rgbdvio/geometry/pinhole_camera.h>
 #include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/rgbd_frame.h>
 
 #include <opencv2/core.hpp>
@@ -16,7 +17,10 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -173,6 +177,32 @@ inline PlaneScene twoPlaneScene(uint64_t seed = 7) {
   s.planes.push_back(TexturedPlane::frontoParallel(makeTexture(1600, 1200, seed), {0.0, 0.0, 4.0}, 0.0045));
   s.planes.push_back(TexturedPlane::frontoParallel(makeTexture(300, 300, seed + 1), {-0.35, 0.05, 1.5}, 0.002));
   return s;
+}
+
+/// The cam0 stream of a EuRoC (ASL) folder: calibration, timestamps and image paths in order.
+struct EurocCam0 {
+  EurocCameraCalibration calibration;
+  std::vector<int64_t> t_ns;
+  std::vector<std::string> image_paths;
+};
+
+/// Reads `<root>/cam0/sensor.yaml` and `<root>/cam0/data.csv` (`t_ns,filename`, '#' header).
+inline EurocCam0 readEurocCam0(const std::string& root) {
+  EurocCam0 out;
+  out.calibration = loadEurocCameraYaml(root + "/cam0/sensor.yaml");
+  std::ifstream in(root + "/cam0/data.csv");
+  if (!in) throw std::runtime_error("cannot read " + root + "/cam0/data.csv");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const size_t comma = line.find(',');
+    if (comma == std::string::npos) continue;
+    std::string name = line.substr(comma + 1);
+    while (!name.empty() && (name.back() == '\r' || name.back() == ' ')) name.pop_back();
+    out.t_ns.push_back(std::stoll(line.substr(0, comma)));
+    out.image_paths.push_back(root + "/cam0/data/" + name);
+  }
+  return out;
 }
 
 }  // namespace rgbdvio::test
