@@ -2,6 +2,7 @@
 // OpenCV and the project's loaders, determinism, frame drops, depth outages, time offset, and the
 // YAML configuration's validation.
 #include <rgbdvio/io/calibration.h>
+#include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/imu_csv.h>
 #include <rgbdvio/io/trajectory_io.h>
 #include <rgbdvio/sim/builtin_trajectories.h>
@@ -172,6 +173,48 @@ TEST(SequenceWriter, WritesADatasetThatReadsBackWithMonotonicTimestamps) {
   EXPECT_EQ(static_cast<int>(meta["frames_written"]), 60);
   EXPECT_TRUE(meta["config"]["render"].isMap());
   EXPECT_TRUE(meta["config"]["scene"].isMap());
+}
+
+TEST(SequenceWriter, TheProjectDatasetReaderStreamsTheWrittenSequence) {
+  // The writer and the project's reader (io/dataset_factory.h) agree on the format, including
+  // a depth outage (a cam0 row without a depth0 row → a frame without depth).
+  SimConfig cfg = smallConfig(1.0);
+  cfg.sequence.depth_outages = {{0.5, 0.6}};
+  const std::string dir = test::scratchDir("sim_sequence_reader");
+  const Written w = write(dir, cfg);
+  DatasetOpenOptions o;
+  o.trim_imu_after_last_frame = false;
+  const auto reader = openDataset(dir, o);
+  ASSERT_NE(reader->calibration(), nullptr);
+  EXPECT_DOUBLE_EQ(reader->calibration()->camera.fx(), 115.0);
+  SensorEvent e;
+  size_t frames = 0;
+  size_t without_depth = 0;
+  size_t imu = 0;
+  int64_t last = -1;
+  while (reader->next(&e)) {
+    const int64_t t = e.kind == SensorEvent::Kind::imu ? e.imu.t_ns : e.frame.t_ns;
+    EXPECT_GE(t, last);
+    last = t;
+    if (e.kind == SensorEvent::Kind::imu) {
+      ++imu;
+      continue;
+    }
+    ++frames;
+    ASSERT_EQ(e.frame.image.type(), CV_8UC3);
+    if (!e.frame.hasDepth()) {
+      ++without_depth;
+      continue;
+    }
+    EXPECT_FLOAT_EQ(e.frame.depth.at<float>(10, 10), 2.0f);
+  }
+  EXPECT_EQ(frames, w.summary.frames_written);
+  EXPECT_EQ(without_depth, w.summary.depth_frames_missing);
+  EXPECT_GT(without_depth, 0u);
+  EXPECT_EQ(imu, w.summary.imu_samples);
+  const auto gt = reader->groundTruth();
+  ASSERT_TRUE(gt.has_value());
+  EXPECT_EQ(gt->size(), w.summary.imu_samples);
 }
 
 TEST(SequenceWriter, SameSeedGivesIdenticalFilesAndAnotherSeedDoesNot) {

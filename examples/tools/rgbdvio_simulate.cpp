@@ -214,12 +214,14 @@ int simulate(const Arguments& a) {
   const SequenceSummary s =
       writeSequence(a.out, cfg, src, frame_renderer, cfg.sequence.show_progress ? &std::cerr : nullptr);
   const double rendered = static_cast<double>(s.frames_written);
+  const auto rate = [&](double seconds) { return seconds > 0.0 ? rendered / seconds : 0.0; };
   std::fprintf(stderr,
-               "wrote %s: %zu frames (%zu dropped, %zu without depth), %zu IMU samples, %.1f s of motion; "
-               "rendering %.1f frames/s, overall %.1f frames/s (%.1f s)\n",
+               "wrote %s: %zu frames (%zu dropped, %zu without depth), %zu IMU samples, %.1f s of motion\n"
+               "speed: rendering %.1f frames/s (%.1f per CPU-second), overall %.1f frames/s (%.1f per CPU-second), "
+               "%.1f s wall, %.1f s CPU\n",
                a.out.c_str(), s.frames_written, s.frames_dropped, s.depth_frames_missing, s.imu_samples,
-               nsToSeconds(s.t_end_ns - s.t_start_ns), s.render_seconds > 0.0 ? rendered / s.render_seconds : 0.0,
-               s.total_seconds > 0.0 ? rendered / s.total_seconds : 0.0, s.total_seconds);
+               nsToSeconds(s.t_end_ns - s.t_start_ns), rate(s.render_seconds), rate(s.render_cpu_seconds),
+               rate(s.total_seconds), rate(s.total_cpu_seconds), s.total_seconds, s.total_cpu_seconds);
   return 0;
 }
 

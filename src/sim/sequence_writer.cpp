@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <ostream>
@@ -25,6 +26,13 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// CPU time of the calling thread: on a loaded machine the wall time says little about speed.
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 void makeDir(const fs::path& p) {
@@ -164,6 +172,7 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   cfg.validate();
   if (source.spline_w_b == nullptr) throw InputError("writeSequence: no trajectory (spline_w_b is null)");
   const auto wall_start = Clock::now();
+  const double cpu_start = threadCpuSeconds();
   const Se3Spline& spline = *source.spline_w_b;
   const SequenceOptions& seq = cfg.sequence;
   const fs::path root(out_dir);
@@ -246,8 +255,10 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
     const Transform T_w_c = spline.pose(t_true) * T_b_c;
     const Transform T_w_c_prev = spline.pose(std::max(t_begin, t_true - period)) * T_b_c;
     const auto render_start = Clock::now();
+    const double render_cpu_start = threadCpuSeconds();
     const SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, f));
     sum.render_seconds += since(render_start);
+    sum.render_cpu_seconds += threadCpuSeconds() - render_cpu_start;
     if (img.color.type() != CV_8UC3 || img.color.cols != cfg.camera.width || img.color.rows != cfg.camera.height) {
       throw InputError("writeSequence: the renderer returned a colour image that is not " +
                        std::to_string(cfg.camera.width) + "x" + std::to_string(cfg.camera.height) + " CV_8UC3");
@@ -273,6 +284,7 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   depth_csv.close();
   if (!cam_csv || !depth_csv) throw DataError(out_dir + ": writing cam0/data.csv or depth0/data.csv failed");
   sum.total_seconds = since(wall_start);
+  sum.total_cpu_seconds = threadCpuSeconds() - cpu_start;
 
   // ---- metadata: every parameter, the source, the truths an estimator must not be told ----
   const fs::path meta_path = root / "metadata.yaml";

@@ -70,8 +70,10 @@ struct SequenceSummary {
   size_t imu_samples = 0;
   int64_t t_start_ns = 0;
   int64_t t_end_ns = 0;
-  double render_seconds = 0.0;             ///< time inside the renderer
-  double total_seconds = 0.0;              ///< whole run, including PNG encoding and the IMU
+  double render_seconds = 0.0;             ///< wall time inside the renderer
+  double total_seconds = 0.0;              ///< wall time of the whole run, PNG encoding and IMU included
+  double render_cpu_seconds = 0.0;         ///< CPU time of this thread inside the renderer
+  double total_cpu_seconds = 0.0;          ///< CPU time of this thread for the whole run
   std::vector<int64_t> dropped_stamps_ns;  ///< stamps the dropped frames would have had
 };
 
