@@ -211,6 +211,28 @@ TEST(Datasets, ProjectFormatRoundTripIsBitExactAndInterleaved) {
   EXPECT_NEAR((gt->back().T_w_b.translation() - c.ground_truth.back().T_w_b.translation()).norm(), 0.0, 1e-9);
 }
 
+TEST(Datasets, EurocGroundTruthCsvIsReadWhenNoTumFileExists) {
+  const std::string dir = scratchDir("datasets_gt_csv");
+  writeProjectFixture(dir, 2);
+  fs::remove(dir + "/groundtruth.tum");
+  fs::create_directories(dir + "/state_groundtruth_estimate0");
+  // q = (w, x, y, z) = (0, 1, 0, 0): 180° about x. 17 columns as EuRoC writes them.
+  rgbdvio::test::writeFile(dir + "/state_groundtruth_estimate0/data.csv",
+                           "#timestamp,p_x,p_y,p_z,q_w,q_x,q_y,q_z,v_x,v_y,v_z,bw_x,bw_y,bw_z,ba_x,ba_y,ba_z\n"
+                           "1000000000,1,2,3,0,1,0,0,0.5,0,0,0,0,0,0,0,0\n"
+                           "1033333333,1.1,2,3,0,1,0,0,0.5,0,0,0,0,0,0,0,0\n");
+  std::unique_ptr<DatasetReader> reader = openDataset(dir);
+  const std::optional<Trajectory> gt = reader->groundTruth();
+  ASSERT_TRUE(gt.has_value());
+  ASSERT_EQ(gt->size(), 2u);
+  EXPECT_EQ(gt->front().T_w_b.translation(), Eigen::Vector3d(1, 2, 3));
+  EXPECT_NEAR(std::abs(gt->front().T_w_b.rotation().x()), 1.0, 1e-12);
+  EXPECT_EQ(gt->front().v_w_b, Eigen::Vector3d(0.5, 0, 0));
+  rgbdvio::test::writeFile(dir + "/state_groundtruth_estimate0/data.csv", "#h\n1000000000,1,2,3,1,0,0\n");
+  const std::string msg = dataErrorOf([&] { reader->groundTruth(); });
+  EXPECT_NE(msg.find("data.csv:2"), std::string::npos) << msg;
+}
+
 TEST(Datasets, UntrimmedImuStreamsToTheEnd) {
   const std::string dir = scratchDir("datasets_untrimmed");
   const FixtureContent c = writeProjectFixture(dir, 3);
@@ -251,8 +273,7 @@ TEST(Datasets, EurocClipReads95FramesInOrderWithImuBetween) {
     if (frames == 0) {
       EXPECT_EQ(imu_since_frame, 1u);
     } else {
-      EXPECT_GE(imu_since_frame, 9u);
-      EXPECT_LE(imu_since_frame, 11u);
+      EXPECT_EQ(imu_since_frame, 10u);  // the clip has no IMU drop among these frames
     }
     imu_since_frame = 0;
     ++frames;
