@@ -63,13 +63,19 @@ include(cmake/RgbdvioRosbag.cmake OPTIONAL)
 # ---- simulator library ------------------------------------------------------------------
 file(GLOB RGBDVIO_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
 if(RGBDVIO_SIM_SOURCES)
-  add_library(rgbdvio_sim ${RGBDVIO_SIM_SOURCES})
-  add_library(rgbdvio::sim ALIAS rgbdvio_sim)
-  target_link_libraries(rgbdvio_sim PUBLIC rgbdvio)
-  set_target_properties(rgbdvio_sim PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
-                                               EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
-  rgbdvio_set_warnings(rgbdvio_sim)
-  set(RGBDVIO_EXPORTED_TARGETS rgbdvio rgbdvio_sim)
+  # Target rgbdvio_simlib (file librgbdvio_sim.so, imported as rgbdvio::sim), so that the
+  # command-line tool can be called rgbdvio_sim.
+  add_library(rgbdvio_simlib ${RGBDVIO_SIM_SOURCES})
+  add_library(rgbdvio::sim ALIAS rgbdvio_simlib)
+  target_link_libraries(rgbdvio_simlib PUBLIC rgbdvio)
+  set_target_properties(rgbdvio_simlib PROPERTIES OUTPUT_NAME rgbdvio_sim VERSION ${PROJECT_VERSION}
+                                                  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+                                                  EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
+  if(BUILD_SHARED_LIBS AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_link_options(rgbdvio_simlib PRIVATE -Wl,--no-undefined)
+  endif()
+  rgbdvio_set_warnings(rgbdvio_simlib)
+  set(RGBDVIO_EXPORTED_TARGETS rgbdvio rgbdvio_simlib)
 else()
   set(RGBDVIO_EXPORTED_TARGETS rgbdvio)
 endif()
