@@ -395,6 +395,19 @@ TEST(SimRender, TexturesFallBackToProceduralAndSaySo) {
   }
 }
 
+TEST(SimRender, MirroredTexturesHaveNoSeamAtTheTileBorder) {
+  // An 8×8 horizontal ramp 0, 30, …, 210. At s = 8 (the border between two tiles) plain repeat
+  // blends the last column with the first (a false edge); mirrored repeat continues smoothly.
+  cv::Mat ramp(8, 8, CV_8UC3);
+  for (int x = 0; x < 8; ++x) ramp.col(x).setTo(cv::Scalar::all(30 * x));
+  Texture t = Texture::fromImage(ramp, "ramp", "test", 8);
+  EXPECT_NEAR(t.sampleBilinear(8.0f, 4.0f, 0)[0], 105.0f, 1e-3);  // (210 + 0) / 2
+  t.setMirrored(true);
+  EXPECT_NEAR(t.sampleBilinear(8.0f, 4.0f, 0)[0], 210.0f, 1e-3);
+  EXPECT_NEAR(t.sampleBilinear(9.0f, 4.0f, 0)[0], 195.0f, 1e-3);  // halfway back down: (210 + 180) / 2
+  EXPECT_NEAR(t.sampleBilinear(-0.5f, 4.0f, 0)[0], 0.0f, 1e-3);   // mirrored at 0 as well
+}
+
 TEST(SimRender, OptionsAreValidated) {
   RenderOptions ro;
   ro.vignetting = 1.5;

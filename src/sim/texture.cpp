@@ -211,7 +211,9 @@ std::shared_ptr<TextureLibrary> TextureLibrary::load(const std::string& dir, con
       }
     }
     if (!img.empty()) {
-      lib->add(Texture::fromImage(img, name, path, max_size));
+      Texture t = Texture::fromImage(img, name, path, max_size);
+      t.setMirrored(true);
+      lib->add(std::move(t));
     } else {
       // A fixed seed per name, so the fallback scene is the same on every machine.
       uint64_t h = 1469598103934665603ULL;

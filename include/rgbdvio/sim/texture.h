@@ -17,7 +17,7 @@ namespace rgbdvio::sim {
 
 /// One texture with its mip pyramid. Texel (i, j) of level l covers [i, i+1) × [j, j+1) in that
 /// level's texel units and its centre is at (i + 0.5, j + 0.5). Sizes are powers of two, so
-/// wrap-around (repeat) addressing is a bit mask. Colours are BGR in [0, 255].
+/// wrap-around (repeat or mirrored repeat) addressing is a bit mask. Colours are BGR in [0, 255].
 class Texture {
  public:
   /// Builds the pyramid from an 8-bit grey or BGR(A) image, resized (INTER_AREA) to the nearest
@@ -46,12 +46,10 @@ class Texture {
     // Casting through int64 keeps negative coordinates correct under the mask (two's complement).
     const int64_t xi = static_cast<int64_t>(xf);
     const int64_t yi = static_cast<int64_t>(yf);
-    const int mx = w_[l] - 1;
-    const int my = h_[l] - 1;
-    const int x0 = static_cast<int>(xi & mx);
-    const int x1 = static_cast<int>((xi + 1) & mx);
-    const int y0 = static_cast<int>(yi & my);
-    const int y1 = static_cast<int>((yi + 1) & my);
+    const int x0 = wrap(xi, w_[l]);
+    const int x1 = wrap(xi + 1, w_[l]);
+    const int y0 = wrap(yi, h_[l]);
+    const int y1 = wrap(yi + 1, h_[l]);
     const uint8_t* base = data_[l].data();
     const int stride = 3 * w_[l];
     const uint8_t* p00 = base + y0 * stride + 3 * x0;
@@ -86,7 +84,20 @@ class Texture {
   /// Mean colour of the whole texture (its top mip level).
   Eigen::Vector3f meanColor() const;
 
+  /// Mirrored repeat (…, 0 1 … n−1, n−1 … 1 0, 0 1 …) instead of plain repeat: photographs are
+  /// not periodic, and plain repeat would put a straight seam, a false edge, at every tile border.
+  void setMirrored(bool mirrored) { mirrored_ = mirrored; }
+  bool mirrored() const { return mirrored_; }
+
  private:
+  // Index i wrapped into [0, n), n a power of two.
+  int wrap(int64_t i, int n) const {
+    if (!mirrored_) return static_cast<int>(i & (n - 1));
+    const int m = static_cast<int>(i & (2 * n - 1));
+    return m < n ? m : 2 * n - 1 - m;
+  }
+
+  bool mirrored_ = false;
   std::string name_;
   std::string origin_;
   std::vector<std::vector<uint8_t>> data_;  // BGR, row-major, one vector per level
