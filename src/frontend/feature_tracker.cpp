@@ -39,6 +39,8 @@ void FeatureTrackerOptions::validate() const {
           "in (0, 1), got " + std::to_string(quality_level));
   require(detector_block_size >= 3 && detector_block_size % 2 == 1, "detector_block_size",
           "odd and >= 3, got " + std::to_string(detector_block_size));
+  require(detect_min_missing >= 1 && detect_min_missing <= max_features, "detect_min_missing",
+          "1..max_features, got " + std::to_string(detect_min_missing));
   require(min_contrast_stddev >= 0.0 && std::isfinite(min_contrast_stddev), "min_contrast_stddev",
           ">= 0, got " + std::to_string(min_contrast_stddev));
   require(klt_window_px >= 5 && klt_window_px % 2 == 1, "klt_window_px",
@@ -223,7 +225,7 @@ void FeatureTracker::thinAndDetect(FrameFeatures& out) {
   if (out.num_thinned > 0) compact();
 
   const int wanted = options_.max_features - static_cast<int>(cur_pts_.size());
-  if (wanted <= 0) return;
+  if (wanted <= 0 || (wanted < options_.detect_min_missing && has_previous_)) return;
   if (options_.min_contrast_stddev > 0.0) {
     cv::Scalar mean, stddev;
     cv::meanStdDev(grey_, mean, stddev);

@@ -23,6 +23,10 @@ struct FeatureTrackerOptions {
   int detector_block_size = 3;    ///< window of the structure tensor, pixels
   /// Drop the shorter of two tracks closer than min_distance_px (keeps the spread uniform).
   bool thin_tracks = true;
+  /// Detect only when at least this many features are missing (max_features − tracked): the
+  /// corner response over the whole image is the front end's largest cost, and topping up one
+  /// or two features per frame buys the estimator nothing. 1 = detect whenever one is missing.
+  int detect_min_missing = 10;
   /// No new corners in a frame whose grey-level standard deviation is below this (a blank wall
   /// or darkness, where corners would be sensor noise); 0 disables the check.
   double min_contrast_stddev = 2.0;
