@@ -1,5 +1,7 @@
 #include <rgbdvio/init/static_init.h>
 
+#include <rgbdvio/error.h>
+
 #include <Eigen/Geometry>
 
 #include <cmath>

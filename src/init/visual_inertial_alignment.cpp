@@ -108,6 +108,7 @@ void VisualInertialAlignmentOptions::validate() const {
   positive(max_gravity_norm_error, "max_gravity_norm_error");
   positive(max_scale_error, "max_scale_error");
   positive(max_residual_rms, "max_residual_rms");
+  positive(max_rotation_residual_deg, "max_rotation_residual_deg");
   if (gyro_bias_iterations < 1) throw ConfigError("VisualInertialAlignmentOptions: gyro_bias_iterations must be >= 1");
   if (gravity_refine_iterations < 1) {
     throw ConfigError("VisualInertialAlignmentOptions: gravity_refine_iterations must be >= 1");
@@ -177,23 +178,47 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
                                                        " rad/s > " + std::to_string(o.max_gyro_bias));
   }
 
+  double rot_sq = 0.0;
+  for (int k = 0; k + 1 < N; ++k) {
+    rot_sq +=
+        logSO3(pre[k].deltaQ().toRotationMatrix().transpose() * R_c0_b[k].transpose() * R_c0_b[k + 1]).squaredNorm();
+  }
+  const double rot_rms_deg = std::sqrt(rot_sq / (N - 1)) * 180.0 / M_PI;
+  if (!(rot_rms_deg <= o.max_rotation_residual_deg)) {
+    VisualInertialAlignmentResult f =
+        failWith(InitFailure::gyro_bias_failed, "visual rotations disagree with the gyroscope: RMS " +
+                                                    std::to_string(rot_rms_deg) + " deg > " +
+                                                    std::to_string(o.max_rotation_residual_deg) + " deg");
+    f.rotation_residual_deg = rot_rms_deg;
+    return f;
+  }
+
   // 2. Health check: scale and gravity free.
   VisualInertialAlignmentResult res;
+  res.rotation_residual_deg = rot_rms_deg;
   {
     const LinearSystem s = buildSystem(T_c0_c, pre, T_b_c, GravityModel{}, true);
     const Eigen::VectorXd x = s.A.colPivHouseholderQr().solve(s.b);
     res.free_gravity_norm = x.segment<3>(3 * N).norm();
     res.free_scale = x(3 * N + 3);
   }
+  const auto healthFail = [&](InitFailure f, const std::string& msg) {
+    VisualInertialAlignmentResult r = failWith(f, msg);
+    r.free_scale = res.free_scale;
+    r.free_gravity_norm = res.free_gravity_norm;
+    r.rotation_residual_deg = res.rotation_residual_deg;
+    r.gyro_bias = bg;
+    return r;
+  };
   if (!std::isfinite(res.free_scale) || std::abs(res.free_scale - 1.0) > o.max_scale_error) {
-    return failWith(InitFailure::scale_check_failed, "free scale estimate " + std::to_string(res.free_scale) +
-                                                         " differs from 1 by more than " +
-                                                         std::to_string(o.max_scale_error));
+    return healthFail(InitFailure::scale_check_failed, "free scale estimate " + std::to_string(res.free_scale) +
+                                                           " differs from 1 by more than " +
+                                                           std::to_string(o.max_scale_error));
   }
   if (!std::isfinite(res.free_gravity_norm) || std::abs(res.free_gravity_norm - o.g_norm) > o.max_gravity_norm_error) {
-    return failWith(InitFailure::gravity_norm_check_failed,
-                    "free gravity estimate |g| = " + std::to_string(res.free_gravity_norm) + " m/s², expected " +
-                        std::to_string(o.g_norm) + " ± " + std::to_string(o.max_gravity_norm_error));
+    return healthFail(InitFailure::gravity_norm_check_failed,
+                      "free gravity estimate |g| = " + std::to_string(res.free_gravity_norm) + " m/s², expected " +
+                          std::to_string(o.g_norm) + " ± " + std::to_string(o.max_gravity_norm_error));
   }
 
   // 3. Scale fixed to 1 (metric depth); gravity free, then on the sphere |g| = g_norm.

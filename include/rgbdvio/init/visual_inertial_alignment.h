@@ -18,8 +18,11 @@ namespace rgbdvio {
 
 struct VisualInertialAlignmentOptions {
   double g_norm = 9.81;
-  int gyro_bias_iterations = 2;         ///< solve, repropagate, solve again (first order each time)
-  double max_gyro_bias = 0.2;           ///< rad/s; larger means the rotations do not match the gyro
+  int gyro_bias_iterations = 2;  ///< solve, repropagate, solve again (first order each time)
+  double max_gyro_bias = 0.2;    ///< rad/s; larger means the rotations do not match the gyro
+  /// RMS over the intervals of |Log(ΔR̃(b_g)ᵀ R_bkᵀ R_bk+1)| after the bias, in degrees: the
+  /// visual rotations must agree with the gyroscope.
+  double max_rotation_residual_deg = 1.0;
   double max_gravity_norm_error = 1.0;  ///< m/s², of the free (unconstrained) gravity estimate
   double max_scale_error = 0.1;         ///< |s − 1| of the free scale estimate
   int gravity_refine_iterations = 4;    ///< tangent-space iterations on the sphere
@@ -41,6 +44,7 @@ struct VisualInertialAlignmentResult {
   double free_scale = 0.0;                               ///< scale estimated freely (health check; the state uses 1)
   double free_gravity_norm = 0.0;                        ///< |g| estimated freely
   double residual_rms = 0.0;
+  double rotation_residual_deg = 0.0;  ///< RMS after the gyro bias
 };
 
 /// Aligns keyframe camera poses T_c0_c[k] (metric, from the SfM) with the IMU.
