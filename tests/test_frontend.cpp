@@ -9,6 +9,8 @@
 #include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/geometry/so3.h>
 
+#include <opencv2/calib3d.hpp>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -192,6 +194,50 @@ TEST(FeatureTracker, TracksAgreeWithTrueProjectionsAndIdsAreStable) {
               s.depth_errors_m.size(), median(s.depth_errors_m), depth_p99, sigma_depth);
   EXPECT_LT(median(s.depth_errors_m), sigma_depth);
   EXPECT_LT(depth_p99, 1.5 * sigma_depth);
+}
+
+TEST(FeatureTracker, EssentialMatrixFromTracksRecoversTheTrueRotation) {
+  // The real clip has no baseline (see test_frontend_euroc.cpp), so the essential-matrix check
+  // runs here: the sweep translates 10 cm between frames 0 and 10 in front of planes at 1.5 and 4 m.
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTracker tracker(scene.camera);
+  std::map<uint64_t, Eigen::Vector2d> xy0;
+  std::vector<cv::Point2d> p0, p10;
+  for (int k = 0; k <= 10; ++k) {
+    const FrameFeatures ff = tracker.track(scene.render(sweepPose(k), k * kFramePeriodNs, 0.0, 1, false));
+    for (const auto& f : ff.features) {
+      if (k == 0) xy0[f.id] = f.xy;
+      if (k == 10 && xy0.count(f.id) > 0) {
+        p0.emplace_back(xy0[f.id].x(), xy0[f.id].y());
+        p10.emplace_back(f.xy.x(), f.xy.y());
+      }
+    }
+  }
+  ASSERT_GT(p0.size(), 50u);
+  cv::Mat mask;
+  const double f = scene.camera.focalLength();
+  const cv::Mat E = cv::findEssentialMat(p0, p10, cv::Mat::eye(3, 3, CV_64F), cv::RANSAC, 0.999, 1.0 / f, 1000, mask);
+  ASSERT_EQ(E.rows, 3);
+  cv::Mat R_cv, t_cv;
+  cv::recoverPose(E, p0, p10, cv::Mat::eye(3, 3, CV_64F), R_cv, t_cv, mask);
+  Eigen::Matrix3d R_c10_c0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R_c10_c0(r, c) = R_cv.at<double>(r, c);
+  const Eigen::Matrix3d R_c0_c10 = sweepPose(10).rotationMatrix();  // frame 0 is the world
+  const double error_deg = logSO3(R_c10_c0 * R_c0_c10).norm() * 180.0 / M_PI;
+  const Eigen::Vector3d t_true = -(R_c0_c10.transpose() * sweepPose(10).translation()).normalized();
+  const Eigen::Vector3d t_est(t_cv.at<double>(0), t_cv.at<double>(1), t_cv.at<double>(2));
+  const double t_error_deg = std::acos(std::clamp(t_est.normalized().dot(t_true), -1.0, 1.0)) * 180.0 / M_PI;
+  std::printf(
+      "[ frontend ] essential matrix over frames 0-10 (%zu tracks, true rotation %.2f deg): rotation error "
+      "%.4f deg, translation direction error %.2f deg\n",
+      p0.size(), logSO3(R_c0_c10).norm() * 180.0 / M_PI, error_deg, t_error_deg);
+  // Measured 0.30° (rotation) and 1.2° (direction): with a 65° field of view and a 10 cm
+  // baseline, yaw trades against sideways translation (the bas-relief ambiguity), so the
+  // rotation error follows the direction error. 0.5° keeps margin; a transposed or inverted
+  // convention would show 2 × 1.58° = 3.2°, outliers in the tracks several degrees.
+  EXPECT_LT(error_deg, 0.5);
+  EXPECT_LT(t_error_deg, 5.0);
 }
 
 TEST(FeatureTracker, ColourInputTracksLikeGrey) {
