@@ -9,6 +9,7 @@
 #include <rgbdvio/init/two_view_synthesis.h>
 
 #include <benchmark/benchmark.h>
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -170,6 +171,9 @@ int main(int argc, char** argv) {
       rest.push_back(argv[i]);
     }
   }
+  // One thread for OpenCV's RANSAC loops, so that ms/solve is the cost on one core for both
+  // methods (Ceres is already single-threaded here).
+  cv::setNumThreads(1);
   if (table) {
     std::printf(
         "Two-view problems: 100 features, scene depth U(0.5, 8) m, depth readings only for points in "
