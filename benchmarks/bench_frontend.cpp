@@ -1,6 +1,8 @@
 // Front-end speed on one core: mean and p99 time per frame, split into detection, tracking,
 // RANSAC and depth, on a synthetic 640×480 RGB-D sequence and on the real EuRoC clip (752×480).
-//   bench_frontend [--frames N] [--shared DIR]   (DIR holds data/euroc-v1_01-clip; default ../shared)
+//   bench_frontend [--frames N] [--detect-min-missing M] [--no-malloc-tuning] [--shared DIR]   (DIR holds
+//   data/euroc-v1_01-clip; default
+//   ../shared)
 #include "../tests/test_frontend_scene.h"
 
 #include <rgbdvio/frontend/feature_tracker.h>
@@ -8,6 +10,8 @@
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
+
+#include <malloc.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -97,14 +101,28 @@ void print(const char* name, const Series& s) {
 
 int main(int argc, char** argv) {
   int count = 300;
+  rgbdvio::FeatureTrackerOptions options;
+  bool malloc_tuning = true;
   // ../shared beside the project root (this file is <root>/benchmarks/bench_frontend.cpp).
   std::string shared = (std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "shared").string();
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc) count = std::max(2, std::atoi(argv[++i]));
     if (std::strcmp(argv[i], "--shared") == 0 && i + 1 < argc) shared = argv[++i];
+    if (std::strcmp(argv[i], "--no-malloc-tuning") == 0) malloc_tuning = false;
+    if (std::strcmp(argv[i], "--detect-min-missing") == 0 && i + 1 < argc)
+      options.detect_min_missing = std::atoi(argv[++i]);
   }
   if (const char* env = std::getenv("RGBDVIO_SHARED_DIR")) shared = env;
   cv::setNumThreads(1);  // one core, as on the phone's budget
+  if (malloc_tuning) {
+    // OpenCV allocates multi-megabyte temporaries inside cornerMinEigenVal and friends on every
+    // call; glibc serves them with fresh mmap pages and returns them on free, so each call pays
+    // its page faults again (measured 10× slower on this VM). A real-time process keeps its
+    // heap: no mmap for large blocks, no trimming.
+    mallopt(M_MMAP_THRESHOLD, 256 << 20);
+    mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  }
+  std::printf("glibc malloc tuning (no mmap/trim of large blocks): %s\n", malloc_tuning ? "on" : "off");
   // Other processes on the same cores stretch wall-clock times: print the load with the figures.
   std::ifstream loadavg("/proc/loadavg");
   std::string load1;
@@ -121,7 +139,7 @@ int main(int argc, char** argv) {
       const Eigen::Matrix3d R = rgbdvio::expSO3(Eigen::Vector3d(0.0, 0.0026 * k, 0.0009 * k));
       frames.push_back(scene.render(rgbdvio::Transform(R, Eigen::Vector3d(0.01 * k, 0.002 * k, 0.0)), 0, 0.01, k));
     }
-    FeatureTracker tracker(scene.camera);
+    FeatureTracker tracker(scene.camera, options);
     print("synthetic 640x480 grey + depth", run(tracker, frames, count));
   }
 
@@ -134,7 +152,7 @@ int main(int argc, char** argv) {
       f.image = cv::imread(path, cv::IMREAD_GRAYSCALE);
       if (!f.image.empty()) frames.push_back(f);
     }
-    FeatureTracker tracker(cam0.calibration.camera);
+    FeatureTracker tracker(cam0.calibration.camera, options);
     print("EuRoC V1_01 clip 752x480 (no depth)", run(tracker, frames, count));
   } catch (const std::exception& e) {
     std::printf("EuRoC clip skipped (%s): %s\n", clip.c_str(), e.what());
