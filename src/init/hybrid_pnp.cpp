@@ -247,10 +247,10 @@ RelativePoseResult HybridPnP::solve(const std::vector<TwoViewCorrespondence>& c)
     problem.SetManifold(t_param, new ceres::SphereManifold<3>);
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = 30;
-    so.function_tolerance = 1e-14;
-    so.gradient_tolerance = 1e-16;
-    so.parameter_tolerance = 1e-14;
+    so.max_num_iterations = 20;
+    so.function_tolerance = 1e-10;
+    so.gradient_tolerance = 1e-14;
+    so.parameter_tolerance = 1e-12;
     so.logging_type = ceres::SILENT;
     so.num_threads = 1;
     ceres::Solver::Summary summary;
@@ -365,10 +365,10 @@ RelativePoseResult HybridPnP::solveTranslation(const std::vector<TwoViewCorrespo
       }
       ceres::Solver::Options so;
       so.linear_solver_type = ceres::DENSE_QR;
-      so.max_num_iterations = 30;
-      so.function_tolerance = 1e-14;
-      so.gradient_tolerance = 1e-16;
-      so.parameter_tolerance = 1e-14;
+      so.max_num_iterations = 20;
+      so.function_tolerance = 1e-10;
+      so.gradient_tolerance = 1e-14;
+      so.parameter_tolerance = 1e-12;
       so.logging_type = ceres::SILENT;
       so.num_threads = 1;
       ceres::Solver::Summary summary;
