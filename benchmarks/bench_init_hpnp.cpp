@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <random>
 #include <string>
@@ -38,6 +39,7 @@ struct Stats {
   std::vector<double> trans_rel;
   std::vector<double> trans_cm;
   double time_ms = 0.0;
+  std::map<std::string, int> failures;  ///< reason → count
 };
 
 double median(std::vector<double> v) {
@@ -82,8 +84,8 @@ void runTable(int trials, uint64_t seed, bool outliers) {
       static_cast<unsigned long long>(seed), kRotThresholdDeg, 100.0 * kTransThresholdRel);
   std::printf(
       "| σ px | depth pts | method | success %% | solved %% | median rot err (deg) | median t err (%% of "
-      "baseline) | median t err (cm) | ms/solve |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|\n");
+      "baseline) | median t err (cm) | ms/solve | failures |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (double sigma : {0.5, 1.0}) {
     const auto solvers = makeSolvers(sigma);
     for (int nd : kDepthCounts) {
@@ -97,7 +99,10 @@ void runTable(int trials, uint64_t seed, bool outliers) {
           const auto t0 = std::chrono::steady_clock::now();
           const RelativePoseResult r = solvers[s]->solve(p.correspondences);
           st.time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-          if (!r.ok) continue;
+          if (!r.ok) {
+            ++st.failures[toString(r.failure)];
+            continue;
+          }
           ++st.solved;
           const double rot = logSO3(r.R_ji.transpose() * p.R_ji).norm() * 180.0 / M_PI;
           const double terr = (r.t_ji - p.t_ji).norm();
@@ -109,9 +114,13 @@ void runTable(int trials, uint64_t seed, bool outliers) {
       }
       for (size_t s = 0; s < solvers.size(); ++s) {
         const Stats& st = stats[s];
-        std::printf("| %.1f | %d | %s | %.1f | %.1f | %.3f | %.1f | %.2f | %.2f |\n", sigma, nd,
+        std::string why;
+        for (const auto& [reason, count] : st.failures)
+          why += (why.empty() ? "" : ", ") + reason + " " + std::to_string(count);
+        std::printf("| %.1f | %d | %s | %.1f | %.1f | %.3f | %.1f | %.2f | %.2f | %s |\n", sigma, nd,
                     solvers[s]->name().c_str(), 100.0 * st.success / st.trials, 100.0 * st.solved / st.trials,
-                    median(st.rot_deg), 100.0 * median(st.trans_rel), median(st.trans_cm), st.time_ms / st.trials);
+                    median(st.rot_deg), 100.0 * median(st.trans_rel), median(st.trans_cm), st.time_ms / st.trials,
+                    why.c_str());
       }
       std::fflush(stdout);
     }
