@@ -26,7 +26,7 @@ struct SensorCalibration {
   ImuNoise imu_noise;
   DepthSensorParams depth;
   double g_norm = 9.81;  ///< magnitude of gravity, m/s²
-  double td_s = 0.0;     ///< camera clock − IMU clock (VINS `td`), seconds
+  double td_s = 0.0;     ///< time offset (VINS `td`): t_imu = t_camera + td_s, seconds
   std::string source;    ///< the file it was read from
 };
 
