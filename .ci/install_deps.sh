@@ -7,6 +7,8 @@ packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libceres-dev libopencv-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # ROS1 bag reading (VCU-RVI recordings), optional in the build, wanted for its tests
+  librosbag-storage-dev libsensor-msgs-dev libroscpp-core-dev
 )
 # Optional extras named in RGBDVIO_EXTRA_PACKAGES (space separated) are installed too.
 if [[ -n "${RGBDVIO_EXTRA_PACKAGES:-}" ]]; then

@@ -1,0 +1,94 @@
+// rgbdvio::Estimator: the tightly-coupled RGB-D-inertial sliding-window estimator (paper
+// section V). Synchronous and deterministic: feed IMU samples and frames in time order, get a
+// result per frame. No Ceres or OpenCV internals in this header.
+#pragma once
+
+#include <rgbdvio/estimator/estimator_options.h>
+#include <rgbdvio/geometry/pinhole_camera.h>
+#include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/imu/imu_sample.h>
+#include <rgbdvio/imu/nav_state.h>
+#include <rgbdvio/io/rgbd_frame.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace rgbdvio {
+
+enum class EstimatorStatus {
+  initializing,  ///< collecting keyframes / initialization not yet accepted
+  ok,            ///< tracking with vision and depth
+  degraded_vio,  ///< tracking with vision but no depth (monocular VIO)
+  imu_only,      ///< no usable vision: IMU propagation from the last good state
+  lost,          ///< reset after a failure; re-initializing
+};
+
+const char* toString(EstimatorStatus status);
+
+/// Wall-clock time of each stage of one addFrame() call, milliseconds.
+struct EstimatorTiming {
+  double frontend_ms = 0.0;
+  double init_ms = 0.0;
+  double optimization_ms = 0.0;  ///< keyframe window optimization
+  double marginalization_ms = 0.0;
+  double refinement_ms = 0.0;  ///< non-keyframe motion-only refinement
+  double total_ms = 0.0;
+};
+
+/// The estimator's answer for one frame.
+struct EstimatorResult {
+  int64_t t_ns = 0;
+  EstimatorStatus status = EstimatorStatus::initializing;
+  bool has_pose = false;  ///< false while initializing
+  NavState state;         ///< body state in W (gravity along −z) at t_ns
+  bool is_keyframe = false;
+  int num_features = 0;  ///< tracked by the front end in this frame
+  int num_features_with_depth = 0;
+  int num_landmarks = 0;  ///< landmarks in the window with an estimate
+  double td_s = 0.0;      ///< current time offset estimate
+  EstimatorTiming timing;
+  std::string message;  ///< why a reset happened, why initialization failed, what was skipped
+};
+
+/// Counters over the whole run.
+struct EstimatorStats {
+  int64_t frames = 0;
+  int64_t keyframes = 0;
+  int64_t resets = 0;
+  int64_t init_attempts = 0;
+  int64_t imu_rejected = 0;      ///< samples refused (NaN, duplicate, out of order)
+  int64_t imu_late = 0;          ///< samples before the last frame's state time (t_d > 0)
+  int64_t frames_rejected = 0;   ///< frames refused (empty, out of order, wrong size)
+  int64_t first_pose_t_ns = -1;  ///< time of the first initialized pose
+};
+
+class Estimator {
+ public:
+  /// `T_b_c`: camera → IMU body. Throws ConfigError on invalid options.
+  Estimator(const PinholeCamera& camera, const Transform& T_b_c, const EstimatorOptions& options = {});
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  /// Adds one IMU sample (must come before the frames it precedes). Returns the IMU-rate
+  /// propagated state once initialized. A bad sample (NaN, duplicate or earlier timestamp) is
+  /// refused, counted, and reported in the next result's message; never thrown.
+  std::optional<NavState> addImu(const ImuSample& sample);
+
+  /// Processes one frame whose timestamp is on the camera clock (t_imu = t + t_d).
+  EstimatorResult addFrame(const RgbdFrame& frame);
+
+  /// Drops all state (the next frames re-initialize).
+  void reset();
+
+  const EstimatorStats& stats() const;
+  const EstimatorOptions& options() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rgbdvio

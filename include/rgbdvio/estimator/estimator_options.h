@@ -1,0 +1,91 @@
+// Options of the sliding-window estimator: the mode (the paper's method and its ablations),
+// the window, the depth policy, the solver budget and the failure thresholds.
+#pragma once
+
+#include <rgbdvio/factors/depth_noise_model.h>
+#include <rgbdvio/frontend/feature_tracker.h>
+#include <rgbdvio/frontend/keyframe_selector.h>
+#include <rgbdvio/imu/imu_noise.h>
+
+#include <string>
+
+namespace rgbdvio {
+
+/// The method and its ablations, one switch each (DESIGN.md §3).
+enum class EstimatorMode {
+  rgbdvio,      ///< the paper: near λ from depth, far λ free with a prior, depth edges dr_kj
+  fixed_depth,  ///< VINS-RGBD: depth fixes λ where available, no depth residuals
+  no_depth,     ///< VINS-Mono-style monocular VIO: depth ignored, scale from the IMU
+  epnp_init,    ///< the full method, initialized by 3D-2D EPnP instead of HPnP
+};
+
+const char* toString(EstimatorMode mode);
+/// "rgbdvio", "fixed_depth", "no_depth" or "epnp_init"; throws ConfigError otherwise.
+EstimatorMode parseEstimatorMode(const std::string& name);
+
+/// What an anchor depth measurement does to a landmark's inverse depth λ.
+enum class DepthUse {
+  fixed,   ///< λ = 1/Z, held constant (VINS-RGBD, and the paper for near landmarks)
+  prior,   ///< λ free, with the prior dr_k = (1/Z − λ)/σ_λ
+  ignore,  ///< λ free, the depth unused
+};
+
+struct EstimatorOptions {
+  EstimatorMode mode = EstimatorMode::rgbdvio;
+  int window_size = 10;  ///< keyframes in the sliding window (the paper's n)
+
+  FeatureTrackerOptions tracker;
+  KeyframeSelectorOptions keyframes;
+
+  // ---- visual measurement model ----
+  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels
+  DepthNoiseModel depth_noise;
+  double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
+  double max_depth_m = 5.0;
+  /// The paper's near/far split: λ from depth at most this far is `near_depth_use`, farther
+  /// `far_depth_use` (mode rgbdvio and epnp_init; fixed_depth fixes every depth).
+  double near_depth_m = 3.0;
+  DepthUse near_depth_use = DepthUse::fixed;
+  DepthUse far_depth_use = DepthUse::prior;
+  /// Depth edges dr_kj for observations with depth in non-anchor keyframes (mode rgbdvio).
+  bool use_depth_edges = true;
+  double robust_loss_scale = 1.0;  ///< Cauchy scale on whitened visual residuals
+
+  // ---- IMU ----
+  ImuNoise imu_noise;
+  double g_norm = 9.81;
+  double imu_max_gap_s = 0.25;  ///< larger gaps reset the estimator
+  /// Repropagate a preintegration when the bias estimate moved more than this from its
+  /// linearization point (first-order correction beyond).
+  double repropagate_accel_bias = 0.1;
+  double repropagate_gyro_bias = 0.01;
+
+  // ---- time offset camera − IMU ----
+  double td_s = 0.0;         ///< initial (or fixed) t_d
+  bool estimate_td = false;  ///< estimate t_d online
+
+  // ---- solver ----
+  int max_iterations = 8;
+  double max_solver_time_s = 0.04;
+  int num_threads = 1;
+  /// Refine the pose of non-keyframes against the window (motion-only optimization).
+  bool refine_non_keyframes = true;
+
+  // ---- initialization ----
+  int init_min_keyframes = 6;        ///< keyframes collected before the first attempt
+  double init_min_parallax_px = 15;  ///< mean parallax needed between the SfM pair
+
+  // ---- tracking quality and failure detection ----
+  int min_tracked_landmarks = 8;     ///< fewer usable landmarks in a frame → IMU-only
+  double max_imu_only_s = 2.0;       ///< longer without vision → reset and re-initialize
+  double max_accel_bias = 2.5;       ///< m/s², above → failure
+  double max_gyro_bias = 1.0;        ///< rad/s
+  double max_speed = 10.0;           ///< m/s
+  double max_keyframe_jump_m = 3.0;  ///< position change between consecutive keyframes
+  double max_keyframe_jump_deg = 60.0;
+
+  /// Throws ConfigError naming the field.
+  void validate() const;
+};
+
+}  // namespace rgbdvio

@@ -1,0 +1,968 @@
+#include <rgbdvio/estimator/estimator.h>
+
+#include <rgbdvio/estimator/feature_map.h>
+#include <rgbdvio/factors/imu_factor.h>
+#include <rgbdvio/factors/marginalization.h>
+#include <rgbdvio/factors/pose_manifold.h>
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/factors/vision_factors.h>
+#include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/imu/preintegration.h>
+#include <rgbdvio/init/epnp_ransac.h>
+#include <rgbdvio/init/hybrid_pnp.h>
+#include <rgbdvio/init/initializer.h>
+
+#include <ceres/loss_function.h>
+#include <ceres/ordered_groups.h>
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <memory>
+#include <set>
+#include <sstream>
+
+namespace rgbdvio {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// A keyframe of the window; its parameter blocks stay at a fixed address for its whole life
+/// (the marginalization prior refers to them by address).
+struct Keyframe {
+  uint64_t id = 0;
+  int64_t t_ns = 0;  ///< IMU clock
+  double pose[kPoseSize] = {0, 0, 0, 0, 0, 0, 1};
+  double speed_bias[kSpeedBiasSize] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  /// IMU from the previous keyframe to this one (null for the first of the window).
+  std::shared_ptr<Preintegration> preint;
+  int num_with_depth = 0;
+
+  NavState state() const { return unpackState(pose, speed_bias, t_ns); }
+  void setState(const NavState& s) { packState(s, pose, speed_bias); }
+  Transform T_w_b() const {
+    return Transform(Eigen::Quaterniond(poseRotation(pose)), Eigen::Vector3d(posePosition(pose)));
+  }
+};
+
+ImuSample heldSample(const ImuSample& s, int64_t t_ns) {
+  ImuSample h = s;
+  h.t_ns = t_ns;
+  return h;
+}
+
+bool depthInRange(double z, const EstimatorOptions& o) {
+  return z >= o.min_depth_m && z <= o.max_depth_m;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+class Estimator::Impl {
+ public:
+  Impl(const PinholeCamera& camera, const Transform& T_b_c, const EstimatorOptions& options)
+      : options_(options),
+        camera_(camera),
+        T_b_c_(T_b_c),
+        tracker_(camera, options.tracker),
+        selector_(camera.focalLength(), options.keyframes) {
+    options_.validate();
+    td_[0] = options_.td_s;
+    sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
+  }
+
+  std::optional<NavState> addImu(const ImuSample& s);
+  EstimatorResult addFrame(const RgbdFrame& frame);
+  void reset(const std::string& why);
+
+  EstimatorStats stats_;
+  EstimatorOptions options_;
+
+ private:
+  // ---- IMU bookkeeping ----
+  std::shared_ptr<Preintegration> integrateUpTo(int64_t t_state, std::string* problem);
+  void closeKeyframeInterval(int64_t t_state);
+
+  // ---- window management ----
+  void addKeyframe(const FrameFeatures& features, int64_t t_state, const NavState& state,
+                   std::shared_ptr<Preintegration> preint);
+  void applyDepthPolicy(Landmark& lm) const;
+  void initializeLandmarks();
+  bool triangulate(Landmark& lm) const;
+  const Keyframe* keyframeById(uint64_t id) const;
+  Transform T_w_c(const Keyframe& kf) const { return kf.T_w_b() * T_b_c_; }
+
+  // ---- optimization ----
+  void addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
+                          Marginalizer* marginalizer, std::vector<std::unique_ptr<ceres::CostFunction>>* keep);
+  bool useDepthEdges() const {
+    return options_.use_depth_edges &&
+           (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
+  }
+  void optimizeWindow(int max_iterations, EstimatorTiming* timing);
+  void rejectOutliers();
+  void marginalizeOldest();
+  std::string detectFailure() const;
+  NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
+                       const std::shared_ptr<Preintegration>& preint, int* num_used);
+  int countUsableLandmarks(const FrameFeatures& features) const;
+
+  // ---- initialization ----
+  bool tryInitialize(std::string* why);
+
+  PinholeCamera camera_;
+  Transform T_b_c_;
+  FeatureTracker tracker_;
+  KeyframeSelector selector_;
+  PoseManifold pose_manifold_;
+  double sigma_normalized_ = 0.0;
+  double td_[1] = {0.0};
+
+  // IMU stream
+  std::deque<ImuSample> imu_pending_;            ///< accepted samples after the last frame's time
+  std::optional<ImuSample> last_imu_;            ///< last accepted sample
+  std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
+  std::optional<ImuSample> kf_boundary_sample_;  ///< last real sample at the last keyframe
+  int64_t kf_boundary_t_ns_ = 0;                 ///< state time of the last keyframe
+  std::shared_ptr<Preintegration> preint_kf_;    ///< last keyframe → last frame (real samples)
+  Eigen::Quaterniond dq_kf_prev_frame_ = Eigen::Quaterniond::Identity();
+  std::string pending_message_;
+
+  // window
+  std::deque<std::unique_ptr<Keyframe>> window_;
+  FeatureMap map_;
+  std::shared_ptr<LinearizedPrior> prior_;
+  uint64_t next_kf_id_ = 0;
+  bool initialized_ = false;
+  int64_t last_frame_t_ns_ = -1;
+  int64_t last_state_t_ns_ = -1;
+  int64_t last_vision_t_ns_ = -1;
+
+  // outputs
+  NavState latest_;     ///< state at the last frame (session frame)
+  NavState imu_state_;  ///< IMU-rate propagation from latest_
+  bool has_latest_ = false;
+  /// Maps the current session's world frame (re-initializations start new ones) onto the frame
+  /// of the first session, so that the output stays continuous across resets.
+  Transform world_from_session_;
+  bool has_continuity_anchor_ = false;
+  NavState continuity_anchor_;  ///< last output pose before a reset (output frame)
+};
+
+// ---- IMU ----------------------------------------------------------------------------------
+
+std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
+  const ImuSampleStatus status = checkImuSample(s, last_imu_ ? &*last_imu_ : nullptr, 1e9);
+  if (status != ImuSampleStatus::ok) {
+    ++stats_.imu_rejected;
+    pending_message_ += describeImuProblem(status, s, last_imu_ ? &*last_imu_ : nullptr) + "; ";
+    return std::nullopt;
+  }
+  if (last_real_sample_ && s.t_ns <= last_state_t_ns_) {
+    // Before the last frame's state time (a positive t_d): that interval is integrated
+    // already, with a held sample in place of this one.
+    ++stats_.imu_late;
+    last_imu_ = s;
+    return std::nullopt;
+  }
+  imu_pending_.push_back(s);
+  const ImuSample prev = last_imu_.value_or(s);
+  last_imu_ = s;
+  if (!has_latest_ || !initialized_) return std::nullopt;
+  // IMU-rate output: one mid-point step of the latest state with its biases.
+  const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, imu_state_.t_ns));
+  if (dt <= 0.0 || dt > options_.imu_max_gap_s) return std::nullopt;
+  const Eigen::Vector3d g = gravityVector(options_.g_norm);
+  const Eigen::Vector3d w = 0.5 * (prev.gyro + s.gyro) - imu_state_.gyro_bias;
+  const Eigen::Quaterniond q1 = (imu_state_.q_w_b * expQuaternion(w * dt)).normalized();
+  const Eigen::Vector3d a =
+      0.5 * (imu_state_.q_w_b * (prev.accel - imu_state_.accel_bias) + q1 * (s.accel - imu_state_.accel_bias)) + g;
+  imu_state_.p_w_b += imu_state_.v_w_b * dt + 0.5 * a * dt * dt;
+  imu_state_.v_w_b += a * dt;
+  imu_state_.q_w_b = q1;
+  imu_state_.t_ns = s.t_ns;
+  NavState out = imu_state_;
+  out.p_w_b = world_from_session_ * out.p_w_b;
+  out.q_w_b = world_from_session_.rotation() * out.q_w_b;
+  out.v_w_b = world_from_session_.rotation() * out.v_w_b;
+  return out;
+}
+
+// Adds the pending IMU samples up to t_state to the keyframe preintegration (real samples
+// only) and returns a copy that ends exactly at t_state, with a held copy of the last sample
+// there (the next sample has not arrived yet). The next keyframe interval starts with the
+// sample interpolated at the keyframe time once the following sample is known.
+std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, std::string* problem) {
+  if (!preint_kf_) {
+    PreintegrationOptions po;
+    po.max_gap_s = options_.imu_max_gap_s;
+    const NavState bias_src = window_.empty() ? NavState{} : window_.back()->state();
+    preint_kf_ = std::make_shared<Preintegration>(bias_src.accel_bias, bias_src.gyro_bias, options_.imu_noise, po);
+    if (kf_boundary_sample_) {
+      ImuSample start = *kf_boundary_sample_;
+      start.t_ns = kf_boundary_t_ns_;
+      if (!imu_pending_.empty() && imu_pending_.front().t_ns > kf_boundary_t_ns_ &&
+          imu_pending_.front().t_ns > kf_boundary_sample_->t_ns) {
+        const ImuSample& a = *kf_boundary_sample_;
+        const ImuSample& b = imu_pending_.front();
+        const double s = static_cast<double>(kf_boundary_t_ns_ - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
+        start.gyro = (1.0 - s) * a.gyro + s * b.gyro;
+        start.accel = (1.0 - s) * a.accel + s * b.accel;
+      }
+      (void)preint_kf_->add(start);
+    }
+  }
+  while (!imu_pending_.empty() && imu_pending_.front().t_ns <= t_state) {
+    const ImuSample s = imu_pending_.front();
+    imu_pending_.pop_front();
+    if (!preint_kf_->empty() && s.t_ns <= preint_kf_->endTimeNs()) continue;  // the boundary sample
+    const ImuSampleStatus st = preint_kf_->add(s);
+    if (st == ImuSampleStatus::gap_too_large) {
+      *problem = describeImuProblem(st, s, &preint_kf_->samples().back());
+      return nullptr;
+    }
+    last_real_sample_ = s;
+  }
+  if (preint_kf_->empty() || !last_real_sample_) {
+    *problem = "no IMU sample before the frame at t_ns=" + std::to_string(t_state);
+    return nullptr;
+  }
+  auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
+  if (frame_preint->endTimeNs() < t_state) {
+    const ImuSampleStatus st = frame_preint->add(heldSample(frame_preint->samples().back(), t_state));
+    if (st == ImuSampleStatus::gap_too_large) {
+      *problem = "IMU gap of " + std::to_string(1e-9 * static_cast<double>(t_state - preint_kf_->endTimeNs())) +
+                 " s before the frame at t_ns=" + std::to_string(t_state);
+      return nullptr;
+    }
+  }
+  return frame_preint;
+}
+
+/// Starts the next keyframe interval at the keyframe time.
+void Estimator::Impl::closeKeyframeInterval(int64_t t_state) {
+  preint_kf_.reset();
+  kf_boundary_sample_ = last_real_sample_;
+  kf_boundary_t_ns_ = t_state;
+  dq_kf_prev_frame_.setIdentity();
+}
+
+// ---- frames -------------------------------------------------------------------------------
+
+EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
+  const auto t0 = Clock::now();
+  EstimatorResult result;
+  ++stats_.frames;
+  const int64_t t_state = frame.t_ns + static_cast<int64_t>(std::llround(td_[0] * 1e9));
+  result.t_ns = t_state;
+  result.td_s = td_[0];
+
+  if (last_frame_t_ns_ >= 0 && frame.t_ns <= last_frame_t_ns_) {
+    ++stats_.frames_rejected;
+    result.status = initialized_ ? EstimatorStatus::imu_only : EstimatorStatus::initializing;
+    result.message = "frame at t_ns=" + std::to_string(frame.t_ns) +
+                     " is not after the previous frame (t_ns=" + std::to_string(last_frame_t_ns_) + "): skipped";
+    result.has_pose = has_latest_;
+    result.state = latest_;
+    return result;
+  }
+  last_frame_t_ns_ = frame.t_ns;
+  last_state_t_ns_ = t_state;
+
+  std::string imu_problem;
+  const std::shared_ptr<Preintegration> frame_preint = integrateUpTo(t_state, &imu_problem);
+  if (!frame_preint) {
+    reset("IMU: " + imu_problem);
+    result.status = EstimatorStatus::lost;
+    result.message = pending_message_;
+    pending_message_.clear();
+    return result;
+  }
+
+  // Gyro prediction of the camera rotation since the previous frame, and since the keyframe.
+  const Eigen::Vector3d bg = window_.empty() ? Eigen::Vector3d::Zero() : window_.back()->state().gyro_bias;
+  const Eigen::Quaterniond dq_kf = frame_preint->correctedDeltaQ(bg);
+  const Eigen::Matrix3d R_bc = T_b_c_.rotationMatrix();
+  const Eigen::Matrix3d R_cprev_ccur =
+      R_bc.transpose() * (dq_kf_prev_frame_.conjugate() * dq_kf).toRotationMatrix() * R_bc;
+  const Eigen::Matrix3d R_ckf_ccur = R_bc.transpose() * dq_kf.toRotationMatrix() * R_bc;
+  dq_kf_prev_frame_ = dq_kf;
+
+  // Front end.
+  const auto tf = Clock::now();
+  FrameFeatures features;
+  features.t_ns = frame.t_ns;
+  bool image_ok = !frame.image.empty() && frame.image.cols == camera_.width() && frame.image.rows == camera_.height();
+  if (!frame.image.empty() && !image_ok) {
+    ++stats_.frames_rejected;
+    pending_message_ += "frame at t_ns=" + std::to_string(frame.t_ns) + " has the wrong size; ";
+  }
+  if (image_ok) {
+    try {
+      RgbdFrame f = frame;
+      if (f.hasDepth() && (f.depth.cols != f.image.cols || f.depth.rows != f.image.rows)) {
+        f.depth = cv::Mat();
+        pending_message_ += "depth of the wrong size ignored; ";
+      }
+      features = tracker_.track(f, &R_cprev_ccur);
+    } catch (const Error& e) {
+      ++stats_.frames_rejected;
+      pending_message_ += std::string(e.what()) + "; ";
+      image_ok = false;
+    }
+  }
+  result.timing.frontend_ms = msSince(tf);
+  result.num_features = static_cast<int>(features.features.size());
+  result.num_features_with_depth = features.num_with_depth;
+
+  const KeyframeDecision decision = selector_.decide(features, &R_ckf_ccur);
+
+  if (!initialized_) {
+    result.status = stats_.resets > 0 ? EstimatorStatus::lost : EstimatorStatus::initializing;
+    if (image_ok && decision.is_keyframe && !features.features.empty()) {
+      addKeyframe(features, t_state, NavState{}, frame_preint);
+      closeKeyframeInterval(t_state);
+      result.is_keyframe = true;
+      if (static_cast<int>(window_.size()) > options_.window_size) {
+        // Not initialized yet: the oldest keyframe is simply dropped.
+        const uint64_t old_id = window_.front()->id;
+        map_.removeKeyframe(old_id, [](Landmark& lm) { lm.state = LambdaState::unknown; });
+        window_.pop_front();
+        window_.front()->preint.reset();
+      }
+      if (static_cast<int>(window_.size()) >= options_.init_min_keyframes) {
+        const auto ti = Clock::now();
+        std::string why;
+        ++stats_.init_attempts;
+        if (tryInitialize(&why)) {
+          initialized_ = true;
+          optimizeWindow(options_.max_iterations * 2, &result.timing);
+          rejectOutliers();
+          if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
+          if (has_continuity_anchor_) {
+            // Continue the output from where it was lost: same position and heading.
+            const Keyframe& kf = *window_.back();
+            const NavState s = kf.state();
+            const double yaw_new =
+                std::atan2((s.q_w_b * Eigen::Vector3d::UnitX()).y(), (s.q_w_b * Eigen::Vector3d::UnitX()).x());
+            const double yaw_old = std::atan2((continuity_anchor_.q_w_b * Eigen::Vector3d::UnitX()).y(),
+                                              (continuity_anchor_.q_w_b * Eigen::Vector3d::UnitX()).x());
+            const Eigen::Quaterniond R(Eigen::AngleAxisd(yaw_old - yaw_new, Eigen::Vector3d::UnitZ()));
+            world_from_session_ = Transform(R, continuity_anchor_.p_w_b - R * s.p_w_b);
+            has_continuity_anchor_ = false;
+          }
+          result.message += "initialized with " + std::to_string(window_.size()) + " keyframes; ";
+        } else {
+          result.message += "not initialized: " + why + "; ";
+        }
+        result.timing.init_ms = msSince(ti);
+      }
+    }
+    if (initialized_) {
+      latest_ = window_.back()->state();
+      imu_state_ = latest_;
+      has_latest_ = true;
+      result.has_pose = true;
+      result.status = features.num_with_depth > 0 ? EstimatorStatus::ok : EstimatorStatus::degraded_vio;
+    }
+  } else {
+    const NavState kf_state = window_.back()->state();
+    const std::shared_ptr<Preintegration>& preint = frame_preint;
+    NavState predicted = preint->predict(kf_state, gravityVector(options_.g_norm));
+    const int usable = image_ok ? countUsableLandmarks(features) : 0;
+    const bool vision_ok =
+        usable >= options_.min_tracked_landmarks ||
+        (image_ok && decision.is_keyframe && features.num_with_depth >= options_.min_tracked_landmarks);
+    if (vision_ok) last_vision_t_ns_ = t_state;
+    if (!vision_ok) {
+      result.status = EstimatorStatus::imu_only;
+      latest_ = predicted;
+      if (1e-9 * static_cast<double>(t_state - last_vision_t_ns_) > options_.max_imu_only_s) {
+        reset("no usable vision for more than " + std::to_string(options_.max_imu_only_s) + " s");
+        result.status = EstimatorStatus::lost;
+        result.has_pose = true;
+        result.state = continuity_anchor_;
+        result.message += pending_message_;
+        pending_message_.clear();
+        result.timing.total_ms = msSince(t0);
+        return result;
+      }
+    } else if (decision.is_keyframe) {
+      addKeyframe(features, t_state, predicted, preint);
+      closeKeyframeInterval(t_state);
+      result.is_keyframe = true;
+      initializeLandmarks();
+      optimizeWindow(options_.max_iterations, &result.timing);
+      rejectOutliers();
+      const std::string failure = detectFailure();
+      if (!failure.empty()) {
+        latest_ = window_.back()->state();
+        reset("failure: " + failure);
+        result.status = EstimatorStatus::lost;
+        result.has_pose = true;
+        result.state = continuity_anchor_;
+        result.message += pending_message_;
+        pending_message_.clear();
+        result.timing.total_ms = msSince(t0);
+        return result;
+      }
+      if (static_cast<int>(window_.size()) > options_.window_size) {
+        const auto tm = Clock::now();
+        marginalizeOldest();
+        result.timing.marginalization_ms = msSince(tm);
+      }
+      latest_ = window_.back()->state();
+    } else {
+      const auto tr = Clock::now();
+      int used = 0;
+      latest_ = options_.refine_non_keyframes ? refineFrame(features, predicted, preint, &used) : predicted;
+      result.timing.refinement_ms = msSince(tr);
+    }
+    if (result.status != EstimatorStatus::imu_only) {
+      result.status = features.num_with_depth >= 5 && options_.mode != EstimatorMode::no_depth
+                          ? EstimatorStatus::ok
+                          : EstimatorStatus::degraded_vio;
+    }
+    imu_state_ = latest_;
+    has_latest_ = true;
+    result.has_pose = true;
+  }
+
+  if (result.has_pose) {
+    NavState out = latest_;
+    out.p_w_b = world_from_session_ * latest_.p_w_b;
+    out.q_w_b = world_from_session_.rotation() * latest_.q_w_b;
+    out.v_w_b = world_from_session_.rotation() * latest_.v_w_b;
+    out.t_ns = t_state;
+    result.state = out;
+  }
+  for (const auto& [id, lm] : map_.landmarks()) result.num_landmarks += lm.state != LambdaState::unknown ? 1 : 0;
+  result.td_s = td_[0];
+  result.message += pending_message_;
+  pending_message_.clear();
+  result.timing.total_ms = msSince(t0);
+  return result;
+}
+
+void Estimator::Impl::reset(const std::string& why) {
+  ++stats_.resets;
+  if (has_latest_) {
+    continuity_anchor_ = latest_;
+    continuity_anchor_.p_w_b = world_from_session_ * latest_.p_w_b;
+    continuity_anchor_.q_w_b = world_from_session_.rotation() * latest_.q_w_b;
+    has_continuity_anchor_ = true;
+  }
+  pending_message_ += "reset: " + why + "; ";
+  window_.clear();
+  map_.clear();
+  prior_.reset();
+  preint_kf_.reset();
+  kf_boundary_sample_.reset();
+  dq_kf_prev_frame_.setIdentity();
+  initialized_ = false;
+  has_latest_ = false;
+  tracker_.reset();
+  selector_.reset();
+  td_[0] = options_.td_s;
+}
+
+// ---- window -------------------------------------------------------------------------------
+
+void Estimator::Impl::addKeyframe(const FrameFeatures& features, int64_t t_state, const NavState& state,
+                                  std::shared_ptr<Preintegration> preint) {
+  auto kf = std::make_unique<Keyframe>();
+  kf->id = next_kf_id_++;
+  kf->t_ns = t_state;
+  kf->setState(state);
+  kf->preint = window_.empty() ? nullptr : std::move(preint);
+  kf->num_with_depth = features.num_with_depth;
+  std::vector<LandmarkObservation> obs;
+  std::vector<uint64_t> ids;
+  obs.reserve(features.features.size());
+  ids.reserve(features.features.size());
+  const bool use_depth = options_.mode != EstimatorMode::no_depth;
+  for (const TrackedFeature& f : features.features) {
+    LandmarkObservation o;
+    o.xy = f.xy;
+    o.velocity = f.velocity_xy_s;
+    o.depth_m = use_depth && depthInRange(f.depth_m, options_) ? f.depth_m : 0.0;
+    obs.push_back(o);
+    ids.push_back(f.id);
+  }
+  map_.addKeyframeObservations(kf->id, obs, ids);
+  window_.push_back(std::move(kf));
+  ++stats_.keyframes;
+}
+
+const Keyframe* Estimator::Impl::keyframeById(uint64_t id) const {
+  for (const auto& kf : window_) {
+    if (kf->id == id) return kf.get();
+  }
+  return nullptr;
+}
+
+// The paper's policy (and its ablations) for a landmark whose anchor has a depth reading.
+void Estimator::Impl::applyDepthPolicy(Landmark& lm) const {
+  lm.has_depth_prior = false;
+  const double z = lm.anchor().depth_m;
+  if (z <= 0.0) return;
+  DepthUse use = DepthUse::ignore;
+  switch (options_.mode) {
+    case EstimatorMode::no_depth:
+      use = DepthUse::ignore;
+      break;
+    case EstimatorMode::fixed_depth:
+      use = DepthUse::fixed;
+      break;
+    case EstimatorMode::rgbdvio:
+    case EstimatorMode::epnp_init:
+      use = z <= options_.near_depth_m ? options_.near_depth_use : options_.far_depth_use;
+      break;
+  }
+  if (use == DepthUse::ignore) return;
+  lm.inverse_depth = 1.0 / z;
+  lm.state = use == DepthUse::fixed ? LambdaState::fixed : LambdaState::free;
+  lm.has_depth_prior = use == DepthUse::prior;
+}
+
+// Linear two-view triangulation (midpoint of the rays) of a landmark without depth, from the
+// anchor and the observation with the widest baseline.
+bool Estimator::Impl::triangulate(Landmark& lm) const {
+  const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
+  if (anchor == nullptr || lm.observations.size() < 2) return false;
+  const Transform T_w_ci = T_w_c(*anchor);
+  const Eigen::Vector3d ray_i = T_w_ci.rotation() * Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0);
+  double best_baseline = 0.0;
+  double best_depth = 0.0;
+  for (size_t k = 1; k < lm.observations.size(); ++k) {
+    const Keyframe* kf = keyframeById(lm.observations[k].keyframe_id);
+    if (kf == nullptr) continue;
+    const Transform T_w_cj = T_w_c(*kf);
+    const Eigen::Vector3d b = T_w_cj.translation() - T_w_ci.translation();
+    const Eigen::Vector3d ray_j =
+        T_w_cj.rotation() * Eigen::Vector3d(lm.observations[k].xy.x(), lm.observations[k].xy.y(), 1.0);
+    // Solve s ray_i − u ray_j = b in least squares; s is the depth along the anchor ray (z = s).
+    Eigen::Matrix<double, 3, 2> A;
+    A << ray_i, -ray_j;
+    const Eigen::Matrix2d AtA = A.transpose() * A;
+    if (std::abs(AtA.determinant()) < 1e-12) continue;
+    const Eigen::Vector2d su = AtA.inverse() * (A.transpose() * b);
+    if (su.x() <= 0.0 || su.y() <= 0.0) continue;
+    // Parallax angle guard: below ~1° the depth is noise.
+    const double cos_par = ray_i.normalized().dot(ray_j.normalized());
+    if (cos_par > std::cos(1.0 * M_PI / 180.0)) continue;
+    if (b.norm() > best_baseline) {
+      best_baseline = b.norm();
+      best_depth = su.x();
+    }
+  }
+  if (best_depth < 0.1 || best_depth > 60.0) return false;
+  lm.inverse_depth = 1.0 / best_depth;
+  lm.state = LambdaState::free;
+  return true;
+}
+
+void Estimator::Impl::initializeLandmarks() {
+  for (auto& [id, lm] : map_.landmarks()) {
+    if (lm.state != LambdaState::unknown) continue;
+    applyDepthPolicy(lm);
+    if (lm.state == LambdaState::unknown && lm.anchor().depth_m > 0.0 && options_.mode != EstimatorMode::no_depth) {
+      // Depth ignored by the policy but available: a good starting value for a free λ.
+      lm.inverse_depth = 1.0 / lm.anchor().depth_m;
+      lm.state = LambdaState::free;
+    }
+    if (lm.state == LambdaState::unknown) triangulate(lm);
+  }
+}
+
+int Estimator::Impl::countUsableLandmarks(const FrameFeatures& features) const {
+  int n = 0;
+  for (const TrackedFeature& f : features.features) {
+    const auto it = map_.landmarks().find(f.id);
+    if (it != map_.landmarks().end() && it->second.state != LambdaState::unknown) ++n;
+  }
+  return n;
+}
+
+// ---- optimization -------------------------------------------------------------------------
+
+void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
+                                         Marginalizer* marginalizer,
+                                         std::vector<std::unique_ptr<ceres::CostFunction>>* keep) {
+  const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
+  if (anchor == nullptr) return;
+  double* lambda = const_cast<double*>(&lm.inverse_depth);
+  const auto add = [&](ceres::CostFunction* cost, ceres::LossFunction* l, const std::vector<double*>& blocks) {
+    if (problem != nullptr) {
+      problem->AddResidualBlock(cost, l, blocks);
+    } else {
+      keep->emplace_back(cost);
+      marginalizer->addResidualBlock(cost, l, blocks);
+    }
+  };
+  if (lm.has_depth_prior) {
+    add(new InverseDepthPrior(lm.anchor().depth_m, options_.depth_noise.sigmaInverseDepth(lm.anchor().depth_m)),
+        nullptr, {lambda});
+  }
+  double* pose_i = const_cast<double*>(anchor->pose);
+  for (size_t k = 1; k < lm.observations.size(); ++k) {
+    const LandmarkObservation& o = lm.observations[k];
+    const Keyframe* kf = keyframeById(o.keyframe_id);
+    if (kf == nullptr) continue;
+    AnchoredObservation ao;
+    ao.xy_i = lm.anchor().xy;
+    ao.velocity_i = lm.anchor().velocity;
+    ao.xy_j = o.xy;
+    ao.velocity_j = o.velocity;
+    ao.td_reference_s = options_.td_s;
+    double* pose_j = const_cast<double*>(kf->pose);
+    if (useDepthEdges() && o.depth_m > 0.0) {
+      add(new DepthEdgeFactor(ao, o.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss,
+          {pose_i, pose_j, lambda, td_});
+    } else {
+      add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_});
+    }
+  }
+}
+
+void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing) {
+  const auto t0 = Clock::now();
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  const Eigen::Vector3d g = gravityVector(options_.g_norm);
+
+  for (auto& kf : window_) {
+    problem.AddParameterBlock(kf->pose, kPoseSize, &pose_manifold_);
+    problem.AddParameterBlock(kf->speed_bias, kSpeedBiasSize);
+  }
+  problem.AddParameterBlock(td_, 1);
+  if (!options_.estimate_td) problem.SetParameterBlockConstant(td_);
+  if (!prior_) problem.SetParameterBlockConstant(window_.front()->pose);  // gauge
+
+  if (prior_) problem.AddResidualBlock(new MarginalizationFactor(prior_), nullptr, prior_->blocks);
+  for (size_t k = 1; k < window_.size(); ++k) {
+    Keyframe& a = *window_[k - 1];
+    Keyframe& b = *window_[k];
+    if (!b.preint || b.preint->deltaTime() > 10.0) continue;
+    const NavState sa = a.state();
+    if ((sa.accel_bias - b.preint->linearizationAccelBias()).norm() > options_.repropagate_accel_bias ||
+        (sa.gyro_bias - b.preint->linearizationGyroBias()).norm() > options_.repropagate_gyro_bias) {
+      b.preint->repropagate(sa.accel_bias, sa.gyro_bias);
+    }
+    problem.AddResidualBlock(new ImuFactor(b.preint, g), nullptr, a.pose, a.speed_bias, b.pose, b.speed_bias);
+  }
+  ceres::ParameterBlockOrdering* ordering = new ceres::ParameterBlockOrdering;
+  for (auto& [id, lm] : map_.landmarks()) {
+    if (lm.state == LambdaState::unknown || lm.observations.size() < 2) continue;
+    problem.AddParameterBlock(&lm.inverse_depth, 1);
+    addVisualResiduals(lm, &problem, &loss, nullptr, nullptr);
+    if (lm.state == LambdaState::fixed) {
+      problem.SetParameterBlockConstant(&lm.inverse_depth);
+    } else {
+      ordering->AddElementToGroup(&lm.inverse_depth, 0);
+    }
+  }
+  for (auto& kf : window_) {
+    ordering->AddElementToGroup(kf->pose, 1);
+    ordering->AddElementToGroup(kf->speed_bias, 1);
+  }
+  ordering->AddElementToGroup(td_, 1);
+
+  const Eigen::Vector3d p0_before(posePosition(window_.front()->pose));
+  const Eigen::Quaterniond q0_before(poseRotation(window_.front()->pose));
+
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = ceres::DOGLEG;
+  so.max_num_iterations = max_iterations;
+  so.max_solver_time_in_seconds = options_.max_solver_time_s;
+  so.num_threads = options_.num_threads;
+  so.linear_solver_ordering.reset(ordering);
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  // Gauge: position and yaw of the oldest keyframe are unobservable; undo their drift so the
+  // window does not wander along the prior's null space.
+  if (prior_) {
+    const Eigen::Vector3d p0_after(posePosition(window_.front()->pose));
+    const Eigen::Quaterniond q0_after(poseRotation(window_.front()->pose));
+    const auto yaw = [](const Eigen::Quaterniond& q) {
+      const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+      return std::atan2(x.y(), x.x());
+    };
+    const Eigen::Quaterniond dyaw(Eigen::AngleAxisd(yaw(q0_before) - yaw(q0_after), Eigen::Vector3d::UnitZ()));
+    if (std::abs(yaw(q0_before) - yaw(q0_after)) > 1e-9 || (p0_before - p0_after).norm() > 1e-9) {
+      for (auto& kf : window_) {
+        NavState s = kf->state();
+        s.p_w_b = dyaw * (s.p_w_b - p0_after) + p0_before;
+        s.q_w_b = dyaw * s.q_w_b;
+        s.v_w_b = dyaw * s.v_w_b;
+        kf->setState(s);
+      }
+    }
+  }
+  timing->optimization_ms += msSince(t0);
+}
+
+void Estimator::Impl::rejectOutliers() {
+  std::vector<uint64_t> bad;
+  const double max_err = 3.0 * options_.pixel_sigma_px / camera_.focalLength() * 1.5;  // ≈ 4.5σ
+  for (auto& [id, lm] : map_.landmarks()) {
+    if (lm.state == LambdaState::unknown) continue;
+    if (!(lm.inverse_depth > 1.0 / 100.0) || lm.inverse_depth > 1.0 / 0.05) {
+      bad.push_back(id);
+      continue;
+    }
+    const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
+    if (anchor == nullptr) continue;
+    const Transform T_w_ci = T_w_c(*anchor);
+    const Eigen::Vector3d P_w =
+        T_w_ci * (Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0) / lm.inverse_depth);
+    double sum = 0.0;
+    int n = 0;
+    for (size_t k = 1; k < lm.observations.size(); ++k) {
+      const Keyframe* kf = keyframeById(lm.observations[k].keyframe_id);
+      if (kf == nullptr) continue;
+      const Eigen::Vector3d P_c = T_w_c(*kf).inverse() * P_w;
+      if (P_c.z() <= 0.0) {
+        sum += 1e3;
+      } else {
+        sum += (P_c.head<2>() / P_c.z() - lm.observations[k].xy).norm();
+      }
+      ++n;
+    }
+    if (n > 0 && sum / n > max_err) bad.push_back(id);
+  }
+  for (uint64_t id : bad) map_.erase(id);
+}
+
+void Estimator::Impl::marginalizeOldest() {
+  Keyframe& k0 = *window_.front();
+  Keyframe& k1 = *window_[1];
+  Marginalizer marginalizer;
+  std::vector<std::unique_ptr<ceres::CostFunction>> keep;
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  std::set<const double*> marg = {k0.pose, k0.speed_bias};
+  std::set<const double*> constant;
+  if (!options_.estimate_td) constant.insert(td_);
+  if (prior_) {
+    keep.emplace_back(new MarginalizationFactor(prior_));
+    marginalizer.addResidualBlock(keep.back().get(), nullptr, prior_->blocks);
+  }
+  if (k1.preint && k1.preint->deltaTime() <= 10.0) {
+    keep.emplace_back(new ImuFactor(k1.preint, gravityVector(options_.g_norm)));
+    marginalizer.addResidualBlock(keep.back().get(), nullptr, {k0.pose, k0.speed_bias, k1.pose, k1.speed_bias});
+  }
+  for (auto& [id, lm] : map_.landmarks()) {
+    if (lm.state == LambdaState::unknown || lm.anchorKeyframe() != k0.id || lm.observations.size() < 2) continue;
+    addVisualResiduals(lm, nullptr, &loss, &marginalizer, &keep);
+    if (lm.state == LambdaState::fixed) {
+      constant.insert(&lm.inverse_depth);
+    } else {
+      marg.insert(&lm.inverse_depth);
+    }
+  }
+  prior_ = marginalizer.marginalize(marg, constant);
+
+  // Re-anchor the landmarks of k0 at their next keyframe, carrying the current estimate.
+  const Transform T_w_c0 = T_w_c(k0);
+  map_.removeKeyframe(k0.id, [&](Landmark& lm) {
+    const LandmarkObservation& next = lm.observations[1];
+    const Keyframe* kf = keyframeById(next.keyframe_id);
+    const bool had_estimate = lm.state != LambdaState::unknown && lm.inverse_depth > 0.0;
+    lm.state = LambdaState::unknown;
+    lm.has_depth_prior = false;
+    if (kf == nullptr) return;
+    if (had_estimate) {
+      const Eigen::Vector3d P_w =
+          T_w_c0 * (Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0) / lm.inverse_depth);
+      const Eigen::Vector3d P_c = T_w_c(*kf).inverse() * P_w;
+      if (P_c.z() > 0.05) {
+        lm.inverse_depth = 1.0 / P_c.z();
+        lm.state = LambdaState::free;
+      }
+    }
+  });
+  // The landmarks now anchored at k1 get the depth policy of their new anchor.
+  window_.pop_front();
+  window_.front()->preint.reset();
+  for (auto& [id, lm] : map_.landmarks()) {
+    if (lm.anchorKeyframe() != window_.front()->id) continue;
+    if (lm.anchor().depth_m > 0.0) applyDepthPolicy(lm);
+  }
+}
+
+std::string Estimator::Impl::detectFailure() const {
+  const NavState s = window_.back()->state();
+  std::ostringstream os;
+  if (s.accel_bias.norm() > options_.max_accel_bias) os << "accelerometer bias " << s.accel_bias.norm() << " m/s²";
+  if (s.gyro_bias.norm() > options_.max_gyro_bias) os << "gyroscope bias " << s.gyro_bias.norm() << " rad/s";
+  if (s.v_w_b.norm() > options_.max_speed) os << "speed " << s.v_w_b.norm() << " m/s";
+  if (window_.size() >= 2) {
+    const NavState p = window_[window_.size() - 2]->state();
+    const double jump = (s.p_w_b - p.p_w_b).norm();
+    const double turn = rotationAngle(s.q_w_b, p.q_w_b) * 180.0 / M_PI;
+    if (jump > options_.max_keyframe_jump_m) os << "position jump " << jump << " m";
+    if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
+  }
+  if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
+  return os.str();
+}
+
+NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavState& predicted,
+                                      const std::shared_ptr<Preintegration>& preint, int* num_used) {
+  Keyframe& last = *window_.back();
+  double pose[kPoseSize];
+  double sb[kSpeedBiasSize];
+  packState(predicted, pose, sb);
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  problem.AddParameterBlock(pose, kPoseSize, &pose_manifold_);
+  problem.AddParameterBlock(sb, kSpeedBiasSize);
+  problem.AddParameterBlock(last.pose, kPoseSize, &pose_manifold_);
+  problem.AddParameterBlock(last.speed_bias, kSpeedBiasSize);
+  problem.SetParameterBlockConstant(last.pose);
+  problem.SetParameterBlockConstant(last.speed_bias);
+  problem.AddResidualBlock(new ImuFactor(preint, gravityVector(options_.g_norm)), nullptr, last.pose, last.speed_bias,
+                           pose, sb);
+  problem.AddParameterBlock(td_, 1);
+  problem.SetParameterBlockConstant(td_);
+  int used = 0;
+  for (const TrackedFeature& f : features.features) {
+    Landmark* lm = map_.find(f.id);
+    if (lm == nullptr || lm->state == LambdaState::unknown) continue;
+    const Keyframe* anchor = keyframeById(lm->anchorKeyframe());
+    if (anchor == nullptr) continue;
+    AnchoredObservation ao;
+    ao.xy_i = lm->anchor().xy;
+    ao.velocity_i = lm->anchor().velocity;
+    ao.xy_j = f.xy;
+    ao.velocity_j = f.velocity_xy_s;
+    ao.td_reference_s = options_.td_s;
+    double* pose_i = const_cast<double*>(anchor->pose);
+    problem.AddParameterBlock(pose_i, kPoseSize, &pose_manifold_);
+    problem.SetParameterBlockConstant(pose_i);
+    problem.AddParameterBlock(&lm->inverse_depth, 1);
+    problem.SetParameterBlockConstant(&lm->inverse_depth);
+    const bool depth = useDepthEdges() && depthInRange(f.depth_m, options_);
+    if (depth) {
+      problem.AddResidualBlock(new DepthEdgeFactor(ao, f.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise),
+                               &loss, pose_i, pose, &lm->inverse_depth, td_);
+    } else {
+      problem.AddResidualBlock(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), &loss, pose_i, pose,
+                               &lm->inverse_depth, td_);
+    }
+    ++used;
+  }
+  *num_used = used;
+  if (used < options_.min_tracked_landmarks) return predicted;
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = 4;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  NavState out = unpackState(pose, sb, predicted.t_ns);
+  if (!out.p_w_b.allFinite() || (out.p_w_b - predicted.p_w_b).norm() > 0.5) return predicted;
+  return out;
+}
+
+// ---- initialization -----------------------------------------------------------------------
+
+bool Estimator::Impl::tryInitialize(std::string* why) {
+  // The initializer's input: the window's keyframes with their features, and the IMU between them.
+  std::vector<InitKeyframe> keyframes(window_.size());
+  std::vector<Preintegration> preints;
+  for (size_t k = 0; k < window_.size(); ++k) {
+    keyframes[k].t_ns = window_[k]->t_ns;
+    if (k > 0) preints.push_back(*window_[k]->preint);
+  }
+  for (const auto& [id, lm] : map_.landmarks()) {
+    for (const LandmarkObservation& o : lm.observations) {
+      for (size_t k = 0; k < window_.size(); ++k) {
+        if (window_[k]->id != o.keyframe_id) continue;
+        FeatureObservation fo;
+        fo.id = id;
+        fo.xy = o.xy;
+        fo.depth_m = o.depth_m;
+        keyframes[k].features.push_back(fo);
+      }
+    }
+  }
+  InitializerOptions io;
+  io.sfm.focal_length_px = camera_.focalLength();
+  io.sfm.min_parallax_px = options_.init_min_parallax_px;
+  io.alignment.g_norm = options_.g_norm;
+  HybridPnPOptions hopt;
+  hopt.focal_length_px = camera_.focalLength();
+  EpnpRansacOptions eopt;
+  eopt.focal_length_px = camera_.focalLength();
+  const HybridPnP hpnp(hopt);
+  const EpnpRansac epnp(eopt);
+  const RelativePoseSolver& solver =
+      options_.mode == EstimatorMode::epnp_init ? static_cast<const RelativePoseSolver&>(epnp) : hpnp;
+  const InitializationResult init = initializeVisualInertial(keyframes, preints, T_b_c_, solver, io);
+  if (!init.ok) {
+    *why = init.message;
+    return false;
+  }
+  for (size_t k = 0; k < window_.size(); ++k) window_[k]->setState(init.states[k]);
+  // The keyframes' preintegrations relinearized at the estimated biases.
+  for (size_t k = 1; k < window_.size(); ++k) {
+    window_[k]->preint->repropagate(init.states[k - 1].accel_bias, init.states[k - 1].gyro_bias);
+  }
+  // Landmarks: the depth policy where the anchor has depth, else the SfM point.
+  for (auto& [id, lm] : map_.landmarks()) {
+    lm.state = LambdaState::unknown;
+    lm.has_depth_prior = false;
+    applyDepthPolicy(lm);
+    if (lm.state != LambdaState::unknown) continue;
+    const auto p = init.points_w.find(id);
+    const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
+    if (p == init.points_w.end() || anchor == nullptr) continue;
+    const Eigen::Vector3d P_c = T_w_c(*anchor).inverse() * p->second;
+    if (P_c.z() > 0.1) {
+      lm.inverse_depth = 1.0 / P_c.z();
+      lm.state = LambdaState::free;
+    }
+  }
+  initializeLandmarks();
+  return true;
+}
+
+// ---- public wrappers ------------------------------------------------------------------------
+
+Estimator::Estimator(const PinholeCamera& camera, const Transform& T_b_c, const EstimatorOptions& options)
+    : impl_(std::make_unique<Impl>(camera, T_b_c, options)) {}
+Estimator::~Estimator() = default;
+std::optional<NavState> Estimator::addImu(const ImuSample& sample) {
+  return impl_->addImu(sample);
+}
+EstimatorResult Estimator::addFrame(const RgbdFrame& frame) {
+  return impl_->addFrame(frame);
+}
+void Estimator::reset() {
+  impl_->reset("requested by the caller");
+}
+const EstimatorStats& Estimator::stats() const {
+  return impl_->stats_;
+}
+const EstimatorOptions& Estimator::options() const {
+  return impl_->options_;
+}
+
+}  // namespace rgbdvio
