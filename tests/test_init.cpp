@@ -364,3 +364,32 @@ TEST(StaticInit, ReportsNotStaticForHandheldMotion) {
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.failure, InitFailure::not_static) << r.message;
 }
+
+TEST(Initializer, HpnpInitializesWithThreeDepthLandmarksWhereEpnpCannot) {
+  WindowOptions wo;
+  wo.seed = 31;
+  wo.pixel_sigma_px = 0.5;
+  wo.depth_noise = true;
+  wo.depth_fraction = 0.01;  // ~4 of the 400 landmarks carry depth
+  SyntheticWindow w = makeWindow(wo);
+  int depth_landmarks = 0;
+  for (const auto& f : w.keyframes[0].features) depth_landmarks += f.hasDepth();
+  ASSERT_GE(depth_landmarks, 2);
+  ASSERT_LE(depth_landmarks, 3) << "the scenario must leave EPnP short of its 4 points";
+  std::vector<Preintegration> pre_e = w.preintegrations;
+  EpnpRansacOptions eo;
+  eo.focal_length_px = kFocal;
+  const InitializationResult re = initializeVisualInertial(w.keyframes, pre_e, w.T_b_c, EpnpRansac(eo), initOptions());
+  EXPECT_FALSE(re.ok);
+  EXPECT_EQ(re.failure, InitFailure::relative_pose_failed) << re.message;
+  EXPECT_EQ(re.sfm.pose_failure, RelativePoseFailure::too_few_depth_points);
+  const InitializationResult rh =
+      initializeVisualInertial(w.keyframes, w.preintegrations, w.T_b_c, hpnp(), initOptions());
+  ASSERT_TRUE(rh.ok) << rh.message;
+  const StateErrors e = compare(rh.states, w);
+  // Measured: gravity 0.044°, velocity 4.6 mm/s, position 1.9 mm (noise-free IMU, 0.5 px, depth
+  // noise on the 3 landmarks that fix the scale); the bounds leave ~10x.
+  EXPECT_LT(e.gravity_deg, 0.5);
+  EXPECT_LT(e.velocity, 0.05);
+  EXPECT_LT(e.position, 0.02);
+}
