@@ -11,6 +11,7 @@
 #include <rgbdvio/sim/se3_spline.h>
 #include <rgbdvio/sim/sequence_writer.h>
 #include <rgbdvio/sim/sim_config.h>
+#include <rgbdvio/sim/simulate.h>
 
 #include <chrono>
 #include <cstdio>
@@ -164,55 +165,9 @@ int simulate(const Arguments& a) {
   if (a.quiet) cfg.sequence.show_progress = false;
   cfg.validate();
 
-  // ---- motion in the gravity-aligned W ----
-  SequenceSource src;
-  const Eigen::Vector3d g_src = cfg.effectiveGravityDirection();
-  src.gravity_dir_source = g_src.normalized();
-  src.T_w_source = Transform(gravityAlignedRotation(g_src), Eigen::Vector3d::Zero());
-  Se3Spline spline_src;
-  if (!cfg.trajectory.empty()) {
-    const Trajectory traj = readTrajectory(cfg.trajectory);
-    if (!a.quiet)
-      std::fprintf(stderr, "fitting the spline to %zu poses of %s ...\n", traj.size(), cfg.trajectory.c_str());
-    spline_src = Se3Spline::fit(traj, cfg.spline, &src.fit_report);
-    src.has_fit_report = true;
-    src.description = "file " + cfg.trajectory;
-    if (!a.quiet) {
-      std::fprintf(stderr,
-                   "spline: %zu knots, RMS residual %.3f mm / %.4f deg, %zu gaps bridged (max %.3f s), %.2f s\n",
-                   src.fit_report.num_control_points, 1e3 * src.fit_report.rms_position_error_m,
-                   src.fit_report.rms_rotation_error_rad * 180.0 / M_PI, src.fit_report.num_gaps_bridged,
-                   src.fit_report.max_gap_s, src.fit_report.solve_time_s);
-    }
-  } else {
-    const double d = cfg.sequence.duration_s > 0.0 ? cfg.sequence.duration_s : 0.0;
-    spline_src = makeBuiltinTrajectory(cfg.builtin, d, cfg.spline.knot_interval_s);
-    src.description = "builtin " + cfg.builtin;
-  }
-  const Se3Spline spline_w = spline_src.transformed(src.T_w_source);
-  src.spline_w_b = &spline_w;
-
-  // ---- scene around the camera path ----
-  const Transform T_b_c = cfg.camera.T_b_c();
-  const double t0 = spline_w.startTime();
-  const double t1 =
-      cfg.sequence.duration_s > 0.0 ? std::min(spline_w.endTime(), t0 + cfg.sequence.duration_s) : spline_w.endTime();
-  std::vector<Transform> camera_poses;
-  for (double t = t0; t <= t1; t += 0.1) camera_poses.push_back(spline_w.pose(t) * T_b_c);
-  const auto scene_start = std::chrono::steady_clock::now();
-  const Scene scene = Scene::buildIndoorRoom(camera_poses, Eigen::Vector3d(0.0, 0.0, -1.0), cfg.scene, cfg.seed);
-  src.has_target = true;
-  src.target = scene.target();
-  src.scene_summary = scene.summary();
-  const RgbdRenderer renderer(scene, cfg.camera.camera(), cfg.camera.depth, cfg.render);
-  const SceneFrameRenderer frame_renderer(renderer);
-  if (!a.quiet) {
-    std::fprintf(stderr, "scene: %zu primitives, built in %.2f s\n", scene.primitives().size(),
-                 std::chrono::duration<double>(std::chrono::steady_clock::now() - scene_start).count());
-  }
-
-  const SequenceSummary s =
-      writeSequence(a.out, cfg, src, frame_renderer, cfg.sequence.show_progress ? &std::cerr : nullptr);
+  const SimulationRun run =
+      simulateSequence(cfg, a.out, cfg.sequence.show_progress ? &std::cerr : nullptr, a.quiet ? nullptr : &std::cerr);
+  const SequenceSummary& s = run.summary;
   const double rendered = static_cast<double>(s.frames_written);
   const auto rate = [&](double seconds) { return seconds > 0.0 ? rendered / seconds : 0.0; };
   std::fprintf(stderr,

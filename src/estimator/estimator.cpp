@@ -486,12 +486,13 @@ void Estimator::Impl::addKeyframe(const FrameFeatures& features, int64_t t_state
   std::vector<uint64_t> ids;
   obs.reserve(features.features.size());
   ids.reserve(features.features.size());
-  const bool use_depth = options_.mode != EstimatorMode::no_depth;
+  // Depth is stored in every mode: no_depth ignores it in the window (applyDepthPolicy,
+  // useDepthEdges) but its initializer still needs it (there is no monocular SfM here).
   for (const TrackedFeature& f : features.features) {
     LandmarkObservation o;
     o.xy = f.xy;
     o.velocity = f.velocity_xy_s;
-    o.depth_m = use_depth && depthInRange(f.depth_m, options_) ? f.depth_m : 0.0;
+    o.depth_m = depthInRange(f.depth_m, options_) ? f.depth_m : 0.0;
     obs.push_back(o);
     ids.push_back(f.id);
   }

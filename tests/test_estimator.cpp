@@ -1,0 +1,203 @@
+// The estimator end to end on a simulated sequence with known truth: it initializes, tracks
+// with bounded error, degrades without depth and without vision and recovers, and survives
+// corrupt input. One 14 s sequence is rendered once and shared by every test.
+#include "shared_data.h"
+
+#include <rgbdvio/estimator/estimator.h>
+#include <rgbdvio/eval/trajectory_metrics.h>
+#include <rgbdvio/io/dataset_factory.h>
+#include <rgbdvio/sim/simulate.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+using namespace rgbdvio;
+
+namespace {
+
+constexpr double kDuration = 14.0;
+
+// The dataset is written once per test binary run (about 30 s on one core).
+const std::string& sequenceDir() {
+  static const std::string dir = [] {
+    const std::string d = test::scratchDir("estimator_sequence");
+    sim::SimConfig cfg;
+    cfg.seed = 11;
+    cfg.builtin = "handheld_loop";
+    cfg.sequence.duration_s = kDuration;
+    cfg.sequence.show_progress = false;
+    sim::simulateSequence(cfg, d);
+    return d;
+  }();
+  return dir;
+}
+
+struct EstimatorRun {
+  Trajectory trajectory;
+  std::map<EstimatorStatus, int> status_count;
+  std::vector<std::pair<int64_t, EstimatorStatus>> statuses;
+  std::vector<std::string> messages;
+  EstimatorStats stats;
+  int64_t first_t_ns = 0;
+};
+
+// Runs the estimator over the shared sequence; `edit` may change (or drop) each event.
+template <typename Edit>
+EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
+  std::unique_ptr<DatasetReader> reader = openDataset(sequenceDir());
+  const SensorCalibration& cal = *reader->calibration();
+  EstimatorOptions options;
+  options.mode = mode;
+  options.imu_noise = cal.imu_noise;
+  Estimator estimator(cal.camera, cal.T_b_c, options);
+  EstimatorRun run;
+  SensorEvent ev;
+  bool first = true;
+  while (reader->next(&ev)) {
+    if (!edit(&ev)) continue;
+    if (ev.kind == SensorEvent::Kind::imu) {
+      estimator.addImu(ev.imu);
+      continue;
+    }
+    if (first) run.first_t_ns = ev.frame.t_ns;
+    first = false;
+    const EstimatorResult r = estimator.addFrame(ev.frame);
+    ++run.status_count[r.status];
+    run.statuses.emplace_back(r.t_ns, r.status);
+    if (!r.message.empty()) run.messages.push_back(r.message);
+    if (r.has_pose && (run.trajectory.empty() || r.state.t_ns > run.trajectory.back().t_ns)) {
+      StampedPose p;
+      p.t_ns = r.state.t_ns;
+      p.T_w_b = r.state.T_w_b();
+      run.trajectory.push_back(p);
+    }
+  }
+  run.stats = estimator.stats();
+  return run;
+}
+
+EstimatorRun runSequence(EstimatorMode mode) {
+  return runSequence(mode, [](SensorEvent*) { return true; });
+}
+
+double ate(const EstimatorRun& run) {
+  const std::optional<Trajectory> gt = openDataset(sequenceDir())->groundTruth();
+  EXPECT_TRUE(gt.has_value());
+  return evaluateTrajectory(*gt, run.trajectory).ate.position_m.rmse;
+}
+
+double seconds(int64_t t_ns, int64_t t0_ns) {
+  return 1e-9 * static_cast<double>(t_ns - t0_ns);
+}
+
+}  // namespace
+
+TEST(Estimator, InitializesQuicklyAndTracksTheSimulatedWalk) {
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio);
+  ASSERT_GE(run.stats.first_pose_t_ns, 0) << "never initialized";
+  // Initialization needs init_min_keyframes (6) keyframes of parallax: ~2 s of walking.
+  EXPECT_LT(seconds(run.stats.first_pose_t_ns, run.first_t_ns), 4.0);
+  EXPECT_EQ(run.stats.resets, 0);
+  EXPECT_GT(run.trajectory.size(), 300u);
+  // About 10 m of walking. Measured here: 0.02–0.04 m. The bound is 2.5× that, and well
+  // below what a broken factor or wrong extrinsic gives (decimetres to metres).
+  const double e = ate(run);
+  std::cout << "rgbdvio ATE " << e << " m\n";
+  EXPECT_LT(e, 0.08);
+}
+
+TEST(Estimator, AblationModesRunAndStayBounded) {
+  for (EstimatorMode mode : {EstimatorMode::fixed_depth, EstimatorMode::no_depth, EstimatorMode::epnp_init}) {
+    const EstimatorRun run = runSequence(mode);
+    ASSERT_GE(run.stats.first_pose_t_ns, 0) << toString(mode) << " never initialized";
+    const double e = ate(run);
+    std::cout << toString(mode) << " ATE " << e << " m\n";
+    EXPECT_LT(e, 0.25) << toString(mode);
+  }
+}
+
+TEST(Estimator, DegradesToVioWithoutDepthAndRecovers) {
+  // Depth removed from 6 s to 9 s after the first frame.
+  int64_t t0 = -1;
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
+    if (ev->kind != SensorEvent::Kind::frame) return true;
+    if (t0 < 0) t0 = ev->frame.t_ns;
+    const double t = seconds(ev->frame.t_ns, t0);
+    if (t > 6.0 && t < 9.0) ev->frame.depth = cv::Mat();
+    return true;
+  });
+  int degraded_in = 0;
+  int ok_after = 0;
+  for (const auto& [t_ns, st] : run.statuses) {
+    const double t = seconds(t_ns, t0);
+    if (t > 6.2 && t < 8.9 && st == EstimatorStatus::degraded_vio) ++degraded_in;
+    if (t > 9.5 && st == EstimatorStatus::ok) ++ok_after;
+  }
+  EXPECT_GT(degraded_in, 60) << "the outage must be reported as degraded_vio";
+  EXPECT_GT(ok_after, 60) << "depth must be used again after the outage";
+  EXPECT_EQ(run.stats.resets, 0);
+  EXPECT_LT(ate(run), 0.12);
+}
+
+TEST(Estimator, FallsBackToImuOnlyWithoutVisionAndRecovers) {
+  // Black frames (no features) for 1 s from 7 s.
+  int64_t t0 = -1;
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
+    if (ev->kind != SensorEvent::Kind::frame) return true;
+    if (t0 < 0) t0 = ev->frame.t_ns;
+    const double t = seconds(ev->frame.t_ns, t0);
+    if (t > 7.0 && t < 8.0) {
+      ev->frame.image.setTo(cv::Scalar::all(0));
+      ev->frame.depth = cv::Mat();
+    }
+    return true;
+  });
+  int imu_only = 0;
+  int tracking_after = 0;
+  for (const auto& [t_ns, st] : run.statuses) {
+    const double t = seconds(t_ns, t0);
+    if (t > 7.1 && t < 7.95 && st == EstimatorStatus::imu_only) ++imu_only;
+    if (t > 10.0 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) ++tracking_after;
+  }
+  EXPECT_GT(imu_only, 15) << "a blind second must be reported as imu_only";
+  EXPECT_GT(tracking_after, 60) << "tracking must resume when the images return";
+  // 1 s of BMI055 dead reckoning with a converged bias drifts centimetres, not metres.
+  EXPECT_LT(ate(run), 0.2);
+}
+
+TEST(Estimator, ReportsAndSurvivesCorruptInput) {
+  int imu_count = 0;
+  int frame_count = 0;
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
+    if (ev->kind == SensorEvent::Kind::imu) {
+      ++imu_count;
+      if (imu_count == 1500) ev->imu.gyro.x() = std::nan("");  // NaN sample
+      if (imu_count == 1700) ev->imu.t_ns -= 8'000'000;        // before the previous sample (5 ms grid)
+      return true;
+    }
+    ++frame_count;
+    if (frame_count == 200) ev->frame.image = cv::Mat();                 // empty frame
+    if (frame_count == 260) ev->frame.image = cv::Mat(10, 10, CV_8UC1);  // wrong size
+    return true;
+  });
+  EXPECT_GE(run.stats.imu_rejected, 2);
+  EXPECT_GE(run.stats.frames_rejected, 1);
+  bool nan_reported = false;
+  for (const std::string& m : run.messages) nan_reported |= m.find("non-finite") != std::string::npos;
+  EXPECT_TRUE(nan_reported);
+  EXPECT_EQ(run.stats.resets, 0);
+  EXPECT_LT(ate(run), 0.12);
+}
+
+TEST(Estimator, RejectsInvalidOptions) {
+  EstimatorOptions o;
+  o.window_size = 2;
+  EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
+  EXPECT_THROW(parseEstimatorMode("vins"), ConfigError);
+  EXPECT_EQ(parseEstimatorMode("fixed_depth"), EstimatorMode::fixed_depth);
+}
