@@ -293,7 +293,7 @@ TEST(TwoView, MatchFramesPairsByIdAndRejectsDuplicates) {
 }
 
 TEST(TwoView, DepthNoiseModelMatchesStructureCoreFit) {
-  const InitDepthNoise m;
-  EXPECT_DOUBLE_EQ(m.sigma(0.5), 0.0007);
-  EXPECT_NEAR(m.sigma(2.0), 0.00155816 * 4 - 0.00362021 * 2 + 0.00452812, 1e-15);
+  const DepthNoiseModel m;
+  EXPECT_DOUBLE_EQ(m.sigmaDepth(0.5), 0.0007);
+  EXPECT_NEAR(m.sigmaDepth(2.0), 0.00155816 * 4 - 0.00362021 * 2 + 0.00452812, 1e-15);
 }

@@ -102,7 +102,7 @@ SyntheticWindow makeWindow(const WindowOptions& wo) {
     landmarks.push_back(T_w_c0 * (z * ray));
     depth_capable.push_back(unit(rng) < wo.depth_fraction);
   }
-  const InitDepthNoise dn;
+  const DepthNoiseModel dn;
   const int n_samples = (wo.num_keyframes - 1) * kSamplesPerKeyframe + 1;
   const int64_t t0_ns = static_cast<int64_t>(wo.t0 * 1e9);
   for (int s = 0; s < n_samples; ++s) {
@@ -134,7 +134,7 @@ SyntheticWindow makeWindow(const WindowOptions& wo) {
       if (px.x() < 0 || px.x() >= 640 || px.y() < 0 || px.y() >= 480) continue;
       xy += (wo.pixel_sigma_px / kFocal) * Eigen::Vector2d(gauss(rng), gauss(rng));
       double depth = 0.0;
-      if (depth_capable[id] && P.z() <= 5.0) depth = P.z() + (wo.depth_noise ? dn.sigma(P.z()) * gauss(rng) : 0.0);
+      if (depth_capable[id] && P.z() <= 5.0) depth = P.z() + (wo.depth_noise ? dn.sigmaDepth(P.z()) * gauss(rng) : 0.0);
       kf.features.push_back({id, xy, depth});
     }
     w.keyframes.push_back(kf);

@@ -89,6 +89,11 @@ class Estimator::Impl {
   std::shared_ptr<Preintegration> integrateUpTo(int64_t t_state, std::string* problem);
   void closeKeyframeInterval(int64_t t_state);
 
+  /// Resets, and finishes `result` as the `lost` frame that continues from the last pose.
+  EstimatorResult resetAndReport(const std::string& why, Clock::time_point t0, EstimatorResult* result);
+  AnchoredObservation anchoredObservation(const Landmark& lm, const Eigen::Vector2d& xy_j,
+                                          const Eigen::Vector2d& velocity_j) const;
+
   // ---- window management ----
   void addKeyframe(const FrameFeatures& features, int64_t t_state, const NavState& state,
                    std::shared_ptr<Preintegration> preint);
@@ -384,14 +389,8 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       result.status = EstimatorStatus::imu_only;
       latest_ = predicted;
       if (1e-9 * static_cast<double>(t_state - last_vision_t_ns_) > options_.max_imu_only_s) {
-        reset("no usable vision for more than " + std::to_string(options_.max_imu_only_s) + " s");
-        result.status = EstimatorStatus::lost;
-        result.has_pose = true;
-        result.state = continuity_anchor_;
-        result.message += pending_message_;
-        pending_message_.clear();
-        result.timing.total_ms = msSince(t0);
-        return result;
+        return resetAndReport("no usable vision for more than " + std::to_string(options_.max_imu_only_s) + " s", t0,
+                              &result);
       }
     } else if (decision.is_keyframe) {
       addKeyframe(features, t_state, predicted, preint);
@@ -403,14 +402,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
-        reset("failure: " + failure);
-        result.status = EstimatorStatus::lost;
-        result.has_pose = true;
-        result.state = continuity_anchor_;
-        result.message += pending_message_;
-        pending_message_.clear();
-        result.timing.total_ms = msSince(t0);
-        return result;
+        return resetAndReport("failure: " + failure, t0, &result);
       }
       if (static_cast<int>(window_.size()) > options_.window_size) {
         const auto tm = Clock::now();
@@ -470,6 +462,17 @@ void Estimator::Impl::reset(const std::string& why) {
   tracker_.reset();
   selector_.reset();
   td_[0] = options_.td_s;
+}
+
+EstimatorResult Estimator::Impl::resetAndReport(const std::string& why, Clock::time_point t0, EstimatorResult* result) {
+  reset(why);
+  result->status = EstimatorStatus::lost;
+  result->has_pose = true;
+  result->state = continuity_anchor_;
+  result->message += pending_message_;
+  pending_message_.clear();
+  result->timing.total_ms = msSince(t0);
+  return *result;
 }
 
 // ---- window -------------------------------------------------------------------------------
@@ -593,6 +596,17 @@ int Estimator::Impl::countUsableLandmarks(const FrameFeatures& features) const {
 
 // ---- optimization -------------------------------------------------------------------------
 
+AnchoredObservation Estimator::Impl::anchoredObservation(const Landmark& lm, const Eigen::Vector2d& xy_j,
+                                                         const Eigen::Vector2d& velocity_j) const {
+  AnchoredObservation ao;
+  ao.xy_i = lm.anchor().xy;
+  ao.velocity_i = lm.anchor().velocity;
+  ao.xy_j = xy_j;
+  ao.velocity_j = velocity_j;
+  ao.td_reference_s = options_.td_s;
+  return ao;
+}
+
 void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
                                          Marginalizer* marginalizer,
                                          std::vector<std::unique_ptr<ceres::CostFunction>>* keep) {
@@ -616,12 +630,7 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     const LandmarkObservation& o = lm.observations[k];
     const Keyframe* kf = keyframeById(o.keyframe_id);
     if (kf == nullptr) continue;
-    AnchoredObservation ao;
-    ao.xy_i = lm.anchor().xy;
-    ao.velocity_i = lm.anchor().velocity;
-    ao.xy_j = o.xy;
-    ao.velocity_j = o.velocity;
-    ao.td_reference_s = options_.td_s;
+    const AnchoredObservation ao = anchoredObservation(lm, o.xy, o.velocity);
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
       add(new DepthEdgeFactor(ao, o.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss,
@@ -847,12 +856,7 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     if (lm == nullptr || lm->state == LambdaState::unknown) continue;
     const Keyframe* anchor = keyframeById(lm->anchorKeyframe());
     if (anchor == nullptr) continue;
-    AnchoredObservation ao;
-    ao.xy_i = lm->anchor().xy;
-    ao.velocity_i = lm->anchor().velocity;
-    ao.xy_j = f.xy;
-    ao.velocity_j = f.velocity_xy_s;
-    ao.td_reference_s = options_.td_s;
+    const AnchoredObservation ao = anchoredObservation(*lm, f.xy, f.velocity_xy_s);
     double* pose_i = const_cast<double*>(anchor->pose);
     problem.AddParameterBlock(pose_i, kPoseSize, &pose_manifold_);
     problem.SetParameterBlockConstant(pose_i);

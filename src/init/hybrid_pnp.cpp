@@ -79,14 +79,14 @@ Eigen::Matrix<double, 2, 3> eliminationMatrix(const Eigen::Vector2d& xy_j) {
 // G = M R [e1 e2] (∂r/∂(u_i, v_i) / Z_i); Z_j² σ_n² is ∂r/∂(u_j, v_j) = −Z_j I.
 // Returns L⁻¹ with L Lᵀ = Σ_k.
 Eigen::Matrix2d computeWhitening(const TwoViewCorrespondence& c, const Eigen::Matrix3d& R, const Eigen::Vector3d& t,
-                                 double sigma_n, double sigma_rot, const InitDepthNoise& depth_noise) {
+                                 double sigma_n, double sigma_rot, const DepthNoiseModel& depth_noise) {
   const Eigen::Vector3d p_i(c.xy_i.x(), c.xy_i.y(), 1.0);
   const double Z_i = c.depth_i_m;
   const Eigen::Matrix<double, 2, 3> M = eliminationMatrix(c.xy_j);
   const double Z_j = std::max(1e-3, (R * (Z_i * p_i) + t).z());
   const Eigen::Vector2d g = M * R * p_i;
   const Eigen::Matrix2d G = M * R.leftCols<2>();
-  const double sz = depth_noise.sigma(Z_i);
+  const double sz = depth_noise.sigmaDepth(Z_i);
   // ∂r/∂δθ for R ← R Exp(δθ): −M R [P_i]×; the rotation is not exact, and its error moves far
   // points more than near ones.
   const Eigen::Matrix<double, 2, 3> Gr = -M * R * skew(Eigen::Vector3d(Z_i * p_i));

@@ -34,24 +34,6 @@ std::vector<TwoViewCorrespondence> matchFrames(const FrameObservations& frame_i,
   return out;
 }
 
-void InitDepthNoise::validate() const {
-  const auto finite = [](double v, const char* name) {
-    if (!std::isfinite(v)) throw ConfigError(std::string("InitDepthNoise: ") + name + " must be finite");
-  };
-  finite(a, "a");
-  finite(b, "b");
-  finite(c, "c");
-  finite(near_limit_m, "near_limit_m");
-  if (!(sigma_near_m > 0.0)) throw ConfigError("InitDepthNoise: sigma_near_m must be positive");
-  // The quadratic must stay positive over the depths it is used for (up to 10 m).
-  for (double z = near_limit_m; z <= 10.0; z += 0.05) {
-    if (!(sigma(z) > 0.0)) {
-      throw ConfigError("InitDepthNoise: sigma(z) must be positive for z in [near_limit_m, 10 m], fails at z = " +
-                        std::to_string(z));
-    }
-  }
-}
-
 const char* toString(RelativePoseFailure failure) {
   switch (failure) {
     case RelativePoseFailure::none:

@@ -81,7 +81,7 @@ TwoViewProblem makeTwoViewProblem(const TwoViewSynthesisOptions& o, const Eigen:
       p.is_outlier[k] = 1;
     }
     const auto reading = [&](double z) {
-      double d = z + (o.depth_noise ? o.depth_noise_model.sigma(z) * gauss(rng) : 0.0);
+      double d = z + (o.depth_noise ? o.depth_noise_model.sigmaDepth(z) * gauss(rng) : 0.0);
       if (unit(rng) < o.outlier_depth_fraction) d *= 1.3 + 0.7 * unit(rng);
       return std::max(d, 1e-3);
     };

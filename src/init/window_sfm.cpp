@@ -283,7 +283,7 @@ WindowSfmResult runWindowSfm(const std::vector<FrameObservations>& frames, const
       ++num_obs;
       if (o.use_depth_priors && ob.depth > 0.0) {
         problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthPriorResidual, 1, 4, 3, 3>(
-                                     new DepthPriorResidual(ob.depth, 1.0 / o.depth_noise.sigma(ob.depth))),
+                                     new DepthPriorResidual(ob.depth, 1.0 / o.depth_noise.sigmaDepth(ob.depth))),
                                  new ceres::CauchyLoss(1.0), q[ob.frame].data(), p[ob.frame].data(), P.data());
       }
     }

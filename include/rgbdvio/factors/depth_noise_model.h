@@ -11,8 +11,9 @@ namespace rgbdvio {
 
 struct DepthNoiseModel {
   enum class Kind {
-    /// The authors' fit for the Structure Core: σ_z = 0.00155816 z² − 0.00362021 z + 0.00452812
-    /// for z > 0.75 m, 0.0007 m below.
+    /// A quadratic fit σ_z = a z² + b z + c above near_limit_m, sigma_near_m below; the default
+    /// coefficients are the authors' Structure Core fit (0.00155816, −0.00362021, 0.00452812;
+    /// 0.0007 m below 0.75 m).
     structure_core,
     /// The paper's stereo/structured-light model: disparity noise σ_γ (px) over focal length f
     /// (px) times baseline l (m) gives a constant σ_λ = σ_γ/(f·l), i.e. σ_z = z² σ_γ/(f·l).
@@ -21,6 +22,11 @@ struct DepthNoiseModel {
     constant,
   };
   Kind kind = Kind::structure_core;
+  double a = 0.00155816;  ///< quadratic fit (structure_core)
+  double b = -0.00362021;
+  double c = 0.00452812;
+  double near_limit_m = 0.75;
+  double sigma_near_m = 0.0007;
   double disparity_std_px = 0.08;  ///< σ_γ (disparity model)
   double focal_px = 460.0;         ///< f of the depth camera (disparity model)
   double baseline_m = 0.05;        ///< l, IR baseline (disparity model)
@@ -29,7 +35,7 @@ struct DepthNoiseModel {
   double sigmaDepth(double z) const {
     switch (kind) {
       case Kind::structure_core:
-        return z > 0.75 ? 0.00155816 * z * z - 0.00362021 * z + 0.00452812 : 0.0007;
+        return z > near_limit_m ? a * z * z + b * z + c : sigma_near_m;
       case Kind::disparity:
         return z * z * disparity_std_px / (focal_px * baseline_m);
       case Kind::constant:
@@ -50,6 +56,17 @@ struct DepthNoiseModel {
     positive(focal_px, "focal_px");
     positive(baseline_m, "baseline_m");
     positive(constant_std_m, "constant_std_m");
+    positive(sigma_near_m, "sigma_near_m");
+    if (!std::isfinite(a) || !std::isfinite(b) || !std::isfinite(c) || !std::isfinite(near_limit_m)) {
+      throw ConfigError("DepthNoiseModel: the coefficients a, b, c and near_limit_m must be finite");
+    }
+    // The quadratic must stay positive over the depths it is used for (up to 10 m).
+    for (double z = near_limit_m; kind == Kind::structure_core && z <= 10.0; z += 0.05) {
+      if (!(sigmaDepth(z) > 0.0)) {
+        throw ConfigError("DepthNoiseModel: sigma(z) must be positive on [near_limit_m, 10 m], fails at z = " +
+                          std::to_string(z));
+      }
+    }
   }
 };
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/factors/depth_noise_model.h>
 
 #include <Eigen/Core>
 
@@ -35,18 +36,5 @@ struct TwoViewCorrespondence {
 /// The features of `frame_i` that are also in `frame_j`, in the order of `frame_i`.
 /// Throws InputError when an id repeats within one frame.
 std::vector<TwoViewCorrespondence> matchFrames(const FrameObservations& frame_i, const FrameObservations& frame_j);
-
-/// Standard deviation of one depth reading as a function of depth. Default: the Structure Core
-/// fit used by the paper's authors, σ_z(z) = a z² + b z + c for z > z_near, else σ_near.
-struct InitDepthNoise {
-  double a = 0.00155816;
-  double b = -0.00362021;
-  double c = 0.00452812;
-  double near_limit_m = 0.75;
-  double sigma_near_m = 0.0007;
-
-  double sigma(double z_m) const { return z_m > near_limit_m ? a * z_m * z_m + b * z_m + c : sigma_near_m; }
-  void validate() const;
-};
 
 }  // namespace rgbdvio

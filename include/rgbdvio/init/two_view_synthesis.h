@@ -28,7 +28,7 @@ struct TwoViewSynthesisOptions {
   double max_rotation_deg = 15.0;
   double pixel_sigma_px = 0.0;  ///< Gaussian noise on both views' image points
   bool depth_noise = false;     ///< Gaussian depth noise with σ_z(z) of `depth_noise_model`
-  InitDepthNoise depth_noise_model;
+  DepthNoiseModel depth_noise_model;
   double outlier_fraction = 0.0;        ///< correspondences whose frame-j point is replaced by a random one
   double outlier_depth_fraction = 0.0;  ///< depth readings multiplied by U(1.3, 2) (edge bleeding)
 };

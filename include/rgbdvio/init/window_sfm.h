@@ -26,7 +26,7 @@ struct WindowSfmOptions {
   double pnp_threshold_px = 3.0;
   double pixel_sigma_px = 1.0;   ///< reprojection σ in the BA
   bool use_depth_priors = true;  ///< sensor depths as residuals (z_c − d)/σ_z(d) in the BA
-  InitDepthNoise depth_noise;
+  DepthNoiseModel depth_noise;
   double min_triangulation_angle_deg = 1.0;
   int max_ba_iterations = 50;
   double max_reprojection_rms_px = 3.0;  ///< after BA, inlier observations
