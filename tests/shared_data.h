@@ -16,9 +16,13 @@ inline std::string sharedDir() {
   return env != nullptr ? std::string(env) : std::string(RGBDVIO_SHARED_DIR);
 }
 
-inline std::string sharedPath(const std::string& relative) { return sharedDir() + "/" + relative; }
+inline std::string sharedPath(const std::string& relative) {
+  return sharedDir() + "/" + relative;
+}
 
-inline bool sharedAvailable(const std::string& relative) { return std::filesystem::exists(sharedPath(relative)); }
+inline bool sharedAvailable(const std::string& relative) {
+  return std::filesystem::exists(sharedPath(relative));
+}
 
 /// A fresh scratch folder for one test.
 inline std::string scratchDir(const std::string& name) {
@@ -28,15 +32,17 @@ inline std::string scratchDir(const std::string& name) {
   return p.string();
 }
 
-inline void writeFile(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+inline void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
 
 }  // namespace rgbdvio::test
 
 /// Skips the current test with a message when a file or folder of ../shared is absent.
-#define RGBDVIO_REQUIRE_SHARED(relative)                                                        \
-  do {                                                                                           \
-    if (!::rgbdvio::test::sharedAvailable(relative)) {                                           \
-      GTEST_SKIP() << "real data not found: " << ::rgbdvio::test::sharedPath(relative)          \
-                   << " (the ../shared folder beside the project; set RGBDVIO_SHARED_DIR)";      \
-    }                                                                                            \
+#define RGBDVIO_REQUIRE_SHARED(relative)                                                    \
+  do {                                                                                      \
+    if (!::rgbdvio::test::sharedAvailable(relative)) {                                      \
+      GTEST_SKIP() << "real data not found: " << ::rgbdvio::test::sharedPath(relative)      \
+                   << " (the ../shared folder beside the project; set RGBDVIO_SHARED_DIR)"; \
+    }                                                                                       \
   } while (0)

@@ -109,9 +109,9 @@ TEST(Calibration, BrokenFilesNameTheFileAndField) {
   EXPECT_NE(loadError("no_width", kValidVins, "image_width: 640", "").find("image_width"), std::string::npos);
   EXPECT_NE(loadError("text_fx", kValidVins, "fx: 450.0", "fx: abc").find("fx"), std::string::npos);
   EXPECT_NE(loadError("neg_fy", kValidVins, "fy: 451.0", "fy: -451.0").find("focal"), std::string::npos);
-  EXPECT_NE(loadError("short_rot", kValidVins, "[ 0, -1, 0, -1, 0, 0, 0, 0, -1 ]", "[ 0, -1, 0 ]")
-                .find("extrinsicRotation"),
-            std::string::npos);
+  EXPECT_NE(
+      loadError("short_rot", kValidVins, "[ 0, -1, 0, -1, 0, 0, 0, 0, -1 ]", "[ 0, -1, 0 ]").find("extrinsicRotation"),
+      std::string::npos);
   EXPECT_NE(loadError("not_rot", kValidVins, "[ 0, -1, 0, -1, 0, 0, 0, 0, -1 ]", "[ 1, 1, 0, 0, 1, 0, 0, 0, 1 ]")
                 .find("not a rotation"),
             std::string::npos);

@@ -78,8 +78,7 @@ TEST(SO3, RightJacobianMatchesNumericDerivativeOfExp) {
     EXPECT_TRUE(jacobianMatches(rightJacobianSO3(phi), numericJacobian(f, 3), 1e-6, 1e-8)) << phi.transpose();
     // Log(Exp(φ) Exp(δ)) ≈ φ + Jr⁻¹(φ) δ
     const auto g = [&](const Eigen::VectorXd& d) -> Eigen::VectorXd { return logSO3(R * expSO3(d.head<3>())); };
-    EXPECT_TRUE(jacobianMatches(rightJacobianInverseSO3(phi), numericJacobian(g, 3), 1e-5, 1e-7))
-        << phi.transpose();
+    EXPECT_TRUE(jacobianMatches(rightJacobianInverseSO3(phi), numericJacobian(g, 3), 1e-5, 1e-7)) << phi.transpose();
     EXPECT_LT((rightJacobianSO3(phi) * rightJacobianInverseSO3(phi) - Eigen::Matrix3d::Identity()).norm(), 1e-9);
     // Left Jacobian: Exp(φ + δ) ≈ Exp(Jl δ) Exp(φ)
     const auto h = [&](const Eigen::VectorXd& d) -> Eigen::VectorXd {

@@ -18,7 +18,9 @@ PinholeCamera eurocCam0() {
   return PinholeCamera(752, 480, 458.654, 457.296, 367.215, 248.375,
                        RadTanDistortion{-0.28340811, 0.07395907, 0.00019359, 1.76187114e-05});
 }
-PinholeCamera structureCore() { return PinholeCamera(640, 480, 459.357, 459.764, 332.695, 258.998); }
+PinholeCamera structureCore() {
+  return PinholeCamera(640, 480, 459.357, 459.764, 332.695, 258.998);
+}
 
 }  // namespace
 

@@ -238,8 +238,8 @@ TEST(Preintegration, RealEurocRotationsMatchVicon) {
 
   // Rotation of the body at time t from the 20 Hz Vicon track (slerp between neighbours).
   const auto gtRotation = [&](int64_t t) {
-    const auto it = std::lower_bound(gt.begin(), gt.end(), t,
-                                     [](const StampedPose& p, int64_t v) { return p.t_ns < v; });
+    const auto it =
+        std::lower_bound(gt.begin(), gt.end(), t, [](const StampedPose& p, int64_t v) { return p.t_ns < v; });
     const StampedPose& b = *it;
     const StampedPose& a = *(it - 1);
     const double s = static_cast<double>(t - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
@@ -291,8 +291,7 @@ TEST(Preintegration, RealEurocRotationsMatchVicon) {
   // ~2e-3 rad/s → 0.1°, Vicon orientation noise and the ~ms Vicon-IMU offset at rates up to
   // 1 rad/s → a few 0.1°. Median below 0.3°, 95th percentile below 0.6°
   // (measured here: 0.11° and 0.22°).
-  std::cout << "EuRoC 1 s windows: median " << median << " deg, p95 " << p95 << " deg, bias " << bg.transpose()
-            << "\n";
+  std::cout << "EuRoC 1 s windows: median " << median << " deg, p95 " << p95 << " deg, bias " << bg.transpose() << "\n";
   EXPECT_LT(median, 0.3);
   EXPECT_LT(p95, 0.6);
 }

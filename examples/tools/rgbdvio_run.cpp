@@ -285,9 +285,10 @@ int main(int argc, char** argv) {
 
     std::string eval_json;
     std::optional<rgbdvio::Trajectory> gt;
+    rgbdvio::TrajectoryFormat gt_format = rgbdvio::TrajectoryFormat::tum;
     if (!args.no_gt) {
       if (!args.gt.empty()) {
-        gt = rgbdvio::readTrajectory(args.gt);
+        gt = rgbdvio::readTrajectory(args.gt, &gt_format);
       } else {
         gt = reader->groundTruth();
       }
@@ -299,6 +300,8 @@ int main(int argc, char** argv) {
         rgbdvio::EvaluationInfo info;
         info.gt_path = args.gt.empty() ? args.dataset + " (ground truth)" : args.gt;
         info.est_path = args.out;
+        info.gt_format = gt_format == rgbdvio::TrajectoryFormat::tum ? "tum" : "vins_csv";
+        info.est_format = "tum";
         info.gt_poses = gt->size();
         info.est_poses = trajectory.size();
         std::cout << rgbdvio::evaluationText(ev_res, info);

@@ -6,11 +6,16 @@ namespace rgbdvio {
 
 const char* toString(ImuSampleStatus status) {
   switch (status) {
-    case ImuSampleStatus::ok: return "ok";
-    case ImuSampleStatus::non_finite: return "non-finite value";
-    case ImuSampleStatus::duplicate: return "duplicate timestamp";
-    case ImuSampleStatus::out_of_order: return "timestamp goes back";
-    case ImuSampleStatus::gap_too_large: return "gap too large";
+    case ImuSampleStatus::ok:
+      return "ok";
+    case ImuSampleStatus::non_finite:
+      return "non-finite value";
+    case ImuSampleStatus::duplicate:
+      return "duplicate timestamp";
+    case ImuSampleStatus::out_of_order:
+      return "timestamp goes back";
+    case ImuSampleStatus::gap_too_large:
+      return "gap too large";
   }
   return "unknown";
 }
@@ -30,8 +35,8 @@ std::string describeImuProblem(ImuSampleStatus status, const ImuSample& sample, 
   std::ostringstream os;
   os << "IMU sample at t_ns=" << sample.t_ns << ": " << toString(status);
   if (previous != nullptr && status != ImuSampleStatus::non_finite) {
-    os << " (previous sample at t_ns=" << previous->t_ns << ", dt=" << 1e-9 * static_cast<double>(sample.t_ns - previous->t_ns)
-       << " s)";
+    os << " (previous sample at t_ns=" << previous->t_ns
+       << ", dt=" << 1e-9 * static_cast<double>(sample.t_ns - previous->t_ns) << " s)";
   }
   return os.str();
 }

@@ -152,8 +152,8 @@ Vector15d Preintegration::residual(const NavState& si, const NavState& sj, const
   const double T = sum_dt_;
   const Quaterniond qi_inv = si.q_w_b.conjugate();
   Vector15d r;
-  r.segment<3>(kP) = qi_inv * (sj.p_w_b - si.p_w_b - si.v_w_b * T - 0.5 * g * T * T) -
-                     correctedDeltaP(si.accel_bias, si.gyro_bias);
+  r.segment<3>(kP) =
+      qi_inv * (sj.p_w_b - si.p_w_b - si.v_w_b * T - 0.5 * g * T * T) - correctedDeltaP(si.accel_bias, si.gyro_bias);
   r.segment<3>(kR) = logQuaternion(correctedDeltaQ(si.gyro_bias).conjugate() * qi_inv * sj.q_w_b);
   r.segment<3>(kV) = qi_inv * (sj.v_w_b - si.v_w_b - g * T) - correctedDeltaV(si.accel_bias, si.gyro_bias);
   r.segment<3>(kBa) = sj.accel_bias - si.accel_bias;

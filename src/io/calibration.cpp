@@ -145,8 +145,8 @@ SensorCalibration loadVinsConfig(const std::string& path) {
       throw ConfigError(path + ": " + e.what());
     }
 
-    const Eigen::Matrix3d R_b_c = checkedRotation(readNumbers(root, "extrinsicRotation", 9, path), path,
-                                                  "extrinsicRotation");
+    const Eigen::Matrix3d R_b_c =
+        checkedRotation(readNumbers(root, "extrinsicRotation", 9, path), path, "extrinsicRotation");
     const std::vector<double> t = readNumbers(root, "extrinsicTranslation", 3, path);
     cal.T_b_c = Transform(R_b_c, Eigen::Vector3d(t[0], t[1], t[2]));
 

@@ -11,7 +11,9 @@
 namespace rgbdvio {
 namespace {
 
-std::string where(const std::string& path, size_t line) { return path + ":" + std::to_string(line); }
+std::string where(const std::string& path, size_t line) {
+  return path + ":" + std::to_string(line);
+}
 
 std::ifstream openForReading(const std::string& path) {
   std::ifstream in(path);
@@ -75,8 +77,12 @@ void checkOrder(const Trajectory& traj, int64_t t_ns, const std::string& at) {
 
 }  // namespace
 
-int64_t secondsToNs(double seconds) { return static_cast<int64_t>(std::llround(seconds * 1e9)); }
-double nsToSeconds(int64_t t_ns) { return 1e-9 * static_cast<double>(t_ns); }
+int64_t secondsToNs(double seconds) {
+  return static_cast<int64_t>(std::llround(seconds * 1e9));
+}
+double nsToSeconds(int64_t t_ns) {
+  return 1e-9 * static_cast<double>(t_ns);
+}
 
 Trajectory readTumTrajectory(const std::string& path) {
   std::ifstream in = openForReading(path);
@@ -87,7 +93,8 @@ Trajectory readTumTrajectory(const std::string& path) {
     if (isSkippable(line)) continue;
     const std::string at = where(path, n);
     parseNumbers(line, ' ', &f);
-    if (f.size() != 8) throw DataError(at + ": expected 8 fields 't tx ty tz qx qy qz qw', found " + std::to_string(f.size()));
+    if (f.size() != 8)
+      throw DataError(at + ": expected 8 fields 't tx ty tz qx qy qz qw', found " + std::to_string(f.size()));
     // Seconds with up to 9 decimals: split at the point so that large stamps keep ns precision.
     const std::string& ts = f[0];
     int64_t t_ns = 0;
@@ -108,7 +115,8 @@ Trajectory readTumTrajectory(const std::string& path) {
     StampedPose p;
     p.t_ns = t_ns;
     const Eigen::Vector3d t(toDouble(f[1], at), toDouble(f[2], at), toDouble(f[3], at));
-    p.T_w_b = Transform(checkedQuaternion(toDouble(f[7], at), toDouble(f[4], at), toDouble(f[5], at), toDouble(f[6], at), at), t);
+    p.T_w_b = Transform(
+        checkedQuaternion(toDouble(f[7], at), toDouble(f[4], at), toDouble(f[5], at), toDouble(f[6], at), at), t);
     checkOrder(traj, t_ns, at);
     traj.push_back(p);
   }
@@ -131,7 +139,8 @@ Trajectory readVinsCsvTrajectory(const std::string& path) {
     StampedPose p;
     p.t_ns = toInt64(f[0], at);
     const Eigen::Vector3d t(toDouble(f[1], at), toDouble(f[2], at), toDouble(f[3], at));
-    p.T_w_b = Transform(checkedQuaternion(toDouble(f[4], at), toDouble(f[5], at), toDouble(f[6], at), toDouble(f[7], at), at), t);
+    p.T_w_b = Transform(
+        checkedQuaternion(toDouble(f[4], at), toDouble(f[5], at), toDouble(f[6], at), toDouble(f[7], at), at), t);
     if (f.size() == 11) p.v_w_b = Eigen::Vector3d(toDouble(f[8], at), toDouble(f[9], at), toDouble(f[10], at));
     checkOrder(traj, p.t_ns, at);
     traj.push_back(p);

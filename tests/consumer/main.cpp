@@ -24,7 +24,7 @@ int main() {
   }
   const double imu_err = (preint.deltaV() - f).norm();
 
-  std::cout << "rgbdvio " << RGBDVIO_VERSION_STRING << ": so3 " << so3_err << ", camera " << cam_err
-            << ", imu " << imu_err << "\n";
+  std::cout << "rgbdvio " << RGBDVIO_VERSION_STRING << ": so3 " << so3_err << ", camera " << cam_err << ", imu "
+            << imu_err << "\n";
   return (so3_err < 1e-12 && cam_err < 1e-12 && imu_err < 1e-9) ? 0 : 1;
 }

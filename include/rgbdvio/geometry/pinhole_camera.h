@@ -45,12 +45,12 @@ class PinholeCamera {
   void validate() const {
     const auto bad = [](double v) { return !std::isfinite(v); };
     if (width_ <= 0 || height_ <= 0) {
-      throw ConfigError("PinholeCamera: image size must be positive, got " + std::to_string(width_) +
-                        "x" + std::to_string(height_));
+      throw ConfigError("PinholeCamera: image size must be positive, got " + std::to_string(width_) + "x" +
+                        std::to_string(height_));
     }
     if (bad(fx_) || bad(fy_) || fx_ <= 0.0 || fy_ <= 0.0) {
-      throw ConfigError("PinholeCamera: focal lengths fx, fy must be finite and positive, got " +
-                        std::to_string(fx_) + ", " + std::to_string(fy_));
+      throw ConfigError("PinholeCamera: focal lengths fx, fy must be finite and positive, got " + std::to_string(fx_) +
+                        ", " + std::to_string(fy_));
     }
     if (bad(cx_) || bad(cy_) || bad(dist_.k1) || bad(dist_.k2) || bad(dist_.p1) || bad(dist_.p2)) {
       throw ConfigError("PinholeCamera: principal point and distortion must be finite");
@@ -141,9 +141,7 @@ class PinholeCamera {
   }
 
   /// Pixel and depth (z, metres) → the point in the camera frame.
-  Eigen::Vector3d unproject(const Eigen::Vector2d& uv, double depth_m) const {
-    return depth_m * unproject(uv);
-  }
+  Eigen::Vector3d unproject(const Eigen::Vector2d& uv, double depth_m) const { return depth_m * unproject(uv); }
 
   bool isInImage(const Eigen::Vector2d& uv, double border_px = 0.0) const {
     return uv.x() >= border_px && uv.y() >= border_px && uv.x() <= width_ - 1 - border_px &&

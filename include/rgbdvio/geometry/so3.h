@@ -25,7 +25,9 @@ inline Eigen::Matrix<typename Derived::Scalar, 3, 3> skew(const Eigen::MatrixBas
 }
 
 /// The vector of a skew-symmetric matrix (inverse of skew()).
-inline Eigen::Vector3d unskew(const Eigen::Matrix3d& m) { return {m(2, 1), m(0, 2), m(1, 0)}; }
+inline Eigen::Vector3d unskew(const Eigen::Matrix3d& m) {
+  return {m(2, 1), m(0, 2), m(1, 0)};
+}
 
 /// Exp: so(3) → SO(3) as a unit quaternion, exact for every angle.
 inline Eigen::Quaterniond expQuaternion(const Eigen::Vector3d& phi) {
@@ -44,8 +46,7 @@ inline Eigen::Matrix3d expSO3(const Eigen::Vector3d& phi) {
     return Eigen::Matrix3d::Identity() + W + 0.5 * W * W;
   }
   const double theta = std::sqrt(theta2);
-  return Eigen::Matrix3d::Identity() + (std::sin(theta) / theta) * W +
-         ((1.0 - std::cos(theta)) / theta2) * W * W;
+  return Eigen::Matrix3d::Identity() + (std::sin(theta) / theta) * W + ((1.0 - std::cos(theta)) / theta2) * W * W;
 }
 
 /// Log: SO(3) → so(3) from a unit quaternion; the returned angle lies in [0, π].
@@ -93,13 +94,14 @@ inline Eigen::Matrix3d rightJacobianInverseSO3(const Eigen::Vector3d& phi) {
 }
 
 /// Left Jacobian Jl(φ) = Jr(−φ): Exp(φ + δ) ≈ Exp(Jl(φ) δ) Exp(φ).
-inline Eigen::Matrix3d leftJacobianSO3(const Eigen::Vector3d& phi) { return rightJacobianSO3(-phi); }
+inline Eigen::Matrix3d leftJacobianSO3(const Eigen::Vector3d& phi) {
+  return rightJacobianSO3(-phi);
+}
 
 /// The first-order quaternion of a small rotation, [1, θ/2] (not normalized), as the
 /// optimizer's manifold plus uses it; use expQuaternion() where exactness matters.
 template <typename Derived>
-inline Eigen::Quaternion<typename Derived::Scalar> smallAngleQuaternion(
-    const Eigen::MatrixBase<Derived>& theta) {
+inline Eigen::Quaternion<typename Derived::Scalar> smallAngleQuaternion(const Eigen::MatrixBase<Derived>& theta) {
   using T = typename Derived::Scalar;
   const Eigen::Matrix<T, 3, 1> half = theta / T(2);
   return Eigen::Quaternion<T>(T(1), half.x(), half.y(), half.z());

@@ -13,8 +13,7 @@ class Transform {
  public:
   Transform() : q_(Eigen::Quaterniond::Identity()), p_(Eigen::Vector3d::Zero()) {}
   Transform(const Eigen::Quaterniond& q, const Eigen::Vector3d& p) : q_(q.normalized()), p_(p) {}
-  Transform(const Eigen::Matrix3d& R, const Eigen::Vector3d& p)
-      : q_(Eigen::Quaterniond(R).normalized()), p_(p) {}
+  Transform(const Eigen::Matrix3d& R, const Eigen::Vector3d& p) : q_(Eigen::Quaterniond(R).normalized()), p_(p) {}
   /// From a homogeneous 4×4 matrix; its rotation block is re-orthonormalized.
   explicit Transform(const Eigen::Matrix4d& T)
       : Transform(Eigen::Matrix3d(T.block<3, 3>(0, 0)), Eigen::Vector3d(T.block<3, 1>(0, 3))) {}
@@ -65,7 +64,9 @@ inline Transform interpolate(const Transform& a, const Transform& b, double s) {
 
 /// V(φ), the left Jacobian of SO(3), which maps the translational part of a twist through
 /// the SE(3) exponential.
-inline Eigen::Matrix3d se3V(const Eigen::Vector3d& phi) { return leftJacobianSO3(phi); }
+inline Eigen::Matrix3d se3V(const Eigen::Vector3d& phi) {
+  return leftJacobianSO3(phi);
+}
 
 /// Exp: se(3) → SE(3) with the twist ordered (ρ, φ): translation part first.
 inline Transform expSE3(const Eigen::Matrix<double, 6, 1>& xi) {

@@ -31,8 +31,7 @@ struct ImuNoise {
   void validate() const {
     const auto check = [](double v, const char* name) {
       if (!std::isfinite(v) || v <= 0.0) {
-        throw ConfigError(std::string("ImuNoise: ") + name + " must be finite and positive, got " +
-                          std::to_string(v));
+        throw ConfigError(std::string("ImuNoise: ") + name + " must be finite and positive, got " + std::to_string(v));
       }
     };
     check(gyro_noise_density, "gyro_noise_density");

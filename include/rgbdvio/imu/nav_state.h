@@ -11,7 +11,9 @@
 namespace rgbdvio {
 
 /// Gravity in W for the design's convention (z up, gravity along −z).
-inline Eigen::Vector3d gravityVector(double g_norm = 9.81) { return {0.0, 0.0, -g_norm}; }
+inline Eigen::Vector3d gravityVector(double g_norm = 9.81) {
+  return {0.0, 0.0, -g_norm};
+}
 
 struct NavState {
   int64_t t_ns = 0;

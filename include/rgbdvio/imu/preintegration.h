@@ -39,8 +39,8 @@ struct PreintegrationOptions {
 /// with T = t_j − t_i, g the gravity vector in W, and Δ computed with the linearization biases.
 class Preintegration {
  public:
-  Preintegration(const Eigen::Vector3d& accel_bias, const Eigen::Vector3d& gyro_bias,
-                 const ImuNoise& noise, const PreintegrationOptions& options = {});
+  Preintegration(const Eigen::Vector3d& accel_bias, const Eigen::Vector3d& gyro_bias, const ImuNoise& noise,
+                 const PreintegrationOptions& options = {});
 
   /// Appends a sample. The first one only sets the start. A sample that fails
   /// checkImuSample() is refused (nothing integrated) and its status returned.
@@ -85,8 +85,7 @@ class Preintegration {
   /// The 15-d residual [r_p, r_θ, r_v, r_ba, r_bg] between keyframe states i and j
   /// (not whitened): r_θ = Log(ΔR̃ᵀ R_iᵀ R_j), r_p = R_iᵀ(p_j − p_i − v_i T − ½ g T²) − Δp̃,
   /// r_v = R_iᵀ(v_j − v_i − g T) − Δṽ, with the deltas bias-corrected to state i's biases.
-  Vector15d residual(const NavState& state_i, const NavState& state_j,
-                     const Eigen::Vector3d& gravity_w) const;
+  Vector15d residual(const NavState& state_i, const NavState& state_j, const Eigen::Vector3d& gravity_w) const;
 
   const ImuNoise& noise() const { return noise_; }
 

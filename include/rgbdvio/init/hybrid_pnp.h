@@ -21,7 +21,7 @@ struct HybridPnPOptions {
   /// points are called collinear (e.g. all in one epipolar plane): degenerate_configuration.
   double min_spread_ratio = 1e-3;
   double pixel_sigma_px = 1.0;  ///< pixel noise assumed for the weights
-  DepthNoiseModel depth_noise;   ///< depth noise assumed for the weights
+  DepthNoiseModel depth_noise;  ///< depth noise assumed for the weights
   /// Per-axis uncertainty of the essential-matrix rotation, propagated into the weights of the
   /// translation residuals (0 = the rotation is taken as exact).
   double rotation_sigma_deg = 0.2;
