@@ -103,6 +103,20 @@ TEST(Calibration, ValidInlineFileLoads) {
   EXPECT_DOUBLE_EQ(cal.camera.distortion().k1, 0.01);
   EXPECT_DOUBLE_EQ(cal.depth.depth_scale, 1000.0);  // documented default
   EXPECT_EQ(cal.source, path);
+  EXPECT_DOUBLE_EQ(cal.accel_scale, 1.0);
+}
+
+TEST(Calibration, AccelerometerUnitsFromTheFile) {
+  const std::string dir = scratchDir("calibration_units");
+  writeFile(dir + "/g.yaml", std::string(kValidVins) + "imu_accel_unit: inverted_g\nimu_accel_g_unit: 9.81\n");
+  EXPECT_DOUBLE_EQ(loadVinsConfig(dir + "/g.yaml").accel_scale, -9.81);
+  writeFile(dir + "/bad.yaml", std::string(kValidVins) + "imu_accel_unit: furlongs\n");
+  try {
+    loadVinsConfig(dir + "/bad.yaml");
+    FAIL() << "an unknown unit must be refused";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("imu_accel_unit"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Calibration, BrokenFilesNameTheFileAndField) {

@@ -313,6 +313,17 @@ TEST(SequenceWriter, InvertedGUnitsScaleTheAccelerometerColumns) {
     EXPECT_LT((g[k].accel + si[k].accel / 9.8).norm(), 1e-12);
     EXPECT_EQ(g[k].gyro, si[k].gyro);
   }
+  // The dataset reader converts back to m/s² from calibration.yaml's imu_accel_unit.
+  const auto reader = openDataset(b);
+  ASSERT_NEAR(reader->calibration()->accel_scale, -9.8, 1e-12);
+  SensorEvent ev;
+  size_t k = 0;
+  while (reader->next(&ev) && k < si.size()) {
+    if (ev.kind != SensorEvent::Kind::imu) continue;
+    EXPECT_LT((ev.imu.accel - si[k].accel).norm(), 1e-9) << k;
+    ++k;
+  }
+  EXPECT_GT(k, 50u);
 }
 
 TEST(SequenceWriter, RendersTheSceneIntoTheDataset) {

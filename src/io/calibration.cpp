@@ -172,6 +172,15 @@ SensorCalibration loadVinsConfig(const std::string& path) {
     cal.g_norm = readRealOr(root, "g_norm", cal.g_norm, path);
     if (!(cal.g_norm > 0.0)) throw ConfigError(path + ": field 'g_norm' must be positive");
     cal.td_s = readRealOr(root, "td", cal.td_s, path);
+    const cv::FileNode unit = root["imu_accel_unit"];
+    if (!unit.empty() && !unit.isNone()) {
+      const std::string u = unit.isString() ? static_cast<std::string>(unit) : "";
+      if (u == "inverted_g") {
+        cal.accel_scale = -readRealOr(root, "imu_accel_g_unit", 9.8, path);
+      } else if (u != "m/s^2") {
+        throw ConfigError(path + ": field 'imu_accel_unit' must be 'm/s^2' or 'inverted_g', got '" + u + "'");
+      }
+    }
     return cal;
   });
 }

@@ -374,6 +374,8 @@ bool IndexedDatasetReader::next(SensorEvent* event) {
     if (imu_peek_ && (!have_frame || imu_peek_->t_ns <= setup_.frames[next_frame_].t_ns)) {
       event->kind = SensorEvent::Kind::imu;
       event->imu = *imu_peek_;
+      // Files in g units with inverted sign (VCU-RVI's driver; calibration `imu_accel_unit`).
+      if (setup_.calibration) event->imu.accel *= setup_.calibration->accel_scale;
       imu_peek_.reset();
       ++imu_read_;
       return true;

@@ -27,14 +27,18 @@ struct SensorCalibration {
   DepthSensorParams depth;
   double g_norm = 9.81;  ///< magnitude of gravity, m/s²
   double td_s = 0.0;     ///< time offset (VINS `td`): t_imu = t_camera + td_s, seconds
-  std::string source;    ///< the file it was read from
+  /// Multiplies the accelerometer values of the dataset's files to give m/s²: 1, or −g for
+  /// files in g units with inverted sign (`imu_accel_unit: inverted_g`, `imu_accel_g_unit`).
+  double accel_scale = 1.0;
+  std::string source;  ///< the file it was read from
 };
 
 /// Reads a VINS-style OpenCV YAML. Required: image_width, image_height,
 /// projection_parameters {fx, fy, cx, cy}, extrinsicRotation (3×3) and extrinsicTranslation
 /// (3×1) giving T_b_c, acc_n, gyr_n, acc_w, gyr_w (taken as continuous-time densities, as the
 /// VINS family uses them). Optional with the defaults above: distortion_parameters,
-/// depth_scale, min_depth_range, max_depth_range, valid_depth_range, g_norm, td.
+/// depth_scale, min_depth_range, max_depth_range, valid_depth_range, g_norm, td,
+/// imu_accel_unit ("m/s^2" or "inverted_g") with imu_accel_g_unit (default 9.8).
 /// Throws ConfigError naming the file and the field on anything missing or malformed.
 SensorCalibration loadVinsConfig(const std::string& path);
 
