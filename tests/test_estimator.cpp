@@ -10,8 +10,15 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -22,17 +29,40 @@ namespace {
 
 constexpr double kDuration = 14.0;
 
-// The dataset is written once per test binary run (about 30 s on one core).
+// The dataset is rendered once per test session and shared: ctest runs each TEST as its own
+// process, several at a time, all children of one ctest process. The first to take the lock
+// renders into a folder named after that parent; the others wait, then reuse it. Folders of
+// finished sessions are removed.
 const std::string& sequenceDir() {
   static const std::string dir = [] {
-    const std::string d = test::scratchDir("estimator_sequence");
-    sim::SimConfig cfg;
-    cfg.seed = 11;
-    cfg.builtin = "handheld_loop";
-    cfg.sequence.duration_s = kDuration;
-    cfg.sequence.show_progress = false;
-    sim::simulateSequence(cfg, d);
-    return d;
+    const std::filesystem::path root(RGBDVIO_TEST_TMP_DIR);
+    std::filesystem::create_directories(root);
+    const int lock_fd = ::open((root / "estimator_sequence.lock").c_str(), O_CREAT | O_RDWR, 0644);
+    if (lock_fd >= 0) ::flock(lock_fd, LOCK_EX);
+    const std::string session = std::to_string(::getppid());
+    const std::filesystem::path d = root / ("estimator_sequence_" + session);
+    for (const auto& entry : std::filesystem::directory_iterator(root)) {
+      const std::string name = entry.path().filename().string();
+      const std::string prefix = "estimator_sequence_";
+      if (name.rfind(prefix, 0) != 0 || entry.path() == d) continue;
+      const pid_t owner = static_cast<pid_t>(std::atoll(name.c_str() + prefix.size()));
+      if (owner > 0 && ::kill(owner, 0) != 0) std::filesystem::remove_all(entry.path());
+    }
+    if (!std::filesystem::exists(d / "COMPLETE")) {
+      std::filesystem::remove_all(d);
+      sim::SimConfig cfg;
+      cfg.seed = 11;
+      cfg.builtin = "handheld_loop";
+      cfg.sequence.duration_s = kDuration;
+      cfg.sequence.show_progress = false;
+      sim::simulateSequence(cfg, d.string());
+      std::ofstream(d / "COMPLETE") << "ok\n";
+    }
+    if (lock_fd >= 0) {
+      ::flock(lock_fd, LOCK_UN);
+      ::close(lock_fd);
+    }
+    return d.string();
   }();
   return dir;
 }
