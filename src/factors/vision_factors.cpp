@@ -40,17 +40,22 @@ void writeJacobians(const Eigen::Matrix<double, R, 3>& dr_dP, const AnchoredPoin
   }
 }
 
+// The anchored point for the blocks [pose_i, pose_j, λ, t_d] that both vision factors take.
+AnchoredPoint transferFromBlocks(double const* const* parameters, const Transform& T_b_c,
+                                 const AnchoredObservation& obs, bool with_jacobians) {
+  return transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]), T_b_c, parameters[2][0], obs,
+                               parameters[3][0], with_jacobians);
+}
+
 }  // namespace
 
 ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, const Transform& T_b_c, double sigma)
     : obs_(obs), T_b_c_(T_b_c), sqrt_info_(1.0 / sigma) {}
 
 bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const double lambda = parameters[2][0];
   const double td = parameters[3][0];
   const bool need_j = anyJacobian(jacobians, 4);
-  const AnchoredPoint ap = transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]), T_b_c_,
-                                                 lambda, obs_, td, need_j);
+  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
   const Eigen::Vector3d& P = ap.p_cj;
   const Eigen::Vector3d ray_j = obs_.rayJ(td);
   const double inv_z = 1.0 / P.z();
@@ -84,11 +89,9 @@ DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_
       inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
 
 bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const double lambda = parameters[2][0];
   const double td = parameters[3][0];
   const bool need_j = anyJacobian(jacobians, 4);
-  const AnchoredPoint ap = transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]), T_b_c_,
-                                                 lambda, obs_, td, need_j);
+  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
   const Eigen::Vector3d& P = ap.p_cj;
   const Eigen::Vector3d measured = depth_j_ * obs_.rayJ(td);
   Eigen::Map<Eigen::Vector3d> r(residuals);
