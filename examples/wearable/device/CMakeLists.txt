@@ -6,7 +6,8 @@ enable_language(C)
 set(WROMA_ARDUINO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../arduino/wroma_haptics)
 file(GLOB WROMA_DEVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(wroma_device STATIC ${WROMA_DEVICE_SOURCES} ${WROMA_ARDUINO_DIR}/wroma_haptic_decoder.c)
-target_include_directories(wroma_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${WROMA_ARDUINO_DIR})
+target_include_directories(wroma_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${WROMA_ARDUINO_DIR}
+                                               ${CMAKE_CURRENT_SOURCE_DIR}/../detection/include)
 target_link_libraries(wroma_device PUBLIC rgbdvio::rgbdvio ${OpenCV_LIBS})
 target_compile_options(wroma_device PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic>
                                             $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Wpedantic -std=c99>)

@@ -1,0 +1,301 @@
+#include <wroma/guidance.h>
+#include <wroma/haptic_protocol.h>
+
+#include <rgbdvio/error.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace wroma {
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+void require(bool ok, const std::string& field, const std::string& expected) {
+  if (!ok) throw rgbdvio::ConfigError("GuidanceOptions." + field + ": expected " + expected);
+}
+
+}  // namespace
+
+const char* toString(Direction d) {
+  switch (d) {
+    case Direction::right:
+      return "right";
+    case Direction::up_right:
+      return "up right";
+    case Direction::up:
+      return "up";
+    case Direction::up_left:
+      return "up left";
+    case Direction::left:
+      return "left";
+    case Direction::down_left:
+      return "down left";
+    case Direction::down:
+      return "down";
+    case Direction::down_right:
+      return "down right";
+  }
+  return "?";
+}
+
+uint8_t motorsFor(Direction d) {
+  switch (d) {
+    case Direction::right:
+      return motor::kRight;
+    case Direction::up_right:
+      return motor::kUp | motor::kRight;
+    case Direction::up:
+      return motor::kUp;
+    case Direction::up_left:
+      return motor::kUp | motor::kLeft;
+    case Direction::left:
+      return motor::kLeft;
+    case Direction::down_left:
+      return motor::kDown | motor::kLeft;
+    case Direction::down:
+      return motor::kDown;
+    case Direction::down_right:
+      return motor::kDown | motor::kRight;
+  }
+  return 0;
+}
+
+const char* toString(TargetCase c) {
+  switch (c) {
+    case TargetCase::none:
+      return "none";
+    case TargetCase::in_view_depth:
+      return "I";
+    case TargetCase::in_view_far:
+      return "II";
+    case TargetCase::remembered:
+      return "III";
+  }
+  return "?";
+}
+
+const char* toString(CommandKind k) {
+  switch (k) {
+    case CommandKind::none:
+      return "none";
+    case CommandKind::lateral:
+      return "lateral";
+    case CommandKind::forward:
+      return "forward";
+    case CommandKind::backward:
+      return "backward";
+    case CommandKind::walk_forward:
+      return "walk_forward";
+    case CommandKind::reached:
+      return "reached";
+  }
+  return "?";
+}
+
+double sectorAngleDeg(double x_h, double y_h) {
+  return std::atan2(-y_h, x_h) * kRadToDeg;
+}
+
+Direction sectorFromAngle(double angle_deg) {
+  // Shift so that sector 0 starts at 0: [−22.5°, 22.5°) → [0°, 45°).
+  double a = std::fmod(angle_deg + 22.5, 360.0);
+  if (a < 0.0) a += 360.0;
+  const int k = std::min(7, static_cast<int>(std::floor(a / 45.0)));
+  return static_cast<Direction>(k);
+}
+
+void GuidanceOptions::validate() const {
+  require(target_class_id >= 0 || !target_label.empty(), "target_class_id/target_label",
+          "a class index >= 0 or a non-empty label");
+  require(min_score >= 0.0f && min_score <= 1.0f, "min_score", "a value in [0, 1]");
+  require(patch_half_size_px >= 0 && patch_half_size_px <= 100, "patch_half_size_px", "0..100 pixels");
+  const int patch = (2 * patch_half_size_px + 1) * (2 * patch_half_size_px + 1);
+  require(min_valid_depth_points >= 1 && min_valid_depth_points <= patch, "min_valid_depth_points",
+          "1.." + std::to_string(patch) + " (the patch's pixel count)");
+  require(min_depth_m > 0.0 && max_depth_m > min_depth_m, "min_depth_m/max_depth_m", "0 < min < max");
+  require(dead_zone_m >= 0.0 && std::isfinite(dead_zone_m), "dead_zone_m", "a finite value >= 0");
+  require(dead_zone_deg >= 0.0 && dead_zone_deg < 45.0, "dead_zone_deg", "[0, 45) degrees");
+  require(reached_distance_m >= 0.0, "reached_distance_m", ">= 0");
+  require(far_assumed_distance_m > 0.0, "far_assumed_distance_m", "> 0");
+  require(bearing_consistency_deg >= 0.0 && bearing_consistency_deg < 90.0, "bearing_consistency_deg", "[0, 90)");
+  require(sigma_seen_m >= 0.0 && sigma_growth_per_s >= 0.0 && sigma_growth_per_m >= 0.0, "sigma_*", "values >= 0");
+  require(uncertain_sigma_m > 0.0, "uncertain_sigma_m", "> 0");
+}
+
+DepthPatchResult depthPatchMedian(const cv::Mat& depth, const Eigen::Vector2d& centre, const GuidanceOptions& o) {
+  DepthPatchResult r;
+  if (depth.empty()) return r;
+  if (depth.type() != CV_32FC1) throw rgbdvio::InputError("depthPatchMedian: depth must be CV_32FC1 metres");
+  const int cu = static_cast<int>(std::lround(centre.x()));
+  const int cv_ = static_cast<int>(std::lround(centre.y()));
+  std::vector<float> values;
+  values.reserve(static_cast<size_t>((2 * o.patch_half_size_px + 1) * (2 * o.patch_half_size_px + 1)));
+  for (int v = cv_ - o.patch_half_size_px; v <= cv_ + o.patch_half_size_px; ++v) {
+    if (v < 0 || v >= depth.rows) continue;
+    const float* row = depth.ptr<float>(v);
+    for (int u = cu - o.patch_half_size_px; u <= cu + o.patch_half_size_px; ++u) {
+      if (u < 0 || u >= depth.cols) continue;
+      ++r.patch_points;
+      const float z = row[u];
+      if (!std::isfinite(z) || z <= 0.0f) continue;
+      if (z > o.max_depth_m) {
+        ++r.beyond_range;
+      } else if (z >= o.min_depth_m) {
+        values.push_back(z);
+      }
+    }
+  }
+  r.valid_points = static_cast<int>(values.size());
+  if (r.valid_points < o.min_valid_depth_points) return r;
+  // Median: robust to the background and foreground pixels a box centre patch picks up.
+  const size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
+  double med = values[mid];
+  if (values.size() % 2 == 0) {
+    const float lower = *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid));
+    med = 0.5 * (med + lower);
+  }
+  r.valid = true;
+  r.depth_m = med;
+  return r;
+}
+
+Guidance::Guidance(const rgbdvio::PinholeCamera& camera, const rgbdvio::Transform& T_b_c,
+                   const GuidanceOptions& options)
+    : camera_(camera), T_b_c_(T_b_c), options_(options) {
+  options_.validate();
+}
+
+std::optional<Detection> Guidance::pickTarget(const std::vector<Detection>& detections) const {
+  std::optional<Detection> best;
+  for (const Detection& d : detections) {
+    const bool is_target =
+        options_.target_class_id >= 0 ? d.class_id == options_.target_class_id : d.label == options_.target_label;
+    if (!is_target || d.score < options_.min_score || d.box.width <= 0.0f || d.box.height <= 0.0f) continue;
+    if (!best || d.score > best->score) best = d;
+  }
+  return best;
+}
+
+GuidanceOutput Guidance::commandForPoint(const Eigen::Vector3d& p_h) const {
+  GuidanceOutput out;
+  out.p_h = p_h;
+  out.range_known = true;
+  out.distance_m = p_h.z();
+  out.lateral_m = std::hypot(p_h.x(), p_h.y());
+  out.angle_deg = sectorAngleDeg(p_h.x(), p_h.y());
+  if (p_h.norm() <= options_.reached_distance_m) {
+    out.kind = CommandKind::reached;
+  } else if (p_h.z() <= 0.0) {
+    out.kind = CommandKind::backward;
+  } else {
+    const double allowed = std::max(options_.dead_zone_m, p_h.z() * std::tan(options_.dead_zone_deg / kRadToDeg));
+    if (out.lateral_m <= allowed) {
+      out.kind = CommandKind::forward;
+    } else {
+      out.kind = CommandKind::lateral;
+      out.direction = sectorFromAngle(out.angle_deg);
+    }
+  }
+  return out;
+}
+
+double Guidance::sigmaNow(int64_t t_ns) const {
+  if (!memory_) return 0.0;
+  const double dt_s = std::max<int64_t>(0, t_ns - memory_->t_seen_ns) * 1e-9;
+  return options_.sigma_seen_m + options_.sigma_growth_per_s * dt_s +
+         options_.sigma_growth_per_m * memory_->travelled_m;
+}
+
+GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, const std::vector<Detection>& detections,
+                                const cv::Mat& depth) {
+  const std::optional<Detection> target = pickTarget(detections);
+  DepthPatchResult patch;
+  if (target) {
+    const cv::Point2f c = (target->box.tl() + target->box.br()) * 0.5f;
+    patch = depthPatchMedian(depth, Eigen::Vector2d(c.x, c.y), options_);
+  }
+  return updateImpl(t_ns, T_w_b, target, patch);
+}
+
+GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, const std::vector<Detection>& detections,
+                                const DepthPatchResult& depth) {
+  return updateImpl(t_ns, T_w_b, pickTarget(detections), depth);
+}
+
+GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_b,
+                                    const std::optional<Detection>& target, const DepthPatchResult& depth) {
+  const rgbdvio::Transform T_w_c = T_w_b * T_b_c_;
+  const rgbdvio::Transform T_h_w = options_.T_h_c * T_w_c.inverse();
+  if (last_p_w_c_ && memory_) memory_->travelled_m += (T_w_c.translation() - *last_p_w_c_).norm();
+  last_p_w_c_ = T_w_c.translation();
+
+  GuidanceOutput out;
+  const bool newly_found = target.has_value() && !detected_last_frame_;
+  detected_last_frame_ = target.has_value();
+
+  if (target) {
+    const cv::Point2f c = (target->box.tl() + target->box.br()) * 0.5f;
+    const Eigen::Vector3d ray_c = camera_.unproject(Eigen::Vector2d(c.x, c.y));  // (x, y, 1)
+    if (depth.valid) {
+      // Case I: the patch's median depth is the centre point's z in the camera frame.
+      const Eigen::Vector3d p_c = depth.depth_m * ray_c;
+      memory_ = TargetMemory{T_w_c * p_c, true, t_ns, 0.0};
+      out = commandForPoint(options_.T_h_c * p_c);
+      out.target_case = TargetCase::in_view_depth;
+    } else {
+      const Eigen::Vector3d dir_w = T_w_c.rotation() * ray_c.normalized();
+      bool use_memory = false;
+      if (memory_ && memory_->range_known) {
+        const Eigen::Vector3d to_mem = memory_->p_w - T_w_c.translation();
+        const double angle = std::acos(std::clamp(to_mem.normalized().dot(dir_w), -1.0, 1.0)) * kRadToDeg;
+        // Seen again without depth where a measured point is expected: keep its range, refresh
+        // its bearing. Closer than the sensor's minimum range is the usual reason (the hand is
+        // almost at the object), so this must not turn into "far away".
+        use_memory = angle <= options_.bearing_consistency_deg;
+        if (use_memory) memory_->p_w = T_w_c.translation() + to_mem.norm() * dir_w;
+      }
+      if (use_memory) {
+        out = commandForPoint(T_h_w * memory_->p_w);
+        out.target_case = TargetCase::remembered;
+      } else {
+        // Case II: direction from the box; "found, far away" until depth measures it.
+        memory_ = TargetMemory{T_w_c.translation() + options_.far_assumed_distance_m * dir_w, false, t_ns, 0.0};
+        const Eigen::Vector3d ray_h = options_.T_h_c.rotation() * ray_c;
+        out.target_case = TargetCase::in_view_far;
+        out.range_known = false;
+        out.angle_deg = sectorAngleDeg(ray_h.x(), ray_h.y());
+        const double off_axis_deg = std::atan2(std::hypot(ray_h.x(), ray_h.y()), ray_h.z()) * kRadToDeg;
+        if (ray_h.z() <= 0.0) {
+          out.kind = CommandKind::backward;
+        } else if (off_axis_deg <= options_.dead_zone_deg) {
+          out.kind = CommandKind::walk_forward;
+        } else {
+          out.kind = CommandKind::lateral;
+          out.direction = sectorFromAngle(out.angle_deg);
+        }
+      }
+    }
+    out.detected = true;
+    out.box = target->box;
+    out.depth = depth;
+  } else if (memory_) {
+    // Case III: the stored world point through the current pose.
+    const bool range_known = memory_->range_known;
+    out = commandForPoint(T_h_w * memory_->p_w);
+    out.target_case = TargetCase::remembered;
+    out.range_known = range_known;
+    if (!range_known && (out.kind == CommandKind::forward || out.kind == CommandKind::reached)) {
+      out.kind = CommandKind::walk_forward;  // an assumed range proves nothing about reaching it
+    }
+  }
+  out.t_ns = t_ns;
+  out.newly_found = newly_found;
+  out.target_sigma_m = sigmaNow(t_ns);
+  out.target_uncertain = out.target_case == TargetCase::remembered && out.target_sigma_m > options_.uncertain_sigma_m;
+  return out;
+}
+
+}  // namespace wroma

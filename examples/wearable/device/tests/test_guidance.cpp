@@ -1,0 +1,216 @@
+// Guidance: sector boundaries, backward/forward/dead zone, the depth patch statistic, and the
+// transitions between cases I, II and III on a synthetic camera.
+#include <wroma/guidance.h>
+
+#include <rgbdvio/error.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace wroma {
+namespace {
+
+using rgbdvio::PinholeCamera;
+using rgbdvio::Transform;
+
+PinholeCamera camera() {
+  return PinholeCamera(640, 480, 500.0, 500.0, 320.0, 240.0);
+}
+
+Detection bowlAt(double u, double v, float half = 20.0f) {
+  Detection d;
+  d.class_id = 45;
+  d.label = "bowl";
+  d.score = 0.9f;
+  d.box = cv::Rect2f(static_cast<float>(u) - half, static_cast<float>(v) - half, 2 * half, 2 * half);
+  return d;
+}
+
+cv::Mat flatDepth(float z) {
+  return cv::Mat(480, 640, CV_32FC1, cv::Scalar(z));
+}
+
+TEST(Guidance, SectorBoundariesFollowThePapersFigure) {
+  // Exactly representable boundary angles: each sector is [centre − 22.5°, centre + 22.5°).
+  EXPECT_EQ(sectorFromAngle(0.0), Direction::right);
+  EXPECT_EQ(sectorFromAngle(-22.5), Direction::right);
+  EXPECT_EQ(sectorFromAngle(22.4999), Direction::right);
+  EXPECT_EQ(sectorFromAngle(22.5), Direction::up_right);
+  EXPECT_EQ(sectorFromAngle(67.5), Direction::up);
+  EXPECT_EQ(sectorFromAngle(112.5), Direction::up_left);
+  EXPECT_EQ(sectorFromAngle(157.5), Direction::left);
+  EXPECT_EQ(sectorFromAngle(180.0), Direction::left);
+  EXPECT_EQ(sectorFromAngle(-180.0), Direction::left);
+  EXPECT_EQ(sectorFromAngle(-157.5001), Direction::left);
+  // The paper's example: down-left is [−157.5°, −112.5°].
+  EXPECT_EQ(sectorFromAngle(-157.5), Direction::down_left);
+  EXPECT_EQ(sectorFromAngle(-135.0), Direction::down_left);
+  EXPECT_EQ(sectorFromAngle(-112.5001), Direction::down_left);
+  EXPECT_EQ(sectorFromAngle(-112.5), Direction::down);
+  EXPECT_EQ(sectorFromAngle(-67.5), Direction::down_right);
+  EXPECT_EQ(sectorFromAngle(-22.5001), Direction::down_right);
+  EXPECT_EQ(sectorFromAngle(337.5), Direction::right);  // wraps
+  EXPECT_EQ(sectorFromAngle(-202.5), Direction::left);  // = 157.5°
+  EXPECT_EQ(sectorFromAngle(-210.0), Direction::up_left);
+}
+
+TEST(Guidance, ImageAxesMapToSectors) {
+  // {H} has image axes: y_h grows downwards, so a point below the centre is "down".
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(1.0, 0.0)), Direction::right);
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(0.0, -1.0)), Direction::up);
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(0.0, 1.0)), Direction::down);
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(-1.0, 1.0)), Direction::down_left);
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(-1.0, -1.0)), Direction::up_left);
+  EXPECT_EQ(sectorFromAngle(sectorAngleDeg(1.0, 1.0)), Direction::down_right);
+  EXPECT_EQ(motorsFor(Direction::down_left), 0x02 | 0x04);
+}
+
+TEST(Guidance, BackwardForwardAndDeadZone) {
+  GuidanceOptions o;
+  o.dead_zone_m = 0.05;
+  o.dead_zone_deg = 5.0;
+  Guidance g(camera(), Transform::identity(), o);
+  EXPECT_EQ(g.commandForPoint({0.0, 0.0, -0.2}).kind, CommandKind::backward);
+  EXPECT_EQ(g.commandForPoint({0.3, 0.0, 0.0}).kind, CommandKind::backward);  // Z_h = 0
+  EXPECT_EQ(g.commandForPoint({0.04, 0.0, 0.5}).kind, CommandKind::forward);  // inside 5 cm
+  const GuidanceOutput right = g.commandForPoint({0.06, 0.0, 0.5});
+  EXPECT_EQ(right.kind, CommandKind::lateral);
+  EXPECT_EQ(right.direction, Direction::right);
+  EXPECT_DOUBLE_EQ(right.distance_m, 0.5);
+  // Far away the angular dead zone governs: 5° at 3 m is 26 cm.
+  EXPECT_EQ(g.commandForPoint({0.2, 0.0, 3.0}).kind, CommandKind::forward);
+  EXPECT_EQ(g.commandForPoint({0.3, 0.0, 3.0}).kind, CommandKind::lateral);
+  EXPECT_EQ(g.commandForPoint({0.02, 0.03, 0.05}).kind, CommandKind::reached);
+  o.dead_zone_deg = 50.0;
+  EXPECT_THROW(Guidance(camera(), Transform::identity(), o), rgbdvio::ConfigError);
+}
+
+TEST(Guidance, DepthPatchMedianNeedsEnoughValidPoints) {
+  GuidanceOptions o;
+  o.patch_half_size_px = 2;  // 25 pixels
+  o.min_valid_depth_points = 10;
+  cv::Mat depth(480, 640, CV_32FC1, cv::Scalar(0.0f));
+  // 9 valid readings: one short of the minimum.
+  for (int i = 0; i < 9; ++i) depth.at<float>(238 + i / 5, 318 + i % 5) = 1.0f;
+  DepthPatchResult r = depthPatchMedian(depth, {320.0, 240.0}, o);
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.valid_points, 9);
+  EXPECT_EQ(r.patch_points, 25);
+  // Ten readings, three of them background at 4 m and one outlier near: the median holds.
+  const float vals[] = {1.0f, 1.02f, 0.98f, 1.01f, 0.99f, 1.0f, 4.0f, 4.0f, 4.0f, 0.31f};
+  depth.setTo(0.0f);
+  for (int i = 0; i < 10; ++i) depth.at<float>(238 + i / 5, 318 + i % 5) = vals[i];
+  r = depthPatchMedian(depth, {320.0, 240.0}, o);
+  ASSERT_TRUE(r.valid);
+  EXPECT_NEAR(r.depth_m, 1.005, 1e-6);  // even count: mean of the 5th and 6th of the sorted ten
+  // Readings beyond the range do not count as valid, they are counted apart; NaN is ignored.
+  depth.setTo(6.0f);
+  depth.at<float>(240, 320) = std::numeric_limits<float>::quiet_NaN();
+  r = depthPatchMedian(depth, {320.0, 240.0}, o);
+  EXPECT_FALSE(r.valid);
+  EXPECT_EQ(r.beyond_range, 24);
+  // A patch at the image corner only counts its pixels inside the image.
+  r = depthPatchMedian(flatDepth(1.0f), {0.0, 0.0}, o);
+  EXPECT_EQ(r.patch_points, 9);
+  EXPECT_FALSE(r.valid);
+}
+
+TEST(Guidance, CasesOneTwoThreeAndBack) {
+  Guidance g(camera(), Transform::identity());
+  const Transform T_w_b = Transform::identity();
+  // Nothing seen yet.
+  GuidanceOutput out = g.update(0, T_w_b, {}, cv::Mat());
+  EXPECT_EQ(out.target_case, TargetCase::none);
+  EXPECT_EQ(out.kind, CommandKind::none);
+
+  // Case II: detected to the right, depth all beyond range.
+  out = g.update(100, T_w_b, {bowlAt(420, 240)}, flatDepth(7.0f));
+  EXPECT_EQ(out.target_case, TargetCase::in_view_far);
+  EXPECT_TRUE(out.newly_found);
+  EXPECT_FALSE(out.range_known);
+  EXPECT_EQ(out.kind, CommandKind::lateral);
+  EXPECT_EQ(out.direction, Direction::right);
+  // Centred: walk forward.
+  out = g.update(200, T_w_b, {bowlAt(322, 241)}, flatDepth(7.0f));
+  EXPECT_EQ(out.kind, CommandKind::walk_forward);
+  EXPECT_FALSE(out.newly_found);
+
+  // Case I: with depth 1.5 m, box 100 px up-left of the centre → x = y = −0.3 m.
+  out = g.update(300, T_w_b, {bowlAt(220, 140)}, flatDepth(1.5f));
+  EXPECT_EQ(out.target_case, TargetCase::in_view_depth);
+  EXPECT_TRUE(out.range_known);
+  EXPECT_NEAR(out.p_h.x(), -0.3, 1e-6);
+  EXPECT_NEAR(out.p_h.y(), -0.3, 1e-6);
+  EXPECT_NEAR(out.distance_m, 1.5, 1e-6);
+  EXPECT_EQ(out.direction, Direction::up_left);
+  ASSERT_TRUE(g.memory().has_value());
+  const Eigen::Vector3d p_w = g.memory()->p_w;
+
+  // Case III: the camera turns 90° to the left (about −y, the image's up axis) and the target
+  // leaves the view: the stored point (−0.3, −0.3, 1.5) is now at (1.5, −0.3, 0.3), right.
+  const Transform T_w_b2(Eigen::Quaterniond(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitY())),
+                         Eigen::Vector3d::Zero());
+  out = g.update(400, T_w_b2, {}, cv::Mat());
+  EXPECT_EQ(out.target_case, TargetCase::remembered);
+  const Eigen::Vector3d expect = T_w_b2.inverse() * p_w;
+  EXPECT_NEAR((out.p_h - expect).norm(), 0.0, 1e-9);
+  EXPECT_GT(out.p_h.x(), 1.0);  // far to the right now
+  EXPECT_EQ(out.direction, Direction::right);
+  // Turning the other way puts it behind the hand plane: backward.
+  const Transform T_w_b3(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())),
+                         Eigen::Vector3d::Zero());
+  out = g.update(500, T_w_b3, {}, cv::Mat());
+  EXPECT_EQ(out.kind, CommandKind::backward);
+
+  // Back to the view, too close for depth (0 everywhere): the measured point's range is kept
+  // (case III with a fresh bearing), never "far away".
+  out = g.update(600, T_w_b, {bowlAt(220, 140)}, flatDepth(0.0f));
+  EXPECT_EQ(out.target_case, TargetCase::remembered);
+  EXPECT_TRUE(out.range_known);
+  EXPECT_NEAR(out.p_h.norm(), p_w.norm(), 1e-6);
+}
+
+TEST(Guidance, RememberedTargetBecomesUncertainWithTimeAndTravel) {
+  GuidanceOptions o;
+  o.sigma_seen_m = 0.02;
+  o.sigma_growth_per_s = 0.01;
+  o.sigma_growth_per_m = 0.1;
+  o.uncertain_sigma_m = 0.3;
+  Guidance g(camera(), Transform::identity(), o);
+  g.update(0, Transform::identity(), {bowlAt(320, 240)}, flatDepth(2.0f));
+  // 10 s later, not moved: σ = 0.02 + 0.1 = 0.12 → still trusted.
+  GuidanceOutput out = g.update(10'000'000'000, Transform::identity(), {}, cv::Mat());
+  EXPECT_NEAR(out.target_sigma_m, 0.12, 1e-9);
+  EXPECT_FALSE(out.target_uncertain);
+  // Walk 2 m sideways: σ = 0.02 + 0.1 + 0.2 = 0.32 → uncertain.
+  const Transform moved(Eigen::Quaterniond::Identity(), Eigen::Vector3d(2.0, 0.0, 0.0));
+  out = g.update(10'000'000'000, moved, {}, cv::Mat());
+  EXPECT_NEAR(out.target_sigma_m, 0.32, 1e-9);
+  EXPECT_TRUE(out.target_uncertain);
+  // Seen again with depth: trusted again.
+  out = g.update(11'000'000'000, moved, {bowlAt(320, 240)}, flatDepth(2.0f));
+  EXPECT_FALSE(out.target_uncertain);
+  EXPECT_NEAR(out.target_sigma_m, 0.02, 1e-9);
+}
+
+TEST(Guidance, UsesTheExtrinsicAndIgnoresOtherClasses) {
+  // Camera 10 cm to the right of the body: the stored world point must include it.
+  const Transform T_b_c(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1, 0.0, 0.0));
+  Guidance g(camera(), T_b_c);
+  Detection cup = bowlAt(320, 240);
+  cup.class_id = 41;
+  GuidanceOutput out = g.update(0, Transform::identity(), {cup}, flatDepth(1.0f));
+  EXPECT_EQ(out.target_case, TargetCase::none);
+  Detection weak = bowlAt(320, 240);
+  weak.score = 0.1f;
+  out = g.update(1, Transform::identity(), {weak}, flatDepth(1.0f));
+  EXPECT_EQ(out.target_case, TargetCase::none);
+  out = g.update(2, Transform::identity(), {cup, bowlAt(320, 240)}, flatDepth(1.0f));
+  EXPECT_EQ(out.target_case, TargetCase::in_view_depth);
+  ASSERT_TRUE(g.memory());
+  EXPECT_NEAR((g.memory()->p_w - Eigen::Vector3d(0.1, 0.0, 1.0)).norm(), 0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace wroma
