@@ -45,7 +45,9 @@ inline cv::Rect2f corners(float x0, float y0, float x1, float y1) {
 
 }  // namespace wroma::test
 
-#define WROMA_SKIP_UNLESS_FILE(path)                                                                    \
-  do {                                                                                                  \
-    if (!::wroma::test::exists(path)) GTEST_SKIP() << (path) << " is absent (run .ci/install_deps.sh)"; \
+#define WROMA_SKIP_UNLESS_FILE(path)                                                                                \
+  do {                                                                                                              \
+    if (!::wroma::test::exists(path))                                                                               \
+      GTEST_SKIP() << (path)                                                                                        \
+                   << " is absent (install with .ci/install_deps.sh or examples/wearable/models/fetch_nanodet.sh)"; \
   } while (0)

@@ -132,6 +132,26 @@ TEST(NanoDetDetector, FindsTheCupInSkimageCoffeePhoto) {
   EXPECT_GT(overlap, 0.5f);
 }
 
+TEST(NanoDetDetector, RgbOver255NormalisationRanksSomethingElseAboveTheCup) {
+  // The human library feeds this model RGB/255 (and then ignores class 61, "toilet"); NanoDet's
+  // training normalisation, BGR (x - mean) / std, ranks the cup first (the test above); RGB/255
+  // ranks a "toilet" (0.58) above the cup (0.38) on the same photo.
+  const std::string photo = test::textureDir() + "/coffee.png";
+  WROMA_SKIP_UNLESS_FILE(modelPath());
+  WROMA_SKIP_UNLESS_FILE(photo);
+  const cv::Mat image = cv::imread(photo, cv::IMREAD_COLOR);
+  NanoDetOptions rgb01;
+  rgb01.swap_rb = true;
+  rgb01.mean = {0.0f, 0.0f, 0.0f};
+  rgb01.stddev = {255.0f, 255.0f, 255.0f};
+  rgb01.score_threshold = 0.2f;
+  const std::vector<Detection> dets = NanoDetDetector(rgb01).detect(image, 0);
+  print("coffee.png RGB/255", dets);
+  ASSERT_FALSE(dets.empty());
+  EXPECT_NE(dets.front().class_id, 41)
+      << "RGB/255 found the cup first: the default normalisation should be re-examined";
+}
+
 TEST(NanoDetDetector, FindsBicycleAndDogInDarknetDogPhoto) {
   const std::string photo = test::darknetDataDir() + "/dog.jpg";
   WROMA_SKIP_UNLESS_FILE(modelPath());
