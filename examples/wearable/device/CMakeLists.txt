@@ -6,15 +6,15 @@ enable_language(C)
 set(WROMA_ARDUINO_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../arduino/wroma_haptics)
 file(GLOB WROMA_DEVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(wroma_device STATIC ${WROMA_DEVICE_SOURCES} ${WROMA_ARDUINO_DIR}/wroma_haptic_decoder.c)
-target_include_directories(wroma_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${WROMA_ARDUINO_DIR}
-                                               ${CMAKE_CURRENT_SOURCE_DIR}/../detection/include)
+target_include_directories(wroma_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${WROMA_ARDUINO_DIR})
 target_link_libraries(wroma_device PUBLIC rgbdvio::rgbdvio ${OpenCV_LIBS})
 target_compile_options(wroma_device PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic>
                                             $<$<COMPILE_LANGUAGE:C>:-Wall -Wextra -Wpedantic -std=c99>)
 
 # Speech through espeak-ng when its development files are there; a text log otherwise.
+option(WROMA_WITH_ESPEAK_NG "Speak through espeak-ng when it is installed" ON)
 find_package(PkgConfig QUIET)
-if(PKG_CONFIG_FOUND)
+if(PKG_CONFIG_FOUND AND WROMA_WITH_ESPEAK_NG)
   pkg_check_modules(ESPEAK_NG QUIET IMPORTED_TARGET espeak-ng)
 endif()
 if(ESPEAK_NG_FOUND)
@@ -25,10 +25,11 @@ else()
   message(STATUS "wroma_device: espeak-ng not found, speech falls back to a text log")
 endif()
 
-# The simulated detector lives in wroma_detection; the trial uses its model.
-if(TARGET wroma_detection)
-  target_link_libraries(wroma_device PUBLIC wroma_detection)
+# The trial uses the simulated detector's model, which lives in wroma_detection.
+if(NOT TARGET wroma_detection)
+  message(FATAL_ERROR "wroma_device needs the target wroma_detection (examples/wearable/detection)")
 endif()
+target_link_libraries(wroma_device PUBLIC wroma_detection)
 
 if(WROMA_BUILD_TESTS)
   find_package(GTest REQUIRED)
