@@ -3,6 +3,7 @@
 // Exit codes: 0 success, 2 bad arguments or input, 3 the estimator never initialized.
 #include <rgbdvio/error.h>
 #include <rgbdvio/estimator/estimator.h>
+#include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/eval/report.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/io/calibration.h>
@@ -51,6 +52,10 @@ const char* kUsage =
     "  --json FILE      write the run's summary (and the evaluation) as JSON\n"
     "  --estimate-td    estimate the camera-IMU time offset online\n"
     "  --threads N      solver threads (default 1)\n"
+    "  --options FILE   estimator options from YAML (name: value, dotted or nested names)\n"
+    "  --set NAME=VALUE one estimator option, after --options (repeatable), e.g.\n"
+    "                   --set window_size=12 --set tracker.max_features=200\n"
+    "  --print-options  print every estimator option with its value and exit\n"
     "  --max-frames N   stop after N frames\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
@@ -67,6 +72,9 @@ struct Arguments {
   bool no_gt = false;
   bool quiet = false;
   bool estimate_td = false;
+  bool print_options = false;
+  std::string options_file;
+  std::vector<std::string> option_assignments;
   int threads = 1;
   long max_frames = -1;
   rgbdvio::EstimatorMode mode = rgbdvio::EstimatorMode::rgbdvio;
@@ -107,6 +115,12 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->estimate_td = true;
     } else if (s == "--threads") {
       a->threads = static_cast<int>(parseInt(s, value()));
+    } else if (s == "--options") {
+      a->options_file = value();
+    } else if (s == "--set") {
+      a->option_assignments.push_back(value());
+    } else if (s == "--print-options") {
+      a->print_options = true;
     } else if (s == "--max-frames") {
       a->max_frames = parseInt(s, value());
     } else if (s == "--quiet") {
@@ -120,7 +134,7 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
     }
   }
   if (a->dataset.empty()) throw rgbdvio::ConfigError("missing DATASET (see --help)");
-  if (a->out.empty()) throw rgbdvio::ConfigError("missing --out TRAJ.tum (see --help)");
+  if (a->out.empty() && !a->print_options) throw rgbdvio::ConfigError("missing --out TRAJ.tum (see --help)");
   if (a->threads < 1) throw rgbdvio::ConfigError("--threads must be at least 1");
   return true;
 }
@@ -198,6 +212,13 @@ int main(int argc, char** argv) {
     options.tracker.depth.min_depth_m = cal->depth.min_depth_m;
     options.tracker.depth.max_depth_m = cal->depth.max_depth_m;
     options.num_threads = args.threads;
+    if (!args.options_file.empty()) rgbdvio::loadEstimatorOptions(args.options_file, &options);
+    for (const std::string& a : args.option_assignments) rgbdvio::setEstimatorOptionAssignment(&options, a);
+    options.validate();
+    if (args.print_options) {
+      for (const std::string& line : rgbdvio::describeEstimatorOptions(options)) std::cout << line << "\n";
+      return 0;
+    }
     rgbdvio::Estimator estimator(cal->camera, cal->T_b_c, options);
 
     if (!args.quiet) {

@@ -670,22 +670,12 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
     }
     problem.AddResidualBlock(new ImuFactor(b.preint, g), nullptr, a.pose, a.speed_bias, b.pose, b.speed_bias);
   }
-  ceres::ParameterBlockOrdering* ordering = new ceres::ParameterBlockOrdering;
   for (auto& [id, lm] : map_.landmarks()) {
     if (lm.state == LambdaState::unknown || lm.observations.size() < 2) continue;
     problem.AddParameterBlock(&lm.inverse_depth, 1);
     addVisualResiduals(lm, &problem, &loss, nullptr, nullptr);
-    if (lm.state == LambdaState::fixed) {
-      problem.SetParameterBlockConstant(&lm.inverse_depth);
-    } else {
-      ordering->AddElementToGroup(&lm.inverse_depth, 0);
-    }
+    if (lm.state == LambdaState::fixed) problem.SetParameterBlockConstant(&lm.inverse_depth);
   }
-  for (auto& kf : window_) {
-    ordering->AddElementToGroup(kf->pose, 1);
-    ordering->AddElementToGroup(kf->speed_bias, 1);
-  }
-  ordering->AddElementToGroup(td_, 1);
 
   const Eigen::Vector3d p0_before(posePosition(window_.front()->pose));
   const Eigen::Quaterniond q0_before(poseRotation(window_.front()->pose));
@@ -696,7 +686,9 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   so.max_num_iterations = max_iterations;
   so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = options_.num_threads;
-  so.linear_solver_ordering.reset(ordering);
+  // No explicit elimination ordering: Ceres' own (stable in insertion order) eliminates the
+  // landmarks just as well, while a ParameterBlockOrdering sorts each group by address, which
+  // made the rounding, and through the outlier decisions the trajectory, differ run to run.
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);

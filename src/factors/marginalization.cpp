@@ -66,24 +66,31 @@ void Marginalizer::addResidualBlock(const ceres::CostFunction* cost, const ceres
 
 std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const double*>& marginalized,
                                                            const std::set<const double*>& constant) const {
-  // Blocks involved: those of residuals touching a marginalized block; marginalized first.
+  // Blocks involved: those of residuals touching a marginalized block; marginalized first,
+  // each group in order of first appearance (never by address: the prior's layout, and with it
+  // every rounding, must not change with where the allocator put the blocks).
   std::vector<const Residual*> used;
   std::map<const double*, int> ambient;
+  std::vector<const double*> appearance;
   for (const Residual& res : residuals_) {
     const bool touches =
         std::any_of(res.blocks.begin(), res.blocks.end(), [&](double* b) { return marginalized.count(b) > 0; });
     if (!touches) continue;
     used.push_back(&res);
-    for (size_t k = 0; k < res.blocks.size(); ++k) ambient[res.blocks[k]] = res.cost->parameter_block_sizes()[k];
+    for (size_t k = 0; k < res.blocks.size(); ++k) {
+      if (ambient.emplace(res.blocks[k], res.cost->parameter_block_sizes()[k]).second) {
+        appearance.push_back(res.blocks[k]);
+      }
+    }
   }
   if (used.empty()) return nullptr;
 
   std::vector<const double*> order;
-  for (const auto& [b, size] : ambient) {
+  for (const double* b : appearance) {
     if (marginalized.count(b) > 0) order.push_back(b);
   }
   const size_t num_marg_blocks = order.size();
-  for (const auto& [b, size] : ambient) {
+  for (const double* b : appearance) {
     if (marginalized.count(b) == 0 && constant.count(b) == 0) order.push_back(b);
   }
   std::map<const double*, int> offset;

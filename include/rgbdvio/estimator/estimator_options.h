@@ -66,7 +66,10 @@ struct EstimatorOptions {
 
   // ---- solver ----
   int max_iterations = 8;
-  double max_solver_time_s = 0.04;
+  /// Wall-clock cap of one window solve: a safety net, not the budget (max_iterations is).
+  /// A cap that binds makes the result depend on the machine's load; keep it above the
+  /// p99 solve time so runs are reproducible.
+  double max_solver_time_s = 0.25;
   int num_threads = 1;
   /// Refine the pose of non-keyframes against the window (motion-only optimization).
   bool refine_non_keyframes = true;
