@@ -598,7 +598,7 @@ class Converter:
             transform = "asymmetric"
         roi = self.em.const("roi", np.zeros(0, dtype=np.float32))
         scales = self.em.const(
-            node["name"].split("/")[-2] + "_scales", np.array([1, 1, out_h / h, out_w / w], dtype=np.float32)
+            node["name"].replace("/", "_") + "_scales", np.array([1, 1, out_h / h, out_w / w], dtype=np.float32)
         )
         out = self.em.fresh(node["name"] + "_nchw")
         attrs = dict(mode=mode, coordinate_transformation_mode=transform)

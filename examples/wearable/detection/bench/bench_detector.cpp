@@ -1,7 +1,8 @@
 // Time per frame of NanoDetDetector::detect (resize, normalise, cv::dnn forward, decode, NMS) on
 // one thread:
 //   wroma_bench_detector [--frames N] [--warmup N] [--threads N] [--model PATH] [IMAGE]
-// IMAGE defaults to scikit-image's coffee.png; prints mean, median and p99 in ms.
+// IMAGE defaults to scikit-image's coffee.png ($RGBDVIO_TEXTURE_DIR or /usr/local/share/rgbdvio/
+// textures); prints mean, median and p99 in ms.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -19,7 +20,10 @@ int main(int argc, char** argv) {
   int frames = 100;
   int warmup = 5;
   int threads = 1;
-  std::string image_path = "/usr/local/share/rgbdvio/textures/coffee.png";
+  const char* texture_dir = std::getenv("RGBDVIO_TEXTURE_DIR");
+  std::string image_path =
+      std::string(texture_dir != nullptr && *texture_dir != '\0' ? texture_dir : "/usr/local/share/rgbdvio/textures") +
+      "/coffee.png";
   wroma::NanoDetOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -160,13 +160,16 @@ TEST(NanoDetDetector, FindsBicycleAndDogInDarknetDogPhoto) {
   const std::vector<Detection> dets = detector.detect(cv::imread(photo, cv::IMREAD_COLOR), 0);
   print("dog.jpg", dets);
   // Measured on the 768x576 photo: the bicycle's wheels, saddle and bars x 126..566, y 136..418;
-  // the sitting dog x 133..310, y 222..540.
+  // the sitting dog x 133..310, y 222..540; the pickup truck behind x 466..690, y 75..168.
   const Detection* bicycle = best(dets, 1);
   const Detection* dog = best(dets, 16);
+  const Detection* truck = best(dets, 7);
   ASSERT_NE(bicycle, nullptr);
   ASSERT_NE(dog, nullptr);
+  ASSERT_NE(truck, nullptr);
   EXPECT_GT(iou(bicycle->box, corners(126, 136, 566, 418)), 0.8f);
   EXPECT_GT(iou(dog->box, corners(133, 222, 310, 540)), 0.6f);
+  EXPECT_GT(iou(truck->box, corners(466, 75, 690, 168)), 0.6f);
   // Class-aware NMS leaves one box per object: no second bicycle or dog overlapping the first.
   for (const Detection& d : dets) {
     if (&d != bicycle && d.class_id == 1) {
