@@ -8,12 +8,14 @@
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/dataset_factory.h>
+#include <rgbdvio/io/fault_injection.h>
 #include <rgbdvio/io/trajectory_io.h>
 
 #include <opencv2/core/utility.hpp>
 
 #include <malloc.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -56,6 +58,11 @@ const char* kUsage =
     "  --set NAME=VALUE one estimator option, after --options (repeatable), e.g.\n"
     "                   --set window_size=12 --set tracker.max_features=200\n"
     "  --print-options  print every estimator option with its value and exit\n"
+    "  --faults SPEC    inject sensor faults while reading (robustness tests), e.g.\n"
+    "                   drop=10:11,depth_outage=5:8,blank=12:14,imu_gap=3:3.3,td_ms=20,\n"
+    "                   extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,frame_jitter_ms=2\n"
+    "                   (docs/robustness.md lists every key)\n"
+    "  --timing-csv F   per-frame log: t, status, stage times, resident memory\n"
     "  --max-frames N   stop after N frames\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
@@ -74,6 +81,8 @@ struct Arguments {
   bool estimate_td = false;
   bool print_options = false;
   std::string options_file;
+  std::string faults;
+  std::string timing_csv;
   std::vector<std::string> option_assignments;
   int threads = 1;
   long max_frames = -1;
@@ -119,6 +128,10 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->options_file = value();
     } else if (s == "--set") {
       a->option_assignments.push_back(value());
+    } else if (s == "--faults") {
+      a->faults = value();
+    } else if (s == "--timing-csv") {
+      a->timing_csv = value();
     } else if (s == "--print-options") {
       a->print_options = true;
     } else if (s == "--max-frames") {
@@ -156,6 +169,13 @@ Percentiles percentiles(std::vector<double> v) {
   p.p99 = v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(0.99 * static_cast<double>(v.size()))) - 1)];
   p.max = v.back();
   return p;
+}
+
+double residentMemoryMb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  statm >> pages_total >> pages_resident;
+  return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
 double peakMemoryMb() {
@@ -196,6 +216,13 @@ int main(int argc, char** argv) {
     rgbdvio::DatasetOpenOptions open;
     open.calibration_path = args.config;
     std::unique_ptr<rgbdvio::DatasetReader> reader = rgbdvio::openDataset(args.dataset, open);
+    rgbdvio::FaultInjectingReader* faulty = nullptr;
+    if (!args.faults.empty()) {
+      auto wrapped =
+          std::make_unique<rgbdvio::FaultInjectingReader>(std::move(reader), rgbdvio::parseFaultPlan(args.faults));
+      faulty = wrapped.get();
+      reader = std::move(wrapped);
+    }
     const rgbdvio::SensorCalibration* cal = reader->calibration();
     if (cal == nullptr) {
       throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
@@ -232,6 +259,18 @@ int main(int argc, char** argv) {
     int64_t last_frame_t = -1;
     long frames = 0;
     std::string last_message;
+    std::string last_status = "none";
+    std::ofstream timing_log;
+    if (!args.timing_csv.empty()) {
+      timing_log.open(args.timing_csv);
+      if (!timing_log) throw rgbdvio::DataError(args.timing_csv + ": cannot write");
+      timing_log << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
+                    "features,features_with_depth,resident_mb\n";
+    }
+    // Time without a pose after the first initialization (re-initializations after a loss).
+    double lost_s = 0.0;
+    int64_t prev_frame_t = -1;
+    bool was_initialized = false;
     const auto wall0 = std::chrono::steady_clock::now();
     rgbdvio::SensorEvent ev;
     while (reader->next(&ev)) {
@@ -245,6 +284,18 @@ int main(int argc, char** argv) {
       if (first_frame_t < 0) first_frame_t = ev.frame.t_ns;
       last_frame_t = ev.frame.t_ns;
       ++status_counts[rgbdvio::toString(r.status)];
+      if (was_initialized && !r.has_pose && prev_frame_t >= 0) {
+        lost_s += 1e-9 * static_cast<double>(ev.frame.t_ns - prev_frame_t);
+      }
+      was_initialized = was_initialized || r.has_pose;
+      prev_frame_t = ev.frame.t_ns;
+      if (timing_log.is_open()) {
+        timing_log << fmt(1e-9 * static_cast<double>(ev.frame.t_ns - first_frame_t), 4) << ","
+                   << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "," << fmt(r.timing.total_ms)
+                   << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
+                   << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
+                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << "\n";
+      }
       frame_ms.push_back(r.timing.total_ms);
       frontend_ms.push_back(r.timing.frontend_ms);
       if (r.is_keyframe && r.has_pose) kf_opt_ms.push_back(r.timing.optimization_ms);
@@ -261,6 +312,7 @@ int main(int argc, char** argv) {
         std::cerr << "rgbdvio_run: t=" << fmt(1e-9 * static_cast<double>(r.t_ns)) << " s: " << r.message << "\n";
       }
       last_message = r.message;
+      last_status = rgbdvio::toString(r.status);
       if (!args.quiet && frames % 300 == 0) {
         const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
         std::cerr << "rgbdvio_run: frame " << frames << "/" << reader->frameCount() << "  "
@@ -342,7 +394,17 @@ int main(int argc, char** argv) {
          << ",\n  \"p99_ms_per_frame\": " << pf.p99 << ",\n  \"mean_frontend_ms\": " << pfe.mean
          << ",\n  \"p99_frontend_ms\": " << pfe.p99 << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
          << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << peakMemoryMb()
+         << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
+         << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s
+         << ",\n  \"lost_s\": " << lost_s << ",\n  \"final_status\": \"" << last_status << "\""
          << ",\n  \"poses\": " << trajectory.size();
+      if (faulty != nullptr) {
+        const rgbdvio::FaultCounts& fc = faulty->counts();
+        js << ",\n  \"faults\": \"" << faulty->plan().describe()
+           << "\",\n  \"faults_injected\": {\"frames_dropped\": " << fc.frames_dropped
+           << ", \"depth_removed\": " << fc.depth_removed << ", \"images_blanked\": " << fc.images_blanked
+           << ", \"imu_dropped\": " << fc.imu_dropped << ", \"frames_blurred\": " << fc.frames_blurred << "}";
+      }
       for (const auto& [name, count] : status_counts) js << ",\n  \"status_" << name << "\": " << count;
       if (ate >= 0.0) js << ",\n  \"ate_rmse_m\": " << ate;
       if (!eval_json.empty()) js << ",\n  \"evaluation\": " << eval_json;

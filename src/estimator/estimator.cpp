@@ -43,6 +43,9 @@ struct Keyframe {
   /// IMU from the previous keyframe to this one (null for the first of the window).
   std::shared_ptr<Preintegration> preint;
   int num_with_depth = 0;
+  /// While re-initializing after a loss: the last output state dead-reckoned with the IMU to
+  /// this keyframe's time, output frame. Ties the new session to the old one at the same time.
+  std::optional<NavState> dead_reckoned;
 
   NavState state() const { return unpackState(pose, speed_bias, t_ns); }
   void setState(const NavState& s) { packState(s, pose, speed_bias); }
@@ -55,6 +58,18 @@ ImuSample heldSample(const ImuSample& s, int64_t t_ns) {
   ImuSample h = s;
   h.t_ns = t_ns;
   return h;
+}
+
+// One mid-point step of a state with its own biases from sample `a` to sample `b`.
+void propagateMidpoint(const ImuSample& a, const ImuSample& b, const Eigen::Vector3d& g, NavState* x) {
+  const double dt = 1e-9 * static_cast<double>(b.t_ns - std::max(a.t_ns, x->t_ns));
+  const Eigen::Vector3d w = 0.5 * (a.gyro + b.gyro) - x->gyro_bias;
+  const Eigen::Quaterniond q1 = (x->q_w_b * expQuaternion(w * dt)).normalized();
+  const Eigen::Vector3d acc = 0.5 * (x->q_w_b * (a.accel - x->accel_bias) + q1 * (b.accel - x->accel_bias)) + g;
+  x->p_w_b += x->v_w_b * dt + 0.5 * acc * dt * dt;
+  x->v_w_b += acc * dt;
+  x->q_w_b = q1;
+  x->t_ns = b.t_ns;
 }
 
 bool depthInRange(double z, const EstimatorOptions& o) {
@@ -158,6 +173,7 @@ class Estimator::Impl {
   Transform world_from_session_;
   bool has_continuity_anchor_ = false;
   NavState continuity_anchor_;  ///< last output pose before a reset (output frame)
+  NavState dead_reckoned_;      ///< continuity_anchor_ propagated with the IMU since the reset
 };
 
 // ---- IMU ----------------------------------------------------------------------------------
@@ -179,19 +195,17 @@ std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
   imu_pending_.push_back(s);
   const ImuSample prev = last_imu_.value_or(s);
   last_imu_ = s;
+  const Eigen::Vector3d g = gravityVector(options_.g_norm);
+  if (!initialized_ && has_continuity_anchor_) {
+    // Re-initializing after a loss: dead-reckon the last output state (internal only).
+    const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, dead_reckoned_.t_ns));
+    if (dt > 0.0 && dt <= options_.imu_max_gap_s) propagateMidpoint(prev, s, g, &dead_reckoned_);
+  }
   if (!has_latest_ || !initialized_) return std::nullopt;
   // IMU-rate output: one mid-point step of the latest state with its biases.
   const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, imu_state_.t_ns));
   if (dt <= 0.0 || dt > options_.imu_max_gap_s) return std::nullopt;
-  const Eigen::Vector3d g = gravityVector(options_.g_norm);
-  const Eigen::Vector3d w = 0.5 * (prev.gyro + s.gyro) - imu_state_.gyro_bias;
-  const Eigen::Quaterniond q1 = (imu_state_.q_w_b * expQuaternion(w * dt)).normalized();
-  const Eigen::Vector3d a =
-      0.5 * (imu_state_.q_w_b * (prev.accel - imu_state_.accel_bias) + q1 * (s.accel - imu_state_.accel_bias)) + g;
-  imu_state_.p_w_b += imu_state_.v_w_b * dt + 0.5 * a * dt * dt;
-  imu_state_.v_w_b += a * dt;
-  imu_state_.q_w_b = q1;
-  imu_state_.t_ns = s.t_ns;
+  propagateMidpoint(prev, s, g, &imu_state_);
   NavState out = imu_state_;
   out.p_w_b = world_from_session_ * out.p_w_b;
   out.q_w_b = world_from_session_.rotation() * out.q_w_b;
@@ -351,15 +365,17 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
           rejectOutliers();
           if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
           if (has_continuity_anchor_) {
-            // Continue the output from where it was lost: same position and heading.
-            const Keyframe& kf = *window_.back();
+            // Continue the output from where it was lost: the new session's oldest keyframe
+            // takes the position and heading dead-reckoned to its time from the last output.
+            const Keyframe& kf = *window_.front();
+            const NavState anchor = kf.dead_reckoned.value_or(continuity_anchor_);
             const NavState s = kf.state();
             const double yaw_new =
                 std::atan2((s.q_w_b * Eigen::Vector3d::UnitX()).y(), (s.q_w_b * Eigen::Vector3d::UnitX()).x());
-            const double yaw_old = std::atan2((continuity_anchor_.q_w_b * Eigen::Vector3d::UnitX()).y(),
-                                              (continuity_anchor_.q_w_b * Eigen::Vector3d::UnitX()).x());
+            const double yaw_old = std::atan2((anchor.q_w_b * Eigen::Vector3d::UnitX()).y(),
+                                              (anchor.q_w_b * Eigen::Vector3d::UnitX()).x());
             const Eigen::Quaterniond R(Eigen::AngleAxisd(yaw_old - yaw_new, Eigen::Vector3d::UnitZ()));
-            world_from_session_ = Transform(R, continuity_anchor_.p_w_b - R * s.p_w_b);
+            world_from_session_ = Transform(R, anchor.p_w_b - R * s.p_w_b);
             has_continuity_anchor_ = false;
           }
           result.message += "initialized with " + std::to_string(window_.size()) + " keyframes; ";
@@ -448,6 +464,8 @@ void Estimator::Impl::reset(const std::string& why) {
     continuity_anchor_ = latest_;
     continuity_anchor_.p_w_b = world_from_session_ * latest_.p_w_b;
     continuity_anchor_.q_w_b = world_from_session_.rotation() * latest_.q_w_b;
+    continuity_anchor_.v_w_b = world_from_session_.rotation() * latest_.v_w_b;
+    dead_reckoned_ = continuity_anchor_;
     has_continuity_anchor_ = true;
   }
   pending_message_ += "reset: " + why + "; ";
@@ -485,6 +503,7 @@ void Estimator::Impl::addKeyframe(const FrameFeatures& features, int64_t t_state
   kf->setState(state);
   kf->preint = window_.empty() ? nullptr : std::move(preint);
   kf->num_with_depth = features.num_with_depth;
+  if (!initialized_ && has_continuity_anchor_) kf->dead_reckoned = dead_reckoned_;
   std::vector<LandmarkObservation> obs;
   std::vector<uint64_t> ids;
   obs.reserve(features.features.size());

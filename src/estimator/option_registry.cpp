@@ -95,7 +95,9 @@ OptionField depthUseField(std::string name, Member member) {
           }};
 }
 
-#define RGBDVIO_FIELD(kind, path) kind##Field(#path, [](EstimatorOptions& o) -> auto& { return o.path; })
+#define RGBDVIO_FIELD(kind, path) \
+  kind##Field(                    \
+      #path, [](EstimatorOptions & o) -> auto& { return o.path; })
 
 const std::vector<OptionField>& registry() {
   static const std::vector<OptionField> fields = {

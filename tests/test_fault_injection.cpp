@@ -1,0 +1,180 @@
+// FaultInjectingReader: every fault does what it says, and only inside its window.
+#include <rgbdvio/error.h>
+#include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/io/fault_injection.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+namespace rgbdvio {
+namespace {
+
+// IMU at 200 Hz and frames at 30 Hz (random texture, depth 2 m) for `seconds`, from t = 1 s.
+class SyntheticReader : public DatasetReader {
+ public:
+  explicit SyntheticReader(double seconds) : DatasetReader(10), end_ns_(t0_ + static_cast<int64_t>(seconds * 1e9)) {
+    calibration_.camera = PinholeCamera(64, 48, 50.0, 50.0, 32.0, 24.0);
+    calibration_.T_b_c = Transform(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY())),
+                                   Eigen::Vector3d(0.01, 0.02, 0.03));
+  }
+  bool next(SensorEvent* ev) override {
+    if (next_imu_ > end_ns_ && next_frame_ > end_ns_) return false;
+    if (next_imu_ <= next_frame_) {
+      ev->kind = SensorEvent::Kind::imu;
+      ev->imu = ImuSample{next_imu_, Eigen::Vector3d(0.0, 0.0, 0.1), Eigen::Vector3d(0.0, 0.0, 9.81)};
+      next_imu_ += 5'000'000;
+      return true;
+    }
+    ev->kind = SensorEvent::Kind::frame;
+    ev->frame.t_ns = next_frame_;
+    ev->frame.image = cv::Mat(48, 64, CV_8UC1);
+    cv::randu(ev->frame.image, 0, 255);
+    ev->frame.depth = cv::Mat(48, 64, CV_32FC1, cv::Scalar(2.0f));
+    next_frame_ += 33'333'333;
+    return true;
+  }
+  const SensorCalibration* calibration() const override { return &calibration_; }
+  std::optional<Trajectory> groundTruth() const override { return std::nullopt; }
+  std::string description() const override { return "synthetic"; }
+  DatasetContents contents() const override { return {true, true, true, false}; }
+  size_t frameCount() const override { return 0; }
+
+ private:
+  const int64_t t0_ = 1'000'000'000;
+  int64_t end_ns_;
+  int64_t next_imu_ = t0_;
+  int64_t next_frame_ = t0_;
+  SensorCalibration calibration_;
+};
+
+struct Stream {
+  std::vector<ImuSample> imu;
+  std::vector<RgbdFrame> frames;
+};
+
+Stream readAll(DatasetReader& reader) {
+  Stream s;
+  SensorEvent ev;
+  while (reader.next(&ev)) {
+    if (ev.kind == SensorEvent::Kind::imu) {
+      s.imu.push_back(ev.imu);
+    } else {
+      s.frames.push_back(ev.frame);
+    }
+  }
+  return s;
+}
+
+double rel(int64_t t_ns) {
+  return 1e-9 * static_cast<double>(t_ns - 1'000'000'000);
+}
+
+TEST(FaultPlan, ParsesEveryKeyAndRejectsBadSpecs) {
+  const FaultPlan p = parseFaultPlan(
+      "drop=1:2,drop=3:3.5,depth_outage=0.5:1,blank=2:3,imu_gap=1:1.2,drop_p=0.1,frame_jitter_ms=2,imu_jitter_ms=0.5,"
+      "td_ms=20,extrinsic_deg=1.5,depth_scale=0.02,blur_px=5,seed=7");
+  EXPECT_EQ(p.frame_drops.size(), 2u);
+  EXPECT_DOUBLE_EQ(p.frame_drops[1].end_s, 3.5);
+  EXPECT_DOUBLE_EQ(p.time_offset_s, 0.020);
+  EXPECT_DOUBLE_EQ(p.imu_jitter_s, 0.0005);
+  EXPECT_EQ(p.seed, 7u);
+  EXPECT_FALSE(p.empty());
+  EXPECT_TRUE(parseFaultPlan("").empty());
+  EXPECT_THROW(parseFaultPlan("drops=1:2"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("drop=2:1"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("drop=abc"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("drop_p=1.5"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("td_ms"), ConfigError);
+}
+
+TEST(FaultInjectingReader, WindowsDropFramesDepthImuAndBlankImages) {
+  FaultInjectingReader reader(std::make_unique<SyntheticReader>(4.0),
+                              parseFaultPlan("drop=1:2,depth_outage=2:2.5,blank=3:3.5,imu_gap=0.5:0.75"));
+  const Stream s = readAll(reader);
+  const Stream clean = [] {
+    SyntheticReader r(4.0);
+    return readAll(r);
+  }();
+  size_t in_drop = 0;
+  for (const RgbdFrame& f : clean.frames) in_drop += rel(f.t_ns) >= 1.0 && rel(f.t_ns) < 2.0 ? 1 : 0;
+  EXPECT_EQ(s.frames.size(), clean.frames.size() - in_drop);
+  EXPECT_EQ(reader.counts().frames_dropped, in_drop);
+  for (const RgbdFrame& f : s.frames) {
+    const double t = rel(f.t_ns);
+    EXPECT_FALSE(t >= 1.0 && t < 2.0) << t;
+    EXPECT_EQ(f.hasDepth(), !(t >= 2.0 && t < 2.5)) << t;
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(f.image, mean, stddev);
+    if (t >= 3.0 && t < 3.5) {
+      EXPECT_LT(stddev[0], 1e-9) << t;
+    } else {
+      EXPECT_GT(stddev[0], 30.0) << t;
+    }
+  }
+  EXPECT_EQ(reader.counts().imu_dropped, 50u);  // 0.25 s at 200 Hz
+  for (const ImuSample& m : s.imu) EXPECT_FALSE(rel(m.t_ns) >= 0.5 && rel(m.t_ns) < 0.75);
+  EXPECT_EQ(s.imu.size(), clean.imu.size() - 50u);
+}
+
+TEST(FaultInjectingReader, TimeOffsetShiftsFramesAndJitterKeepsOrder) {
+  FaultInjectingReader shifted(std::make_unique<SyntheticReader>(1.0), parseFaultPlan("td_ms=25"));
+  SyntheticReader plain(1.0);
+  const Stream a = readAll(shifted);
+  const Stream b = readAll(plain);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (size_t k = 0; k < a.frames.size(); ++k) EXPECT_EQ(b.frames[k].t_ns - a.frames[k].t_ns, 25'000'000);
+
+  FaultInjectingReader jittery(std::make_unique<SyntheticReader>(2.0),
+                               parseFaultPlan("frame_jitter_ms=5,imu_jitter_ms=3,seed=4"));
+  const Stream j = readAll(jittery);
+  bool moved = false;
+  for (size_t k = 1; k < j.frames.size(); ++k) {
+    EXPECT_GT(j.frames[k].t_ns, j.frames[k - 1].t_ns);
+    moved = moved || (j.frames[k].t_ns - 1'000'000'000) % 33'333'333 != 0;
+  }
+  for (size_t k = 1; k < j.imu.size(); ++k) EXPECT_GT(j.imu[k].t_ns, j.imu[k - 1].t_ns);
+  EXPECT_TRUE(moved);
+}
+
+TEST(FaultInjectingReader, ExtrinsicAndDepthScaleErrors) {
+  SyntheticReader plain(0.2);
+  FaultInjectingReader reader(std::make_unique<SyntheticReader>(0.2),
+                              parseFaultPlan("extrinsic_deg=1.5,depth_scale=0.02"));
+  const double angle = rotationAngle(reader.calibration()->T_b_c.rotation(), plain.calibration()->T_b_c.rotation());
+  EXPECT_NEAR(angle * 180.0 / M_PI, 1.5, 1e-9);
+  EXPECT_EQ(reader.calibration()->T_b_c.translation(), plain.calibration()->T_b_c.translation());
+  const Stream s = readAll(reader);
+  ASSERT_FALSE(s.frames.empty());
+  EXPECT_NEAR(s.frames[0].depth.at<float>(10, 10), 2.04f, 1e-5);
+}
+
+TEST(FaultInjectingReader, RandomDropsAreDeterministicForASeed) {
+  const auto stamps = [](uint64_t seed) {
+    FaultInjectingReader r(std::make_unique<SyntheticReader>(3.0),
+                           parseFaultPlan("drop_p=0.3,seed=" + std::to_string(seed)));
+    std::vector<int64_t> t;
+    for (const RgbdFrame& f : readAll(r).frames) t.push_back(f.t_ns);
+    return t;
+  };
+  EXPECT_EQ(stamps(5), stamps(5));
+  EXPECT_NE(stamps(5), stamps(6));
+  EXPECT_LT(stamps(5).size(), 80u);
+  EXPECT_GT(stamps(5).size(), 40u);
+}
+
+TEST(FaultInjectingReader, BlurSmoothsTheImage) {
+  FaultInjectingReader reader(std::make_unique<SyntheticReader>(0.1), parseFaultPlan("blur_px=7"));
+  const Stream s = readAll(reader);
+  ASSERT_FALSE(s.frames.empty());
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(s.frames[0].image, mean, stddev);
+  EXPECT_LT(stddev[0], 40.0);  // uniform noise has σ ≈ 73; a 7-tap box divides it by ≈ √7
+  EXPECT_EQ(reader.counts().frames_blurred, s.frames.size());
+}
+
+}  // namespace
+}  // namespace rgbdvio
