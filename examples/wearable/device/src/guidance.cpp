@@ -110,6 +110,8 @@ void GuidanceOptions::validate() const {
   require(target_class_id >= 0 || !target_label.empty(), "target_class_id/target_label",
           "a class index >= 0 or a non-empty label");
   require(min_score >= 0.0f && min_score <= 1.0f, "min_score", "a value in [0, 1]");
+  require(confirm_frames >= 1, "confirm_frames", ">= 1 frame");
+  require(refound_after_s >= 0.0, "refound_after_s", ">= 0 seconds");
   require(patch_half_size_px >= 0 && patch_half_size_px <= 100, "patch_half_size_px", "0..100 pixels");
   const int patch = (2 * patch_half_size_px + 1) * (2 * patch_half_size_px + 1);
   require(min_valid_depth_points >= 1 && min_valid_depth_points <= patch, "min_valid_depth_points",
@@ -226,15 +228,22 @@ GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, c
 }
 
 GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_b,
-                                    const std::optional<Detection>& target, const DepthPatchResult& depth) {
+                                    const std::optional<Detection>& raw_target, const DepthPatchResult& depth) {
+  consecutive_detections_ = raw_target ? consecutive_detections_ + 1 : 0;
+  const std::optional<Detection> target =
+      consecutive_detections_ >= options_.confirm_frames ? raw_target : std::optional<Detection>();
   const rgbdvio::Transform T_w_c = T_w_b * T_b_c_;
   const rgbdvio::Transform T_h_w = options_.T_h_c * T_w_c.inverse();
   if (last_p_w_c_ && memory_) memory_->travelled_m += (T_w_c.translation() - *last_p_w_c_).norm();
   last_p_w_c_ = T_w_c.translation();
 
   GuidanceOutput out;
-  const bool newly_found = target.has_value() && !detected_last_frame_;
-  detected_last_frame_ = target.has_value();
+  const bool newly_found =
+      target.has_value() && (!ever_detected_ || (t_ns - last_detected_ns_) * 1e-9 > options_.refound_after_s);
+  if (target) {
+    ever_detected_ = true;
+    last_detected_ns_ = t_ns;
+  }
 
   if (target) {
     const cv::Point2f c = (target->box.tl() + target->box.br()) * 0.5f;
@@ -247,15 +256,18 @@ GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_
       out.target_case = TargetCase::in_view_depth;
     } else {
       const Eigen::Vector3d dir_w = T_w_c.rotation() * ray_c.normalized();
+      // "Far" needs evidence: readings beyond the range in the patch. A patch without any
+      // reading (the hand closer than the sensor's minimum range, a dark or shiny surface)
+      // says nothing about the range, so a measured memory wins then.
+      const bool sensor_says_far = depth.beyond_range >= options_.min_valid_depth_points;
       bool use_memory = false;
       if (memory_ && memory_->range_known) {
         const Eigen::Vector3d to_mem = memory_->p_w - T_w_c.translation();
         const double angle = std::acos(std::clamp(to_mem.normalized().dot(dir_w), -1.0, 1.0)) * kRadToDeg;
-        // Seen again without depth where a measured point is expected: keep its range, refresh
-        // its bearing. Closer than the sensor's minimum range is the usual reason (the hand is
-        // almost at the object), so this must not turn into "far away".
-        use_memory = angle <= options_.bearing_consistency_deg;
-        if (use_memory) memory_->p_w = T_w_c.translation() + to_mem.norm() * dir_w;
+        const bool consistent = angle <= options_.bearing_consistency_deg;
+        use_memory = consistent || !sensor_says_far;
+        // Seen where the measured point is expected: keep its range, refresh its bearing.
+        if (consistent) memory_->p_w = T_w_c.translation() + to_mem.norm() * dir_w;
       }
       if (use_memory) {
         out = commandForPoint(T_h_w * memory_->p_w);

@@ -116,8 +116,14 @@ TEST(Guidance, DepthPatchMedianNeedsEnoughValidPoints) {
   EXPECT_FALSE(r.valid);
 }
 
+GuidanceOptions singleFrame() {
+  GuidanceOptions o;
+  o.confirm_frames = 1;  // these tests step one frame per case
+  return o;
+}
+
 TEST(Guidance, CasesOneTwoThreeAndBack) {
-  Guidance g(camera(), Transform::identity());
+  Guidance g(camera(), Transform::identity(), singleFrame());
   const Transform T_w_b = Transform::identity();
   // Nothing seen yet.
   GuidanceOutput out = g.update(0, T_w_b, {}, cv::Mat());
@@ -172,7 +178,7 @@ TEST(Guidance, CasesOneTwoThreeAndBack) {
 }
 
 TEST(Guidance, RememberedTargetBecomesUncertainWithTimeAndTravel) {
-  GuidanceOptions o;
+  GuidanceOptions o = singleFrame();
   o.sigma_seen_m = 0.02;
   o.sigma_growth_per_s = 0.01;
   o.sigma_growth_per_m = 0.1;
@@ -197,7 +203,7 @@ TEST(Guidance, RememberedTargetBecomesUncertainWithTimeAndTravel) {
 TEST(Guidance, UsesTheExtrinsicAndIgnoresOtherClasses) {
   // Camera 10 cm to the right of the body: the stored world point must include it.
   const Transform T_b_c(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1, 0.0, 0.0));
-  Guidance g(camera(), T_b_c);
+  Guidance g(camera(), T_b_c, singleFrame());
   Detection cup = bowlAt(320, 240);
   cup.class_id = 41;
   GuidanceOutput out = g.update(0, Transform::identity(), {cup}, flatDepth(1.0f));
@@ -210,6 +216,33 @@ TEST(Guidance, UsesTheExtrinsicAndIgnoresOtherClasses) {
   EXPECT_EQ(out.target_case, TargetCase::in_view_depth);
   ASSERT_TRUE(g.memory());
   EXPECT_NEAR((g.memory()->p_w - Eigen::Vector3d(0.1, 0.0, 1.0)).norm(), 0.0, 1e-9);
+}
+
+TEST(Guidance, ALoneDetectionIsIgnoredUntilConfirmed) {
+  GuidanceOptions o;
+  o.confirm_frames = 3;
+  o.refound_after_s = 3.0;
+  Guidance g(camera(), Transform::identity(), o);
+  g.update(0, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+  g.update(100'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+  EXPECT_FALSE(g.memory().has_value());  // two frames: not yet
+  GuidanceOutput out = g.update(200'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+  EXPECT_EQ(out.target_case, TargetCase::in_view_depth);
+  EXPECT_TRUE(out.newly_found);
+  // A single false detection elsewhere (far, no depth) does not replace the memory.
+  out = g.update(300'000'000, Transform::identity(), {}, cv::Mat());
+  out = g.update(400'000'000, Transform::identity(), {bowlAt(600, 50)}, flatDepth(7.0f));
+  EXPECT_EQ(out.target_case, TargetCase::remembered);
+  EXPECT_TRUE(g.memory()->range_known);
+  // Seen again within 3 s: not announced as found again; after 3 s unseen: announced.
+  for (int i = 0; i < 3; ++i)
+    out = g.update(500'000'000 + i * 100'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+  EXPECT_FALSE(out.newly_found);
+  g.update(3'900'000'000, Transform::identity(), {}, cv::Mat());  // out of sight since 0.7 s
+  for (int i = 0; i < 3; ++i) {
+    out = g.update(4'000'000'000 + i * 100'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+    EXPECT_EQ(out.newly_found, i == 2) << i;  // confirmed on the third frame, 3.5 s after the last sighting
+  }
 }
 
 }  // namespace

@@ -62,6 +62,11 @@ struct GuidanceOptions {
   int target_class_id = 45;
   std::string target_label = "bowl";
   float min_score = 0.4f;
+  /// A detection is used only after this many consecutive frames with one (a lone false
+  /// positive must not replace a good memory of the target).
+  int confirm_frames = 3;
+  /// "found" is announced again only after the target was out of sight this long.
+  double refound_after_s = 3.0;
 
   /// Depth patch around the box centre: a (2h+1)² square, its median depth when at least
   /// `min_valid_depth_points` readings fall inside [min_depth_m, max_depth_m].
@@ -78,8 +83,9 @@ struct GuidanceOptions {
   /// Case II: the point stored for case III lies on the box's ray at this range (unknown
   /// range, flagged so; replaced as soon as depth measures it).
   double far_assumed_distance_m = 6.0;
-  /// Case II with a remembered, measured point whose direction agrees within this angle: keep
-  /// its range, take the fresh bearing.
+  /// In view without depth and a remembered, measured point: case III (never "far away")
+  /// unless the patch shows readings beyond the range and the memory's direction disagrees
+  /// by more than this angle; when it agrees, its range is kept with the fresh bearing.
   double bearing_consistency_deg = 10.0;
 
   /// Case III uncertainty: σ = sigma_seen_m + growth_per_s·(time since seen)
@@ -164,7 +170,9 @@ class Guidance {
   GuidanceOptions options_;
   std::optional<TargetMemory> memory_;
   std::optional<Eigen::Vector3d> last_p_w_c_;
-  bool detected_last_frame_ = false;
+  int64_t last_detected_ns_ = 0;
+  bool ever_detected_ = false;
+  int consecutive_detections_ = 0;
 };
 
 }  // namespace wroma
