@@ -2,13 +2,14 @@
 // one thread:
 //   wroma_bench_detector [--frames N] [--warmup N] [--threads N] [--model PATH] [IMAGE]
 // IMAGE defaults to scikit-image's coffee.png ($RGBDVIO_TEXTURE_DIR or /usr/local/share/rgbdvio/
-// textures); prints mean, median and p99 in ms.
+// textures); prints the wall time's mean, median and p99 and the CPU time per frame in ms.
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <iostream>
 #include <numeric>
 #include <string>
@@ -65,19 +66,23 @@ int main(int argc, char** argv) {
     for (int i = 0; i < warmup; ++i) found = detector.detect(image, 0).size();
     std::vector<double> ms;
     ms.reserve(frames);
+    // Process CPU time beside the wall time: on a shared machine the wall time includes waiting
+    // for a core, the CPU time does not.
+    const std::clock_t cpu0 = std::clock();
     for (int i = 0; i < frames; ++i) {
       const auto t0 = std::chrono::steady_clock::now();
       found = detector.detect(image, 0).size();
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
+    const double cpu_ms = 1000.0 * static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC / frames;
     std::sort(ms.begin(), ms.end());
     const double mean = std::accumulate(ms.begin(), ms.end(), 0.0) / frames;
     const auto at = [&](double q) { return ms[std::min<size_t>(ms.size() - 1, static_cast<size_t>(q * ms.size()))]; };
     std::cout << "wroma_bench_detector: " << detector.name() << " " << options.input_width << "x"
               << options.input_height << " on " << image_path << " (" << image.cols << "x" << image.rows << "), "
               << threads << " thread(s), " << frames << " frames: mean " << mean << " ms, median " << at(0.5)
-              << " ms, p99 " << at(0.99) << " ms, min " << ms.front() << " ms, max " << ms.back() << " ms; " << found
-              << " detection(s)\n";
+              << " ms, p99 " << at(0.99) << " ms, min " << ms.front() << " ms, max " << ms.back() << " ms; CPU "
+              << cpu_ms << " ms/frame; " << found << " detection(s)\n";
   } catch (const std::exception& e) {
     std::cerr << "wroma_bench_detector: " << e.what() << "\n";
     return 1;
