@@ -388,7 +388,7 @@ int main(int argc, char** argv) {
       std::ofstream js(args.json);
       js << "{\n  \"dataset\": \"" << args.dataset << "\",\n  \"mode\": \"" << rgbdvio::toString(args.mode)
          << "\",\n  \"frames\": " << frames << ",\n  \"keyframes\": " << st.keyframes
-         << ",\n  \"resets\": " << st.resets << ",\n  \"time_to_init_s\": " << init_s
+         << ",\n  \"resets\": " << st.resets << ",\n  \"init_attempts\": " << st.init_attempts << ",\n  \"time_to_init_s\": " << init_s
          << ",\n  \"sequence_s\": " << seq_s << ",\n  \"real_time_factor\": " << rtf
          << ",\n  \"mean_ms_per_frame\": " << pf.mean << ",\n  \"p50_ms_per_frame\": " << pf.p50
          << ",\n  \"p99_ms_per_frame\": " << pf.p99 << ",\n  \"mean_frontend_ms\": " << pfe.mean
