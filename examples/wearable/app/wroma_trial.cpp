@@ -78,19 +78,21 @@ int main(int argc, char** argv) {
     std::printf("pose drift %.3f m/sqrt(m), yaw %.2f deg/sqrt(m), %.1f dropouts/min; reaction %.2f s\n\n",
                 options.pose_error.position_drift_per_sqrt_m, options.pose_error.yaw_drift_deg_per_sqrt_m,
                 options.pose_error.dropouts_per_min, options.user.reaction_mean_s);
-    std::printf("| condition      | success        | mean time (s) | sd (s) | median (s) |\n");
-    std::printf("|----------------|----------------|---------------|--------|------------|\n");
+    std::printf("| condition      | success        | mean time (s) | sd (s) | median (s) | of which approach (s) |\n");
+    std::printf("|----------------|----------------|---------------|--------|------------|-----------------------|\n");
     const auto row = [](const char* name, const wroma::TrialSummary& s) {
-      std::printf("| %-14s | %3d/%-3d %5.1f%% | %13.1f | %6.1f | %10.1f |\n", name, s.successes, s.trials,
-                  100.0 * s.success_rate, s.mean_time_s, s.sd_time_s, s.median_time_s);
+      std::printf("| %-14s | %3d/%-3d %5.1f%% | %13.1f | %6.1f | %10.1f | %21.1f |\n", name, s.successes, s.trials,
+                  100.0 * s.success_rate, s.mean_time_s, s.sd_time_s, s.median_time_s, s.mean_time_within_reach_s);
     };
     row("with W-ROMA", a);
     row("without", b);
+    std::printf("\n(times over successful trials; approach = until the hand is first within arm's reach, %.1f m)\n",
+                options.user.arm_reach_m);
     if (!csv.empty()) {
       std::ofstream f(csv);
       if (!f) throw rgbdvio::DataError("cannot write " + csv);
       f << "seed,guided,success,time_s,start_distance_m,final_distance_m,commands,paused_commands,"
-           "frames_none,frames_I,frames_II,frames_III,final_pose_error_m\n";
+           "frames_none,frames_I,frames_II,frames_III,final_pose_error_m,time_within_reach_s\n";
       for (int g = 0; g < 2; ++g) {
         const auto& rs = g == 0 ? with : without;
         for (size_t i = 0; i < rs.size(); ++i) {
@@ -98,7 +100,7 @@ int main(int argc, char** argv) {
           f << seed + i << ',' << (g == 0) << ',' << r.success << ',' << r.time_s << ',' << r.start_distance_m << ','
             << r.final_distance_m << ',' << r.commands << ',' << r.paused_commands << ',' << r.frames_case[0] << ','
             << r.frames_case[1] << ',' << r.frames_case[2] << ',' << r.frames_case[3] << ',' << r.final_pose_error_m
-            << '\n';
+            << ',' << r.time_within_reach_s << '\n';
         }
       }
     }

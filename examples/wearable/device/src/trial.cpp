@@ -353,7 +353,12 @@ TrialResult runTrial(const TrialOptions& o, uint64_t seed, bool guided, std::vec
   result.start_distance_m = (start_p - o.target_w).norm();
 
   Hand hand;
-  const auto reached = [&] { return (hand.p - o.target_w).norm() <= u.grasp_radius_m; };
+  // True when the hand is on the object at time t; notes when it first came within reach.
+  const auto reachedAt = [&](double t) {
+    const double d = (hand.p - o.target_w).norm();
+    if (result.time_within_reach_s < 0.0 && d <= u.arm_reach_m) result.time_within_reach_s = t;
+    return d <= u.grasp_radius_m;
+  };
 
   if (guided) {
     Device device(o, rng);
@@ -404,7 +409,7 @@ TrialResult runTrial(const TrialOptions& o, uint64_t seed, bool guided, std::vec
         action = respond(*c, hand, t, u, rng, memory);
       }
       applyAction(action, hand, t, o.dt_s);
-      if (reached()) {
+      if (reachedAt(t + o.dt_s)) {
         result.success = true;
         result.time_s = t + o.dt_s;
         break;
@@ -449,7 +454,7 @@ TrialResult runTrial(const TrialOptions& o, uint64_t seed, bool guided, std::vec
         const Eigen::Vector3d step = waypoint - hand.p;
         hand.p += std::min(step.norm(), u.search_hand_speed_m_s * o.dt_s) * step.normalized();
       }
-      if (reached()) {
+      if (reachedAt(t + o.dt_s)) {
         result.success = true;
         result.time_s = t + o.dt_s;
         break;
@@ -472,9 +477,13 @@ TrialSummary summarize(const std::vector<TrialResult>& results) {
   TrialSummary s;
   s.trials = static_cast<int>(results.size());
   std::vector<double> times;
+  double reach_sum = 0.0;
   for (const auto& r : results) {
-    if (r.success) times.push_back(r.time_s);
+    if (!r.success) continue;
+    times.push_back(r.time_s);
+    reach_sum += r.time_within_reach_s;
   }
+  if (!times.empty()) s.mean_time_within_reach_s = reach_sum / times.size();
   s.successes = static_cast<int>(times.size());
   s.success_rate = s.trials > 0 ? static_cast<double>(s.successes) / s.trials : 0.0;
   if (!times.empty()) {

@@ -85,6 +85,7 @@ struct TrialResult {
   int paused_commands = 0;            ///< "tracking lost" announcements
   int frames_case[4] = {0, 0, 0, 0};  ///< frames per TargetCase (none, I, II, III)
   double final_pose_error_m = 0.0;
+  double time_within_reach_s = -1.0;  ///< first time the hand was within arm's reach (-1: never)
 };
 
 /// One command the simulated user received (for logs and tests).
@@ -107,6 +108,7 @@ struct TrialSummary {
   double mean_time_s = 0.0;  ///< over successful trials
   double sd_time_s = 0.0;
   double median_time_s = 0.0;
+  double mean_time_within_reach_s = 0.0;  ///< over successful trials: the approach part of the time
 };
 TrialSummary summarize(const std::vector<TrialResult>& results);
 
