@@ -8,6 +8,7 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -130,6 +131,26 @@ TEST(NanoDetDetector, FindsTheCupInSkimageCoffeePhoto) {
   const float overlap = iou(cup->box, corners(172, 18, 406, 306));
   std::cout << "[ coffee.png ] cup IoU with the measured box = " << overlap << "\n";
   EXPECT_GT(overlap, 0.5f);
+}
+
+TEST(NanoDetDetector, LetterboxMapsTheCupBackToImagePixels) {
+  // Aspect-preserving input (600x400 -> 416x277 plus padding): a different network input, so a
+  // different score, but the box must come back in the photo's pixels around the same cup.
+  const std::string photo = test::textureDir() + "/coffee.png";
+  WROMA_SKIP_UNLESS_FILE(modelPath());
+  WROMA_SKIP_UNLESS_FILE(photo);
+  NanoDetOptions options;
+  options.letterbox = true;
+  options.class_filter = {41};
+  options.score_threshold = 0.2f;
+  const std::vector<Detection> dets = NanoDetDetector(options).detect(cv::imread(photo, cv::IMREAD_COLOR), 0);
+  print("coffee.png letterbox", dets);
+  ASSERT_FALSE(dets.empty());
+  // Two cup boxes score within 0.003 of each other here (the cup, and the whole table top), so
+  // the check is that one of them is the cup, not which ranks first.
+  float best_overlap = 0.0f;
+  for (const Detection& d : dets) best_overlap = std::max(best_overlap, iou(d.box, corners(172, 18, 406, 306)));
+  EXPECT_GT(best_overlap, 0.6f);
 }
 
 TEST(NanoDetDetector, RgbOver255NormalisationRanksSomethingElseAboveTheCup) {
