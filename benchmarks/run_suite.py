@@ -193,6 +193,9 @@ class Suite:
         pool = concurrent.futures.ThreadPoolExecutor(self.args.jobs)
         for f in [pool.submit(self.simulate, s) for s in seqs]:
             f.result()
+        if self.args.generate_only:
+            log(f"run_suite: {len(seqs)} sequences ready in {self.cache}")
+            return 0
         jobs = {}
         for s in seqs:
             for m in MODES:
@@ -497,6 +500,7 @@ def main():
     ap.add_argument("--out-dir", default=None, help="where results.md goes (default docs/, quick: BUILD/suite_quick)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--generate-only", action="store_true", help="only simulate (fill the cache) and stop")
     ap.add_argument("--only", default="", help="comma-separated sequence names (full suite only)")
     args = ap.parse_args()
     args.cache = args.cache or os.path.join(args.build, "bench_cache")

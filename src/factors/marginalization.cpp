@@ -36,7 +36,7 @@ void blockDifference(const double* x, const std::vector<double>& x0, int ambient
 
 // Ceres' robust-loss correction, so that the linearized block has the curvature Ceres uses:
 // with s = |r|², r ← √ρ'/(1 − α) r and J ← √ρ' (I − α r rᵀ/|r|²) J, α = 1 − √(1 + 2 s ρ''/ρ').
-void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, std::vector<Eigen::MatrixXd>* J_blocks) {
   if (loss == nullptr) return;
   const double s = r->squaredNorm();
   double rho[3];
@@ -49,10 +49,10 @@ void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, Eigen::Matri
   }
   if (s > 0.0 && alpha != 0.0) {
     const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(r->size(), r->size()) - (alpha / s) * (*r) * r->transpose();
-    *J = sqrt_rho1 * P * (*J);
+    for (Eigen::MatrixXd& J : *J_blocks) J = sqrt_rho1 * P * J;
     *r *= sqrt_rho1 / (1.0 - alpha);
   } else {
-    *J *= sqrt_rho1;
+    for (Eigen::MatrixXd& J : *J_blocks) J *= sqrt_rho1;
     *r *= sqrt_rho1;
   }
 }
@@ -102,9 +102,13 @@ std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const 
     if (k + 1 == num_marg_blocks) marg_dim = dim;
   }
 
-  // H = Σ JᵀJ, b = Σ Jᵀr over the tangent spaces (pose Jacobians: first 6 of 7 columns).
+  // H = Σ JᵀJ, b = Σ Jᵀr over the tangent spaces (pose Jacobians: first 6 of 7 columns),
+  // accumulated block by block: a residual touches 2–4 blocks of a problem of hundreds of
+  // dimensions, so a dense m × dim Jacobian per residual would cost O(m·dim²) for zeros.
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+  std::vector<Eigen::MatrixXd> jac_tangent;
+  std::vector<int> block_offset;
   for (const Residual* res : used) {
     const int m = res->cost->num_residuals();
     const std::vector<int32_t>& sizes = res->cost->parameter_block_sizes();
@@ -117,15 +121,25 @@ std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const 
     }
     Eigen::VectorXd r(m);
     if (!res->cost->Evaluate(params.data(), r.data(), jac_ptrs.data())) continue;
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(m, dim);
+    jac_tangent.clear();
+    block_offset.clear();
     for (size_t k = 0; k < sizes.size(); ++k) {
       const auto it = offset.find(res->blocks[k]);
       if (it == offset.end()) continue;  // constant block
-      J.middleCols(it->second, tangentSizeOf(sizes[k])) = jac[k].leftCols(tangentSizeOf(sizes[k]));
+      jac_tangent.emplace_back(jac[k].leftCols(tangentSizeOf(sizes[k])));
+      block_offset.push_back(it->second);
     }
-    applyLoss(res->loss, &r, &J);
-    H.noalias() += J.transpose() * J;
-    g.noalias() += J.transpose() * r;
+    applyLoss(res->loss, &r, &jac_tangent);
+    for (size_t a = 0; a < jac_tangent.size(); ++a) {
+      const Eigen::MatrixXd& Ja = jac_tangent[a];
+      g.segment(block_offset[a], Ja.cols()).noalias() += Ja.transpose() * r;
+      for (size_t b = a; b < jac_tangent.size(); ++b) {
+        const Eigen::MatrixXd& Jb = jac_tangent[b];
+        const Eigen::MatrixXd M = Ja.transpose() * Jb;
+        H.block(block_offset[a], block_offset[b], M.rows(), M.cols()) += M;
+        if (b != a) H.block(block_offset[b], block_offset[a], M.cols(), M.rows()) += M.transpose();
+      }
+    }
   }
 
   // Schur complement: H* = H_kk − H_km H_mm⁺ H_mk, g* = g_k − H_km H_mm⁺ g_m.
