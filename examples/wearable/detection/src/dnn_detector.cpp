@@ -2,6 +2,7 @@
 
 #include <rgbdvio/error.h>
 
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/dnn.hpp>
 
 #include <algorithm>
@@ -30,6 +31,85 @@ void DnnDetectorOptions::validate() const {
   for (int c : class_filter) {
     if (c < 0) fail("class_filter", "class ids must be >= 0, got " + std::to_string(c));
   }
+}
+
+namespace {
+
+std::string resolve(const std::string& file, const std::string& value) {
+  if (value.empty() || value.front() == '/') return value;
+  const size_t slash = file.find_last_of('/');
+  return slash == std::string::npos ? value : file.substr(0, slash + 1) + value;
+}
+
+}  // namespace
+
+DnnDetectorOptions readDnnDetectorOptions(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw rgbdvio::ConfigError(path + ": not a readable YAML/JSON file: " + e.what());
+  }
+  if (!fs.isOpened()) throw rgbdvio::ConfigError(path + ": cannot open the detector options file");
+  DnnDetectorOptions o;
+  const cv::FileNode root = fs.root();
+  auto bad = [&](const std::string& key, const std::string& expected) {
+    return rgbdvio::ConfigError(path + ": key '" + key + "' must be " + expected);
+  };
+  auto number = [&](const cv::FileNode& n, const std::string& key) {
+    if (!n.isInt() && !n.isReal()) throw bad(key, "a number");
+    return static_cast<double>(n);
+  };
+  auto integer = [&](const cv::FileNode& n, const std::string& key) {
+    if (!n.isInt()) throw bad(key, "an integer");
+    return static_cast<int>(n);
+  };
+  auto text = [&](const cv::FileNode& n, const std::string& key) {
+    if (!n.isString()) throw bad(key, "a string");
+    return static_cast<std::string>(n);
+  };
+  for (const std::string& key : root.keys()) {
+    const cv::FileNode n = root[key];
+    if (key == "model_path") {
+      o.model_path = resolve(path, text(n, key));
+    } else if (key == "config_path") {
+      o.config_path = resolve(path, text(n, key));
+    } else if (key == "input_width") {
+      o.input_width = integer(n, key);
+    } else if (key == "input_height") {
+      o.input_height = integer(n, key);
+    } else if (key == "scale") {
+      o.scale = number(n, key);
+    } else if (key == "mean") {
+      if (!n.isSeq() || n.size() != 3) throw bad(key, "a list of 3 numbers");
+      for (int c = 0; c < 3; ++c) o.mean[c] = number(n[c], key);
+    } else if (key == "swap_rb") {
+      o.swap_rb = integer(n, key) != 0;
+    } else if (key == "score_threshold") {
+      o.score_threshold = static_cast<float>(number(n, key));
+    } else if (key == "nms_iou") {
+      o.nms_iou = static_cast<float>(number(n, key));
+    } else if (key == "max_detections") {
+      o.max_detections = integer(n, key);
+    } else if (key == "class_id_offset") {
+      o.class_id_offset = integer(n, key);
+    } else if (key == "class_names") {
+      if (!n.isSeq()) throw bad(key, "a list of strings");
+      o.class_names.clear();
+      for (const cv::FileNode& item : n) o.class_names.push_back(text(item, key));
+    } else if (key == "class_filter") {
+      if (!n.isSeq()) throw bad(key, "a list of integers");
+      o.class_filter.clear();
+      for (const cv::FileNode& item : n) o.class_filter.push_back(integer(item, key));
+    } else {
+      throw rgbdvio::ConfigError(path + ": unknown key '" + key +
+                                 "' (model_path, config_path, input_width, input_height, scale, mean, swap_rb, "
+                                 "score_threshold, nms_iou, max_detections, class_id_offset, class_names, "
+                                 "class_filter)");
+    }
+  }
+  o.validate();
+  return o;
 }
 
 struct DnnDetector::Impl {

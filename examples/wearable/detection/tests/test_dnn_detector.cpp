@@ -98,6 +98,39 @@ TEST(DnnDetector, DecodesSsdRowsWithThresholdAndClassAwareNms) {
   fs::remove_all(scratchDir(), ec);
 }
 
+TEST(DnnDetector, OptionsFromAYamlFileDriveTheSameDecoding) {
+  const fs::path dir = scratchDir() / "yaml";
+  const int n = 2;
+  writeSliceNet(dir, n, 7);
+  const fs::path yaml = dir / "detector.yaml";
+  std::ofstream(yaml) << "%YAML:1.0\n"
+                      << "model_path: slice_2x7.prototxt\n"  // relative to the YAML file
+                      << "input_width: 7\ninput_height: 2\nscale: 0.1\nmean: [0, 0, 0]\nswap_rb: 0\n"
+                      << "score_threshold: 0.5\nnms_iou: 0.5\nmax_detections: 5\nclass_id_offset: 1\n"
+                      << "class_names: [cat, dog, cup]\nclass_filter: [2]\n";
+  const DnnDetectorOptions o = readDnnDetectorOptions(yaml.string());
+  EXPECT_EQ(o.model_path, (dir / "slice_2x7.prototxt").string());
+  EXPECT_EQ(o.class_id_offset, 1);
+  EXPECT_EQ(o.class_names.size(), 3u);
+  const cv::Mat image = rowsImage({{0, 3, 0.9f, 0.1f, 0.1f, 0.4f, 0.5f}, {0, 2, 0.8f, 0.5f, 0.5f, 0.9f, 0.9f}});
+  const std::vector<Detection> dets = DnnDetector(o).detect(image, 0);
+  ASSERT_EQ(dets.size(), 1u);  // model class 3 -> 2 "cup" passes the filter, model class 2 -> 1 does not
+  EXPECT_EQ(dets[0].label, "cup");
+
+  std::ofstream(dir / "typo.yaml") << "%YAML:1.0\nmodel_path: x.onnx\nscore_treshold: 0.5\n";
+  try {
+    readDnnDetectorOptions((dir / "typo.yaml").string());
+    ADD_FAILURE() << "a misspelt key was accepted";
+  } catch (const rgbdvio::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("score_treshold"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "type.yaml") << "%YAML:1.0\nmodel_path: x.onnx\ninput_width: wide\n";
+  EXPECT_THROW(readDnnDetectorOptions((dir / "type.yaml").string()), rgbdvio::ConfigError);
+  EXPECT_THROW(readDnnDetectorOptions((dir / "absent.yaml").string()), rgbdvio::ConfigError);
+  std::error_code ec;
+  fs::remove_all(scratchDir(), ec);
+}
+
 TEST(DnnDetector, OutputThatIsNotRowsOfSevenIsAClearConfigError) {
   DnnDetectorOptions o = fixtureOptions(writeSliceNet(scratchDir(), 4, 6), 4);
   o.input_width = 6;
