@@ -42,8 +42,8 @@ struct DnnDetectorOptions {
 ///   model_path: /models/ssd_mobilenet.pb        # relative paths are relative to the file
 ///   config_path: /models/ssd_mobilenet.pbtxt
 ///   input_width: 300, input_height: 300, scale: 0.007843, mean: [127.5, 127.5, 127.5]
-///   swap_rb: 1, score_threshold: 0.5, nms_iou: 0.5, max_detections: 20, class_id_offset: 1
-///   class_names: [person, bicycle, ...], class_filter: [41, 45]
+///   swap_rb: 1, score_threshold: 0.5, nms_iou: 0.5, max_detections: 20, class_id_offset: 0
+///   class_names: [background, person, ...], class_filter: [47, 51]   (TF OD API: cup, bowl)
 /// Absent keys keep their defaults; an unknown key or a value of the wrong type throws
 /// rgbdvio::ConfigError naming the file and the key; the result is validate()d.
 DnnDetectorOptions readDnnDetectorOptions(const std::string& path);
