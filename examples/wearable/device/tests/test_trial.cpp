@@ -43,7 +43,7 @@ TEST(Trial, AFewGuidedTrialsReachTheObjectAndLogTheirCommands) {
   }
 }
 
-TEST(Trial, WithoutMemoryOfTheObjectGuidanceDoesBetterThanTheBlindSearch) {
+TEST(Trial, GuidanceSucceedsMoreOftenThanTheSearchFromMemory) {
   // Same 20 start points with and without the device.
   const TrialOptions o;
   const TrialSummary with = summarize(runTrials(o, 20, 500, true));
