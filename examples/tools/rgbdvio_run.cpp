@@ -9,6 +9,7 @@
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/fault_injection.h>
+#include <rgbdvio/io/prefetching_reader.h>
 #include <rgbdvio/io/trajectory_io.h>
 
 #include <opencv2/core/utility.hpp>
@@ -63,6 +64,8 @@ const char* kUsage =
     "                   extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,frame_jitter_ms=2\n"
     "                   (docs/robustness.md lists every key)\n"
     "  --timing-csv F   per-frame log: t, status, stage times, resident memory\n"
+    "  --no-prefetch    decode images on the estimator's thread (default: one frame decoder\n"
+    "                   thread runs ahead, so decoding overlaps with estimation)\n"
     "  --max-frames N   stop after N frames\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
@@ -83,6 +86,7 @@ struct Arguments {
   std::string options_file;
   std::string faults;
   std::string timing_csv;
+  bool prefetch = true;
   std::vector<std::string> option_assignments;
   int threads = 1;
   long max_frames = -1;
@@ -130,6 +134,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->option_assignments.push_back(value());
     } else if (s == "--faults") {
       a->faults = value();
+    } else if (s == "--no-prefetch") {
+      a->prefetch = false;
     } else if (s == "--timing-csv") {
       a->timing_csv = value();
     } else if (s == "--print-options") {
@@ -216,6 +222,7 @@ int main(int argc, char** argv) {
     rgbdvio::DatasetOpenOptions open;
     open.calibration_path = args.config;
     std::unique_ptr<rgbdvio::DatasetReader> reader = rgbdvio::openDataset(args.dataset, open);
+    if (args.prefetch) reader = std::make_unique<rgbdvio::PrefetchingReader>(std::move(reader));
     rgbdvio::FaultInjectingReader* faulty = nullptr;
     if (!args.faults.empty()) {
       auto wrapped =
@@ -388,11 +395,12 @@ int main(int argc, char** argv) {
       std::ofstream js(args.json);
       js << "{\n  \"dataset\": \"" << args.dataset << "\",\n  \"mode\": \"" << rgbdvio::toString(args.mode)
          << "\",\n  \"frames\": " << frames << ",\n  \"keyframes\": " << st.keyframes
-         << ",\n  \"resets\": " << st.resets << ",\n  \"init_attempts\": " << st.init_attempts << ",\n  \"time_to_init_s\": " << init_s
-         << ",\n  \"sequence_s\": " << seq_s << ",\n  \"real_time_factor\": " << rtf
-         << ",\n  \"mean_ms_per_frame\": " << pf.mean << ",\n  \"p50_ms_per_frame\": " << pf.p50
-         << ",\n  \"p99_ms_per_frame\": " << pf.p99 << ",\n  \"mean_frontend_ms\": " << pfe.mean
-         << ",\n  \"p99_frontend_ms\": " << pfe.p99 << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
+         << ",\n  \"resets\": " << st.resets << ",\n  \"init_attempts\": " << st.init_attempts
+         << ",\n  \"time_to_init_s\": " << init_s << ",\n  \"sequence_s\": " << seq_s
+         << ",\n  \"real_time_factor\": " << rtf << ",\n  \"mean_ms_per_frame\": " << pf.mean
+         << ",\n  \"p50_ms_per_frame\": " << pf.p50 << ",\n  \"p99_ms_per_frame\": " << pf.p99
+         << ",\n  \"mean_frontend_ms\": " << pfe.mean << ",\n  \"p99_frontend_ms\": " << pfe.p99
+         << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
          << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << peakMemoryMb()
          << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
          << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s
