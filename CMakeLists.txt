@@ -68,7 +68,7 @@ if(RGBDVIO_SIM_SOURCES)
   # command-line tool can be called rgbdvio_sim.
   add_library(rgbdvio_simlib ${RGBDVIO_SIM_SOURCES})
   add_library(rgbdvio::sim ALIAS rgbdvio_simlib)
-  target_link_libraries(rgbdvio_simlib PUBLIC rgbdvio)
+  target_link_libraries(rgbdvio_simlib PUBLIC rgbdvio PRIVATE Threads::Threads)
   set_target_properties(rgbdvio_simlib PROPERTIES OUTPUT_NAME rgbdvio_sim VERSION ${PROJECT_VERSION}
                                                   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
                                                   EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)

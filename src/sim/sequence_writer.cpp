@@ -11,12 +11,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <ctime>
+#include <deque>
+#include <exception>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <ostream>
 #include <random>
+#include <thread>
 
 namespace rgbdvio::sim {
 namespace {
@@ -57,6 +62,83 @@ void writePng(const fs::path& p, const cv::Mat& image, int compression) {
   }
   if (!ok) throw DataError(p.string() + ": cannot write the image");
 }
+
+double processCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// PNG encoding costs about as much as rendering; one encoder thread runs it beside the
+// renderer, a few frames behind (bounded, so memory stays flat). The first error is rethrown
+// by the next write() or by finish().
+class AsyncPngWriter {
+ public:
+  explicit AsyncPngWriter(int compression) : compression_(compression), worker_([this] { run(); }) {}
+  ~AsyncPngWriter() { stopWorker(); }
+  void write(const fs::path& path, cv::Mat image) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    cv_.wait(lock, [&] { return queue_.size() < kMaxPending || error_; });
+    rethrowLocked();
+    queue_.push_back({path, std::move(image)});
+    lock.unlock();
+    cv_.notify_all();
+  }
+  void finish() {
+    stopWorker();
+    std::lock_guard<std::mutex> lock(mutex_);
+    rethrowLocked();
+  }
+
+ private:
+  static constexpr size_t kMaxPending = 6;
+  struct Job {
+    fs::path path;
+    cv::Mat image;
+  };
+  void run() {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        cv_.wait(lock, [&] { return !queue_.empty() || done_; });
+        if (queue_.empty()) return;
+        job = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      cv_.notify_all();
+      try {
+        writePng(job.path, job.image, compression_);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!error_) error_ = std::current_exception();
+        queue_.clear();
+      }
+    }
+  }
+  void stopWorker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    if (worker_.joinable()) worker_.join();
+  }
+  void rethrowLocked() {
+    if (error_) {
+      std::exception_ptr e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+  const int compression_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<Job> queue_;
+  bool done_ = false;
+  std::exception_ptr error_;
+  std::thread worker_;
+};
 
 // Uniform in [0, 1) from the engine's top 53 bits (identical across standard libraries).
 double uniform01(std::mt19937_64& rng) {
@@ -172,9 +254,10 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   cfg.validate();
   if (source.spline_w_b == nullptr) throw InputError("writeSequence: no trajectory (spline_w_b is null)");
   const auto wall_start = Clock::now();
-  const double cpu_start = threadCpuSeconds();
+  const double cpu_start = processCpuSeconds();
   const Se3Spline& spline = *source.spline_w_b;
   const SequenceOptions& seq = cfg.sequence;
+  AsyncPngWriter png_writer(seq.png_compression);
   const fs::path root(out_dir);
   for (const char* sub : {"cam0/data", "depth0/data", "imu0", "state_groundtruth_estimate0"}) makeDir(root / sub);
 
@@ -264,7 +347,7 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
                        std::to_string(cfg.camera.width) + "x" + std::to_string(cfg.camera.height) + " CV_8UC3");
     }
     const std::string name = std::to_string(stamp_ns) + ".png";
-    writePng(root / "cam0/data" / name, img.color, seq.png_compression);
+    png_writer.write(root / "cam0/data" / name, img.color.clone());  // the renderer reuses its buffers
     cam_csv << stamp_ns << ',' << name << '\n';
     const double t_rel = t_true - t_begin;
     const bool outage = std::any_of(seq.depth_outages.begin(), seq.depth_outages.end(),
@@ -272,19 +355,19 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
     if (outage || img.depth_m.empty()) {
       ++sum.depth_frames_missing;
     } else {
-      writePng(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale),
-               seq.png_compression);
+      png_writer.write(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale));
       depth_csv << stamp_ns << ',' << name << '\n';
     }
     ++sum.frames_written;
     bar.update(f + 1);
   }
+  png_writer.finish();
   bar.update(num_frames, true);
   cam_csv.close();
   depth_csv.close();
   if (!cam_csv || !depth_csv) throw DataError(out_dir + ": writing cam0/data.csv or depth0/data.csv failed");
   sum.total_seconds = since(wall_start);
-  sum.total_cpu_seconds = threadCpuSeconds() - cpu_start;
+  sum.total_cpu_seconds = processCpuSeconds() - cpu_start;
 
   // ---- metadata: every parameter, the source, the truths an estimator must not be told ----
   const fs::path meta_path = root / "metadata.yaml";

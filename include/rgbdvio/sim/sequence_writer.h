@@ -73,7 +73,7 @@ struct SequenceSummary {
   double render_seconds = 0.0;             ///< wall time inside the renderer
   double total_seconds = 0.0;              ///< wall time of the whole run, PNG encoding and IMU included
   double render_cpu_seconds = 0.0;         ///< CPU time of this thread inside the renderer
-  double total_cpu_seconds = 0.0;          ///< CPU time of this thread for the whole run
+  double total_cpu_seconds = 0.0;          ///< CPU time of the process for the whole run (PNG encoder thread included)
   std::vector<int64_t> dropped_stamps_ns;  ///< stamps the dropped frames would have had
 };
 
