@@ -12,11 +12,33 @@ IMAGES="astronaut.png brick.png camera.png chelsea.png coffee.png coins.png colo
 gravel.png hubble_deep_field.jpg ihc.png logo.png moon.png motorcycle_left.png motorcycle_right.png
 page.png retina.jpg rocket.jpg text.png"
 
+# Three of the photographs carry an ICC profile that libpng warns about on every load
+# ("iCCP: known incorrect sRGB profile"). Re-encoding them with OpenCV keeps the pixels and
+# drops the profile (only when Debian's python3-opencv is there; the warnings are harmless).
+strip_profiles() {
+  [ -x /usr/bin/python3 ] || return 0
+  [ -f "$DEST/.profiles_stripped" ] && return 0
+  /usr/bin/python3 - "$DEST" <<'PY' 2>/dev/null || return 0
+import sys, os, cv2
+dest = sys.argv[1]
+for name in ("astronaut.png", "chelsea.png", "page.png"):
+    path = os.path.join(dest, name)
+    if os.path.exists(path):
+        image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+        if image is not None:
+            cv2.imwrite(path, image)
+open(os.path.join(dest, ".profiles_stripped"), "w").write("re-encoded without their ICC profiles\n")
+PY
+}
+
 missing=""
 for f in $IMAGES; do
   [ -s "$DEST/$f" ] || missing="$missing $f"
 done
-[ -z "$missing" ] && exit 0
+if [ -z "$missing" ]; then
+  strip_profiles
+  exit 0
+fi
 
 for tool in apt-get dpkg; do
   command -v "$tool" >/dev/null 2>&1 || { echo "fetch_textures.sh: '$tool' not found (Debian/Ubuntu only)" >&2; exit 1; }
@@ -46,4 +68,5 @@ for f in $missing; do
     echo "fetch_textures.sh: $f is not in this version of python3-skimage (skipped)" >&2
   fi
 done
+strip_profiles
 echo "fetch_textures.sh: installed $copied texture images into $DEST"
