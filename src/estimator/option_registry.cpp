@@ -5,9 +5,12 @@
 #include <opencv2/core.hpp>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <functional>
+#include <limits>
 #include <sstream>
+#include <stdexcept>
 
 namespace rgbdvio {
 namespace {
@@ -31,7 +34,7 @@ double parseDouble(const std::string& name, const std::string& text) {
 
 int parseInt(const std::string& name, const std::string& text) {
   const double v = parseDouble(name, text);
-  if (v != static_cast<double>(static_cast<int>(v))) {
+  if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max()) || v != std::floor(v)) {
     throw ConfigError("option " + name + ": '" + text + "' is not an integer");
   }
   return static_cast<int>(v);
@@ -122,6 +125,10 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, max_solver_time_s),
       RGBDVIO_FIELD(int, num_threads),
       RGBDVIO_FIELD(bool, refine_non_keyframes),
+      RGBDVIO_FIELD(bool, static_start),
+      RGBDVIO_FIELD(double, static_init.window_s),
+      RGBDVIO_FIELD(double, static_init.max_gyro_std),
+      RGBDVIO_FIELD(double, static_init.max_accel_std),
       RGBDVIO_FIELD(int, init_min_keyframes),
       RGBDVIO_FIELD(double, init_min_parallax_px),
       RGBDVIO_FIELD(int, min_tracked_landmarks),
@@ -224,8 +231,14 @@ void loadEstimatorOptions(const std::string& yaml_path, EstimatorOptions* option
     if (!fs.open(yaml_path, cv::FileStorage::READ)) throw ConfigError(yaml_path + ": cannot open the options file");
   } catch (const cv::Exception& e) {
     throw ConfigError(yaml_path + ": not a readable YAML file (" + e.what() + ")");
+  } catch (const std::logic_error& e) {  // OpenCV's parser lets std::length_error out on some garbage
+    throw ConfigError(yaml_path + ": not a readable YAML file (" + e.what() + ")");
   }
-  loadNode(fs.root(), "", yaml_path, options);
+  try {
+    loadNode(fs.root(), "", yaml_path, options);
+  } catch (const cv::Exception& e) {  // OpenCV asserts on some malformed keys while iterating
+    throw ConfigError(yaml_path + ": malformed YAML (" + e.what() + ")");
+  }
 }
 
 std::vector<std::string> describeEstimatorOptions(const EstimatorOptions& options) {

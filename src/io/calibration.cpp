@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <stdexcept>
 #include <vector>
 
 namespace rgbdvio {
@@ -18,6 +20,8 @@ cv::FileStorage openYaml(const std::string& path) {
     if (!fs.isOpened()) throw ConfigError(path + ": not a readable OpenCV YAML file");
     return fs;
   } catch (const cv::Exception& e) {
+    throw ConfigError(path + ": YAML parse error: " + e.what());
+  } catch (const std::logic_error& e) {  // OpenCV's parser lets std::length_error out on some garbage
     throw ConfigError(path + ": YAML parse error: " + e.what());
   }
 }
@@ -40,7 +44,7 @@ double readRealOr(const cv::FileNode& parent, const std::string& key, double fal
 
 int readPositiveInt(const cv::FileNode& parent, const std::string& key, const std::string& where) {
   const double v = readReal(parent, key, where);
-  if (v <= 0.0 || v != std::floor(v)) {
+  if (v <= 0.0 || v != std::floor(v) || v > std::numeric_limits<int>::max()) {
     throw ConfigError(where + ": field '" + key + "' must be a positive integer, got " + std::to_string(v));
   }
   return static_cast<int>(v);
@@ -193,6 +197,11 @@ EurocCameraCalibration loadEurocCameraYaml(const std::string& path) {
     const std::string model = root["camera_model"].isString() ? static_cast<std::string>(root["camera_model"]) : "";
     if (model != "pinhole") throw ConfigError(path + ": field 'camera_model' must be 'pinhole', got '" + model + "'");
     const std::vector<double> res = readNumbers(root, "resolution", 2, path);
+    for (double v : res) {
+      if (v <= 0.0 || v != std::floor(v) || v > std::numeric_limits<int>::max()) {
+        throw ConfigError(path + ": field 'resolution' must hold two positive integers, got " + std::to_string(v));
+      }
+    }
     const std::vector<double> k = readNumbers(root, "intrinsics", 4, path);
     RadTanDistortion dist;
     const cv::FileNode dm = root["distortion_model"];

@@ -172,7 +172,11 @@ class TumAccelerometerStream : public ImuStream {
                       std::to_string(f.size()));
     }
     ImuSample s;
-    s.t_ns = secondsToNs(parseDouble(f[0], reader_.where(), "timestamp"));
+    const double t_s = parseDouble(f[0], reader_.where(), "timestamp");
+    if (!(std::abs(t_s) < 9.2e9)) {  // nanoseconds must fit in int64_t
+      throw DataError(reader_.where() + ": timestamp " + f[0] + " s is out of range (at most 9.2e9 s in magnitude)");
+    }
+    s.t_ns = secondsToNs(t_s);
     s.gyro = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
     s.accel = Eigen::Vector3d(parseDouble(f[1], reader_.where(), "ax"), parseDouble(f[2], reader_.where(), "ay"),
                               parseDouble(f[3], reader_.where(), "az"));

@@ -114,7 +114,11 @@ FaultPlan parseFaultPlan(const std::string& spec) {
     } else if (key == "blur_px") {
       plan.motion_blur_px = parseNumber(key, value);
     } else if (key == "seed") {
-      plan.seed = static_cast<uint64_t>(parseNumber(key, value));
+      const double seed = parseNumber(key, value);
+      if (!(seed >= 0.0 && seed < 18446744073709551616.0) || seed != std::floor(seed)) {  // [0, 2^64)
+        throw ConfigError("fault plan: " + key + "=" + value + ": expected a non-negative integer");
+      }
+      plan.seed = static_cast<uint64_t>(seed);
     } else {
       throw ConfigError("fault plan: unknown key '" + key +
                         "' (drop, drop_p, depth_outage, blank, imu_gap, frame_jitter_ms, imu_jitter_ms, td_ms, "

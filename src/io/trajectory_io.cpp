@@ -2,10 +2,13 @@
 
 #include <rgbdvio/error.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 namespace rgbdvio {
@@ -54,10 +57,24 @@ double toDouble(const std::string& s, const std::string& at) {
 }
 
 int64_t toInt64(const std::string& s, const std::string& at) {
+  errno = 0;
   char* end = nullptr;
   const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || end != s.c_str() + s.size()) throw DataError(at + ": '" + s + "' is not an integer timestamp");
+  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE) {
+    throw DataError(at + ": '" + s + "' is not an integer timestamp");
+  }
   return static_cast<int64_t>(v);
+}
+
+// Whole seconds of a TUM stamp, limited so that the stamp in nanoseconds fits in int64_t.
+int64_t toWholeSeconds(const std::string& s, const std::string& at) {
+  constexpr int64_t kMaxSeconds = std::numeric_limits<int64_t>::max() / 1000000000LL - 1;
+  const int64_t sec = toInt64(s, at);
+  if (sec > kMaxSeconds || sec < -kMaxSeconds) {
+    throw DataError(at + ": timestamp '" + s + "' s is out of range (at most " + std::to_string(kMaxSeconds) +
+                    " s in magnitude)");
+  }
+  return sec;
 }
 
 Eigen::Quaterniond checkedQuaternion(double w, double x, double y, double z, const std::string& at) {
@@ -100,7 +117,7 @@ Trajectory readTumTrajectory(const std::string& path) {
     int64_t t_ns = 0;
     const size_t dot = ts.find('.');
     if (dot == std::string::npos) {
-      t_ns = toInt64(ts, at) * 1000000000LL;
+      t_ns = toWholeSeconds(ts, at) * 1000000000LL;
     } else {
       toDouble(ts, at);  // validates the whole field
       std::string frac = ts.substr(dot + 1);
@@ -108,7 +125,7 @@ Trajectory readTumTrajectory(const std::string& path) {
       frac.append(9 - frac.size(), '0');
       const std::string whole = ts.substr(0, dot);
       const bool negative = !whole.empty() && whole[0] == '-';
-      const int64_t sec = whole.empty() || whole == "-" ? 0 : toInt64(whole, at);
+      const int64_t sec = whole.empty() || whole == "-" ? 0 : toWholeSeconds(whole, at);
       const int64_t sub = toInt64(frac, at);
       t_ns = negative ? sec * 1000000000LL - sub : sec * 1000000000LL + sub;
     }

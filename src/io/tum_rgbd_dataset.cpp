@@ -5,6 +5,7 @@
 #include "dataset_internal.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <tuple>
 
@@ -29,7 +30,11 @@ std::vector<FrameEntry> readTumList(const std::string& dir, const std::string& n
       throw DataError(reader.where() + ": expected 2 blank-separated fields 'timestamp filename', got '" + line + "'");
     }
     FrameEntry e;
-    e.t_ns = secondsToNs(detail::parseDouble(f[0], reader.where(), "timestamp"));
+    const double t_s = detail::parseDouble(f[0], reader.where(), "timestamp");
+    if (!(std::abs(t_s) < 9.2e9)) {  // nanoseconds must fit in int64_t
+      throw DataError(reader.where() + ": timestamp " + f[0] + " s is out of range (at most 9.2e9 s in magnitude)");
+    }
+    e.t_ns = secondsToNs(t_s);
     e.image_path = joinPath(dir, f[1]);
     e.where = reader.where();
     if (!out.empty() && e.t_ns <= out.back().t_ns) {
