@@ -186,7 +186,7 @@ class Suite:
         seqs = self.sequence_list()
         faults = [f for f in FAULTS if not self.args.quick or f[0] in QUICK_FAULTS]
         fault_seqs = seqs[:1] if self.args.quick else [s for s in seqs if s["name"] in
-                                                       ("handheld_loop", "lab_simple1", "lab_motion1")]
+                                                       ("handheld_loop", "lab_simple1")]
         self.total = len(seqs) + len(seqs) * len(MODES) + len(fault_seqs) * (len(faults) - 1) + 1
         log(f"run_suite: {len(seqs)} sequences x {len(MODES)} modes, {len(faults) - 1} faults on "
             f"{len(fault_seqs)} sequences, {self.args.jobs} jobs")

@@ -435,5 +435,42 @@ TEST(FeatureTracker, GyroPredictionKeepsTracksUnderFastRotation) {
   EXPECT_GE(with_fast, without_fast);
 }
 
+TEST(KeyframeSelector, StillCameraGetsAKeyframeEveryMaxInterval) {
+  // 60 features that never move, 30 Hz: no parallax, so only the interval makes keyframes.
+  FrameFeatures ff;
+  for (uint64_t id = 0; id < 60; ++id) {
+    TrackedFeature f;
+    f.id = id;
+    f.xy = Eigen::Vector2d(0.01 * static_cast<double>(id % 10), 0.01 * static_cast<double>(id / 10));
+    ff.features.push_back(f);
+  }
+  ff.num_tracked = 60;
+  KeyframeSelectorOptions o;
+  o.max_interval_s = 0.5;
+  KeyframeSelector selector(460.0, o);
+  std::vector<int> keyframes;
+  for (int k = 0; k <= 45; ++k) {
+    ff.t_ns = k * kFramePeriodNs;
+    const KeyframeDecision d = selector.decide(ff);
+    if (d.is_keyframe) {
+      keyframes.push_back(k);
+      if (k > 0) EXPECT_EQ(d.reason, KeyframeReason::interval);
+    }
+  }
+  // The first frame at least 0.5 s after the keyframe: 15 frames are 0.499999995 s, so 16.
+  EXPECT_EQ(keyframes, (std::vector<int>{0, 16, 32}));
+
+  o.max_interval_s = 0.0;  // disabled: the first frame only
+  KeyframeSelector never(460.0, o);
+  int count = 0;
+  for (int k = 0; k <= 45; ++k) {
+    ff.t_ns = k * kFramePeriodNs;
+    count += never.decide(ff).is_keyframe ? 1 : 0;
+  }
+  EXPECT_EQ(count, 1);
+  o.max_interval_s = -1.0;
+  EXPECT_THROW(KeyframeSelector(460.0, o), ConfigError);
+}
+
 }  // namespace
 }  // namespace rgbdvio

@@ -11,6 +11,7 @@
 #include <rgbdvio/init/epnp_ransac.h>
 #include <rgbdvio/init/hybrid_pnp.h>
 #include <rgbdvio/init/initializer.h>
+#include <rgbdvio/init/static_init.h>
 
 #include <ceres/loss_function.h>
 #include <ceres/ordered_groups.h>
@@ -135,6 +136,9 @@ class Estimator::Impl {
 
   // ---- initialization ----
   bool tryInitialize(std::string* why);
+  bool tryStaticInitialize(const FrameFeatures& features, int64_t t_state,
+                           const std::shared_ptr<Preintegration>& preint, std::string* why);
+  void tieToPreviousSession();
 
   PinholeCamera camera_;
   Transform T_b_c_;
@@ -146,6 +150,7 @@ class Estimator::Impl {
 
   // IMU stream
   std::deque<ImuSample> imu_pending_;            ///< accepted samples after the last frame's time
+  std::deque<ImuSample> recent_imu_;             ///< the last ~2 s of accepted samples (static start)
   std::optional<ImuSample> last_imu_;            ///< last accepted sample
   std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
   std::optional<ImuSample> kf_boundary_sample_;  ///< last real sample at the last keyframe
@@ -193,6 +198,11 @@ std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
     return std::nullopt;
   }
   imu_pending_.push_back(s);
+  if (!initialized_ && options_.static_start) {
+    recent_imu_.push_back(s);
+    const int64_t keep_ns = static_cast<int64_t>((options_.static_init.window_s + 1.0) * 1e9);
+    while (!recent_imu_.empty() && recent_imu_.front().t_ns < s.t_ns - keep_ns) recent_imu_.pop_front();
+  }
   const ImuSample prev = last_imu_.value_or(s);
   last_imu_ = s;
   const Eigen::Vector3d g = gravityVector(options_.g_norm);
@@ -342,7 +352,32 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
 
   const KeyframeDecision decision = selector_.decide(features, &R_ckf_ccur);
 
-  if (!initialized_) {
+  std::string static_why;
+  if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok &&
+      features.num_with_depth >= options_.min_tracked_landmarks) {
+    const auto ti = Clock::now();
+    if (tryStaticInitialize(features, t_state, frame_preint, &static_why)) {
+      initialized_ = true;
+      recent_imu_.clear();
+      optimizeWindow(options_.max_iterations, &result.timing);
+      if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
+      tieToPreviousSession();
+      result.is_keyframe = true;
+      result.message += "initialized from a static start; ";
+      latest_ = window_.back()->state();
+      imu_state_ = latest_;
+      has_latest_ = true;
+      last_vision_t_ns_ = t_state;
+      result.has_pose = true;
+      result.status = EstimatorStatus::ok;
+    }
+    result.timing.init_ms += msSince(ti);
+  }
+
+  if (!initialized_ && !static_why.empty()) result.message += static_why + "; ";
+  if (result.has_pose) {
+    // initialized from a static start in this frame
+  } else if (!initialized_) {
     result.status = stats_.resets > 0 ? EstimatorStatus::lost : EstimatorStatus::initializing;
     if (image_ok && decision.is_keyframe && !features.features.empty()) {
       addKeyframe(features, t_state, NavState{}, frame_preint);
@@ -364,20 +399,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
           optimizeWindow(options_.max_iterations * 2, &result.timing);
           rejectOutliers();
           if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
-          if (has_continuity_anchor_) {
-            // Continue the output from where it was lost: the new session's oldest keyframe
-            // takes the position and heading dead-reckoned to its time from the last output.
-            const Keyframe& kf = *window_.front();
-            const NavState anchor = kf.dead_reckoned.value_or(continuity_anchor_);
-            const NavState s = kf.state();
-            const double yaw_new =
-                std::atan2((s.q_w_b * Eigen::Vector3d::UnitX()).y(), (s.q_w_b * Eigen::Vector3d::UnitX()).x());
-            const double yaw_old = std::atan2((anchor.q_w_b * Eigen::Vector3d::UnitX()).y(),
-                                              (anchor.q_w_b * Eigen::Vector3d::UnitX()).x());
-            const Eigen::Quaterniond R(Eigen::AngleAxisd(yaw_old - yaw_new, Eigen::Vector3d::UnitZ()));
-            world_from_session_ = Transform(R, anchor.p_w_b - R * s.p_w_b);
-            has_continuity_anchor_ = false;
-          }
+          tieToPreviousSession();
           result.message += "initialized with " + std::to_string(window_.size()) + " keyframes; ";
         } else {
           result.message += "not initialized: " + why + "; ";
@@ -898,6 +920,58 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
 }
 
 // ---- initialization -----------------------------------------------------------------------
+
+// After a re-initialization: the new session's oldest keyframe takes the position and heading
+// dead-reckoned to its time from the last output, so the output continues in one frame.
+void Estimator::Impl::tieToPreviousSession() {
+  if (!has_continuity_anchor_) return;
+  const Keyframe& kf = *window_.front();
+  const NavState anchor = kf.dead_reckoned.value_or(continuity_anchor_);
+  const NavState s = kf.state();
+  const auto yaw = [](const Eigen::Quaterniond& q) {
+    const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
+    return std::atan2(x.y(), x.x());
+  };
+  const Eigen::Quaterniond R(Eigen::AngleAxisd(yaw(anchor.q_w_b) - yaw(s.q_w_b), Eigen::Vector3d::UnitZ()));
+  world_from_session_ = Transform(R, anchor.p_w_b - R * s.p_w_b);
+  has_continuity_anchor_ = false;
+}
+
+// Static start (RGB-D only): the IMU has been still for StaticInitOptions::window_s up to this
+// frame, so gravity gives roll and pitch, the mean rate the gyro bias, v = 0; the depth of this
+// single frame makes its landmarks metric at once. No parallax needed.
+bool Estimator::Impl::tryStaticInitialize(const FrameFeatures& features, int64_t t_state,
+                                          const std::shared_ptr<Preintegration>& preint, std::string* why) {
+  std::vector<ImuSample> samples(recent_imu_.begin(), recent_imu_.end());
+  StaticInitOptions so = options_.static_init;
+  so.g_norm = options_.g_norm;
+  const StaticInitResult r = initializeStatic(samples, so);
+  if (!r.ok) {
+    *why = "static start: " + r.message;
+    return false;
+  }
+  if (std::abs(static_cast<double>(r.end_ns - t_state)) > 0.05e9) {
+    *why = "static start: the still segment ended before this frame";
+    return false;
+  }
+  window_.clear();
+  map_.clear();
+  prior_.reset();
+  NavState x = r.state;
+  x.t_ns = t_state;
+  addKeyframe(features, t_state, x, preint);
+  closeKeyframeInterval(t_state);
+  selector_.reset();
+  selector_.decide(features, nullptr);  // this frame is the keyframe parallax is measured from
+  initializeLandmarks();
+  if (countUsableLandmarks(features) < options_.min_tracked_landmarks) {
+    *why = "static start: too few features with depth";
+    window_.clear();
+    map_.clear();
+    return false;
+  }
+  return true;
+}
 
 bool Estimator::Impl::tryInitialize(std::string* why) {
   // The initializer's input: the window's keyframes with their features, and the IMU between them.

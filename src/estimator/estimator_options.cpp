@@ -66,6 +66,7 @@ void EstimatorOptions::validate() const {
   }
   if (min_tracked_landmarks < 1) fail("min_tracked_landmarks", "at least 1");
   if (!(max_imu_only_s > 0.0)) fail("max_imu_only_s", "positive");
+  static_init.validate();
   tracker.validate();
   keyframes.validate();
   imu_noise.validate();

@@ -162,6 +162,7 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, keyframes.min_parallax_px),
       RGBDVIO_FIELD(int, keyframes.min_tracked),
       RGBDVIO_FIELD(int, keyframes.min_common),
+      RGBDVIO_FIELD(double, keyframes.max_interval_s),
       RGBDVIO_FIELD(double, depth_noise.a),
       RGBDVIO_FIELD(double, depth_noise.b),
       RGBDVIO_FIELD(double, depth_noise.c),

@@ -16,6 +16,9 @@ void KeyframeSelectorOptions::validate() const {
   if (min_tracked < 0) {
     throw ConfigError("KeyframeSelectorOptions.min_tracked: expected >= 0, got " + std::to_string(min_tracked));
   }
+  if (!(max_interval_s >= 0.0) || !std::isfinite(max_interval_s)) {
+    throw ConfigError("KeyframeSelectorOptions.max_interval_s: expected >= 0, got " + std::to_string(max_interval_s));
+  }
   if (min_common < 1) {
     throw ConfigError("KeyframeSelectorOptions.min_common: expected >= 1, got " + std::to_string(min_common));
   }
@@ -56,6 +59,9 @@ KeyframeDecision KeyframeSelector::decide(const FrameFeatures& frame, const Eige
       d.reason = KeyframeReason::few_common;
     } else if (d.mean_parallax_px >= options_.min_parallax_px) {
       d.reason = KeyframeReason::parallax;
+    } else if (options_.max_interval_s > 0.0 &&
+               1e-9 * static_cast<double>(frame.t_ns - kf_t_ns_) >= options_.max_interval_s) {
+      d.reason = KeyframeReason::interval;
     }
   } else {
     d.reason = KeyframeReason::first_frame;
@@ -63,6 +69,7 @@ KeyframeDecision KeyframeSelector::decide(const FrameFeatures& frame, const Eige
   d.is_keyframe = d.reason != KeyframeReason::none;
   if (d.is_keyframe) {
     has_keyframe_ = true;
+    kf_t_ns_ = frame.t_ns;
     kf_ids_.clear();
     kf_xy_.clear();
     for (const TrackedFeature& f : frame.features) {

@@ -6,6 +6,7 @@
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/imu/imu_noise.h>
+#include <rgbdvio/init/static_init.h>
 
 #include <string>
 
@@ -75,6 +76,19 @@ struct EstimatorOptions {
   bool refine_non_keyframes = true;
 
   // ---- initialization ----
+  /// Static start: when the IMU has been still for static_init.window_s and the frame has
+  /// depth, initialize at once (gravity, gyro bias, v = 0, landmarks from depth) instead of
+  /// waiting for parallax. Not in no_depth mode (a monocular start needs motion).
+  bool static_start = true;
+  /// Looser than StaticInitOptions' defaults: a device held in a hand at rest trembles at a few
+  /// °/s (the built-in static_start: σ_gyro ≈ 0.07 rad/s), which averages out over the window;
+  /// walking gives σ_accel ≥ 0.5 m/s² and stays refused.
+  StaticInitOptions static_init = [] {
+    StaticInitOptions o;
+    o.max_gyro_std = 0.12;
+    o.max_accel_std = 0.25;
+    return o;
+  }();
   int init_min_keyframes = 6;        ///< keyframes collected before the first attempt
   double init_min_parallax_px = 15;  ///< mean parallax needed between the SfM pair
 

@@ -19,10 +19,14 @@ struct KeyframeSelectorOptions {
   /// Fewer features shared with the last keyframe than this → keyframe (the parallax would rest
   /// on too few points to mean anything).
   int min_common = 10;
+  /// Longer than this since the last keyframe → keyframe (0 = never). Without parallax — the
+  /// device held still — the window would otherwise never be optimized, and the IMU alone
+  /// would carry the state (biases unestimated) for as long as the stillness lasts.
+  double max_interval_s = 0.5;
   void validate() const;
 };
 
-enum class KeyframeReason { first_frame, parallax, few_tracked, few_common, none };
+enum class KeyframeReason { first_frame, parallax, few_tracked, few_common, interval, none };
 
 struct KeyframeDecision {
   bool is_keyframe = false;
@@ -50,6 +54,7 @@ class KeyframeSelector {
   double focal_length_px_;
   KeyframeSelectorOptions options_;
   bool has_keyframe_ = false;
+  int64_t kf_t_ns_ = 0;
   std::vector<uint64_t> kf_ids_;
   std::vector<Eigen::Vector2d> kf_xy_;
 };
