@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -230,4 +231,74 @@ TEST(Estimator, RejectsInvalidOptions) {
   EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
   EXPECT_THROW(parseEstimatorMode("vins"), ConfigError);
   EXPECT_EQ(parseEstimatorMode("fixed_depth"), EstimatorMode::fixed_depth);
+}
+
+// A device held still for 4 s, then walked: the static start initializes within the first
+// second and from the IMU's gravity alone gets the tilt right; without it the estimator has to
+// wait for the walk's parallax.
+TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
+  const std::filesystem::path d =
+      std::filesystem::path(RGBDVIO_TEST_TMP_DIR) / ("static_start_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  sim::SimConfig cfg;
+  cfg.seed = 5;
+  cfg.builtin = "static_start";
+  cfg.sequence.duration_s = 6.0;
+  cfg.sequence.show_progress = false;
+  sim::simulateSequence(cfg, d.string());
+  const auto run = [&](bool static_start, Trajectory* trajectory) {
+    std::unique_ptr<DatasetReader> reader = openDataset(d.string());
+    const SensorCalibration& cal = *reader->calibration();
+    EstimatorOptions options;
+    options.imu_noise = cal.imu_noise;
+    options.static_start = static_start;
+    Estimator estimator(cal.camera, cal.T_b_c, options);
+    SensorEvent ev;
+    int64_t t0 = -1;
+    while (reader->next(&ev)) {
+      if (ev.kind == SensorEvent::Kind::imu) {
+        estimator.addImu(ev.imu);
+        continue;
+      }
+      if (t0 < 0) t0 = ev.frame.t_ns;
+      const EstimatorResult r = estimator.addFrame(ev.frame);
+      if (r.has_pose && trajectory != nullptr) trajectory->push_back({r.state.t_ns, r.state.T_w_b()});
+    }
+    return estimator.stats().first_pose_t_ns < 0 ? -1.0 : seconds(estimator.stats().first_pose_t_ns, t0);
+  };
+  Trajectory est;
+  const double t_static = run(true, &est);
+  const double t_motion = run(false, nullptr);
+  EXPECT_GT(t_static, 0.0);
+  EXPECT_LT(t_static, 1.5) << "the still window is 1 s";
+  EXPECT_TRUE(t_motion < 0.0 || t_motion > 3.5) << "without the static start it needs the walk: " << t_motion;
+
+  // Tilt of the first pose: the body's up vector in W against the truth (both frames z up).
+  const Trajectory gt = *openDataset(d.string())->groundTruth();
+  ASSERT_FALSE(est.empty());
+  const auto truthAt = [&](int64_t t) {
+    return std::lower_bound(gt.begin(), gt.end(), t, [](const StampedPose& p, int64_t x) { return p.t_ns < x; })
+        ->T_w_b;
+  };
+  const Eigen::Vector3d up_est = est.front().T_w_b.rotation().inverse() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_gt = truthAt(est.front().t_ns).rotation().inverse() * Eigen::Vector3d::UnitZ();
+  // A still IMU cannot tell an accelerometer bias from tilt: the floor of the error is the
+  // bias component across gravity, |b_a⊥| / g (the simulator draws b_a with σ = 0.05 m/s²).
+  std::ifstream gt_csv(d / "state_groundtruth_estimate0" / "data.csv");
+  std::string line;
+  std::getline(gt_csv, line);
+  std::getline(gt_csv, line);
+  std::vector<double> row;
+  std::stringstream ss(line);
+  for (std::string cell; std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
+  ASSERT_EQ(row.size(), 17u);
+  const Eigen::Vector3d b_a(row[14], row[15], row[16]);
+  const double bias_tilt_deg = (b_a - b_a.dot(up_gt) * up_gt).norm() / 9.81 * 180.0 / M_PI;
+  const double tilt_deg = std::acos(std::min(1.0, up_est.dot(up_gt))) * 180.0 / M_PI;
+  // Plus the hand's slow sway: over a 1 s window its mean acceleration is not zero (a 1 cm sway
+  // at 0.5 Hz averages to ~0.1 m/s², 0.6°). Measured here: 1.18° against a floor of 0.47°.
+  EXPECT_LT(tilt_deg, bias_tilt_deg + 1.0) << "bias floor " << bias_tilt_deg << " deg";
+  // Held still and then walking 2 m: the track stays within a few centimetres.
+  EXPECT_LT(evaluateTrajectory(gt, est).ate.position_m.rmse, 0.05);
+  std::filesystem::remove_all(d);
 }

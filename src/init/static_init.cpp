@@ -1,5 +1,7 @@
 #include <rgbdvio/init/static_init.h>
 
+#include <rgbdvio/geometry/so3.h>
+
 #include <rgbdvio/error.h>
 
 #include <Eigen/Geometry>
@@ -106,8 +108,20 @@ StaticInitResult initializeStatic(const std::vector<ImuSample>& samples, const S
       return res;
     }
     // Still: the specific force is R_b_w (0, 0, g), so R_w_b maps its direction to +z; yaw 0.
+    // A hand at rest still sways by a degree or so over the window: each sample is rotated into
+    // the body frame at `end` with the gyro (bias removed) before averaging, so the attitude is
+    // that of the state's time rather than the window's mean attitude.
+    Eigen::Vector3d ma_end = samples[end].accel;
+    Eigen::Matrix3d R_end_k = Eigen::Matrix3d::Identity();
+    for (size_t k = end; k-- > begin;) {
+      const double dt = 1e-9 * static_cast<double>(samples[k + 1].t_ns - samples[k].t_ns);
+      const Eigen::Vector3d w = 0.5 * (samples[k].gyro + samples[k + 1].gyro) - mg;
+      R_end_k = R_end_k * expSO3(w * dt).transpose();
+      ma_end += R_end_k * samples[k].accel;
+    }
+    ma_end /= n;
     const Eigen::Matrix3d R1 =
-        Eigen::Quaterniond::FromTwoVectors(ma.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        Eigen::Quaterniond::FromTwoVectors(ma_end.normalized(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const double yaw = std::atan2(R1(1, 0), R1(0, 0));
     const Eigen::Matrix3d R_w_b = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R1;
     res.ok = true;
