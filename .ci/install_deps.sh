@@ -13,6 +13,7 @@ packages=(
   # W-ROMA detector: NanoDet conversion and check (examples/wearable/models), darknet's sample photos
   python3-onnx python3-numpy python3-opencv darknet
   libespeak-ng-dev  # W-ROMA speech (optional: without it the wearable example logs text)
+  gcc-avr avr-libc arduino-core-avr  # cross-compiles the Bluno Nano sketch in a test (optional)
 )
 # Optional extras named in RGBDVIO_EXTRA_PACKAGES (space separated) are installed too.
 if [[ -n "${RGBDVIO_EXTRA_PACKAGES:-}" ]]; then
