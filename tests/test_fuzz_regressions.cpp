@@ -8,11 +8,14 @@
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/fault_injection.h>
 #include <rgbdvio/io/trajectory_io.h>
+#include <rgbdvio/io/yaml_file.h>
 
 #include "../benchmarks/fuzz/fuzz_targets.h"
 #include "shared_data.h"
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -32,9 +35,8 @@ std::vector<fs::path> savedInputs(const std::string& target) {
   std::vector<fs::path> files;
   if (fs::is_directory(dir)) {
     for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
-      // timeout-*: hangs inside OpenCV's YAML parser, still open (docs/fuzzing.md); not replayed.
-      const bool open_hang = e.path().filename().string().rfind("timeout-", 0) == 0;
-      if (e.is_regular_file() && e.path().extension() != ".md" && !open_hang) files.push_back(e.path());
+      // timeout-* hung inside OpenCV's YAML parser; checkYamlLayout() now refuses them first.
+      if (e.is_regular_file() && e.path().extension() != ".md") files.push_back(e.path());
     }
   }
   std::sort(files.begin(), files.end());
@@ -58,7 +60,9 @@ size_t replayFileTarget(const std::string& target, const std::string& file_name,
     fuzz::Outcomes outcomes;
     EXPECT_NO_THROW(outcomes = run(path)) << "an exception other than rgbdvio::Error escaped";
     for (const fuzz::Outcome& o : outcomes) {
-      if (o) EXPECT_NE(o->find(path), std::string::npos) << "the error does not name the file: " << *o;
+      if (o) {
+        EXPECT_NE(o->find(path), std::string::npos) << "the error does not name the file: " << *o;
+      }
     }
   }
   return inputs.size();
@@ -101,7 +105,9 @@ TEST(FuzzRegressions, FaultPlanInputsReplay) {
     fuzz::Outcomes outcomes;
     EXPECT_NO_THROW(outcomes = fuzz::runFaultPlan(readBytes(input)));
     ASSERT_EQ(outcomes.size(), 1u);
-    if (outcomes[0]) EXPECT_NE(outcomes[0]->find("ault"), std::string::npos) << *outcomes[0];
+    if (outcomes[0]) {
+      EXPECT_NE(outcomes[0]->find("ault"), std::string::npos) << *outcomes[0];
+    }
   }
 }
 
@@ -117,7 +123,9 @@ TEST(FuzzRegressions, DatasetInputsReplay) {
     EXPECT_NO_THROW(outcomes = fuzz::runDataset(base, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size()));
     ASSERT_FALSE(outcomes.empty());
     for (const fuzz::Outcome& o : outcomes) {
-      if (o) EXPECT_NE(o->find(base.string()), std::string::npos) << "the error names no dataset file: " << *o;
+      if (o) {
+        EXPECT_NE(o->find(base.string()), std::string::npos) << "the error names no dataset file: " << *o;
+      }
     }
   }
 }
@@ -243,6 +251,39 @@ TEST(FuzzRegressions, TumRgbdStampOutOfRangeIsADataError) {
   EXPECT_EQ(event.kind, SensorEvent::Kind::imu);
   msg = messageOf<DataError>([&] { reader->next(&event); });
   EXPECT_NE(msg.find(dir + "/accelerometer.txt:2"), std::string::npos) << msg;
+}
+
+TEST(YamlLayout, RefusesWhatHungOpenCvAndAcceptsRealFiles) {
+  const fs::path dir = fs::path(RGBDVIO_TEST_TMP_DIR) / ("yaml_layout_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto check = [&](const std::string& text) {
+    const std::string p = (dir / "f.yaml").string();
+    std::ofstream(p) << text;
+    checkYamlLayout(p);
+  };
+  // The two shapes the fuzzer found: a line dedented to a level that no block opened.
+  EXPECT_THROW(check("%YAML:1.0\nmap:\n  fx: 1.0\n y: 2\n"), ConfigError);
+  EXPECT_THROW(check("%YAML:1.0\n   rows: 3\n   cols: 1\n  5, -0.01 ]\n"), ConfigError);
+  EXPECT_THROW(check("a:\n\tb: 1\n"), ConfigError);
+  EXPECT_THROW(check("a: [1, 2\nb: 3\n"), ConfigError);
+  EXPECT_THROW(check("a: 1 ]\n"), ConfigError);
+  try {
+    check("%YAML:1.0\nmap:\n  fx: 1.0\n y: 2\n");
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("f.yaml:4:"), std::string::npos) << e.what();
+  }
+  // Valid layouts: nested maps, flow sequences over several lines, comments, sequences.
+  EXPECT_NO_THROW(
+      check("%YAML:1.0\n---\na: 1 # c\nm: !!opencv-matrix\n   rows: 1\n   data: [ 1.,\n       2. ]\n"
+            "s:\n  - 1\n  - 2\nn:\n  k:\n    j: 'x # not a comment'\n  l: 2\nz: 0\n"));
+  for (const char* rel : {"data/vcu-rvi/structure_core.yaml", "data/euroc-v1_01-clip/cam0/sensor.yaml",
+                          "data/euroc-v1_01-clip/imu0/sensor.yaml", "data/euroc-v1_01-clip/body.yaml"}) {
+    const fs::path p = fs::path(RGBDVIO_SHARED_DIR) / rel;
+    if (fs::exists(p)) {
+      EXPECT_NO_THROW(checkYamlLayout(p.string())) << p;
+    }
+  }
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include <rgbdvio/estimator/option_registry.h>
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/io/yaml_file.h>
 
 #include <opencv2/core.hpp>
 
@@ -227,14 +228,7 @@ void setEstimatorOptionAssignment(EstimatorOptions* options, const std::string& 
 }
 
 void loadEstimatorOptions(const std::string& yaml_path, EstimatorOptions* options) {
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(yaml_path, cv::FileStorage::READ)) throw ConfigError(yaml_path + ": cannot open the options file");
-  } catch (const cv::Exception& e) {
-    throw ConfigError(yaml_path + ": not a readable YAML file (" + e.what() + ")");
-  } catch (const std::logic_error& e) {  // OpenCV's parser lets std::length_error out on some garbage
-    throw ConfigError(yaml_path + ": not a readable YAML file (" + e.what() + ")");
-  }
+  cv::FileStorage fs = openYamlFile(yaml_path);
   try {
     loadNode(fs.root(), "", yaml_path, options);
   } catch (const cv::Exception& e) {  // OpenCV asserts on some malformed keys while iterating

@@ -1,4 +1,5 @@
 #include <rgbdvio/io/calibration.h>
+#include <rgbdvio/io/yaml_file.h>
 
 #include <opencv2/core.hpp>
 
@@ -14,16 +15,7 @@ namespace rgbdvio {
 namespace {
 
 cv::FileStorage openYaml(const std::string& path) {
-  if (!std::ifstream(path).good()) throw ConfigError(path + ": cannot open the file");
-  try {
-    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) throw ConfigError(path + ": not a readable OpenCV YAML file");
-    return fs;
-  } catch (const cv::Exception& e) {
-    throw ConfigError(path + ": YAML parse error: " + e.what());
-  } catch (const std::logic_error& e) {  // OpenCV's parser lets std::length_error out on some garbage
-    throw ConfigError(path + ": YAML parse error: " + e.what());
-  }
+  return openYamlFile(path);
 }
 
 // A field as a finite real number, or ConfigError naming it.

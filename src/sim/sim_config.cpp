@@ -1,6 +1,7 @@
 #include <rgbdvio/sim/sim_config.h>
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/io/yaml_file.h>
 
 #include <opencv2/core.hpp>
 
@@ -360,13 +361,7 @@ void SimConfig::validate() const {
 
 void SimConfig::loadYaml(const std::string& path) {
   if (!std::ifstream(path).good()) throw ConfigError(path + ": cannot open the configuration file");
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
-    throw ConfigError(path + ": YAML parse error: " + e.what());
-  }
-  if (!fs.isOpened()) throw ConfigError(path + ": not a readable OpenCV YAML file");
+  cv::FileStorage fs = openYamlFile(path);
   const cv::FileNode root = fs.root();
   if (!root.isMap()) throw ConfigError(path + ": the top level must be a map");
   try {
