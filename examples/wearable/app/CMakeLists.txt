@@ -13,3 +13,18 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/../detection/src/nanodet_detector.cpp)
     target_compile_definitions(wroma_device_loop PRIVATE WROMA_HAVE_NANODET=1)
   endif()
 endif()
+
+# End to end on a simulated sequence (needs the simulator: in-tree target or installed tool).
+if(WROMA_BUILD_TESTS)
+  if(TARGET rgbdvio_sim)
+    set(WROMA_SIM_TOOL $<TARGET_FILE:rgbdvio_sim>)
+  else()
+    find_program(WROMA_SIM_TOOL rgbdvio_sim)
+  endif()
+  if(WROMA_SIM_TOOL)
+    add_test(NAME wroma_device_loop_runs_on_a_simulated_sequence
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.sh ${WROMA_SIM_TOOL} $<TARGET_FILE:wroma_device_loop>
+                     ${CMAKE_CURRENT_BINARY_DIR}/smoke)
+    set_tests_properties(wroma_device_loop_runs_on_a_simulated_sequence PROPERTIES TIMEOUT 600)
+  endif()
+endif()
