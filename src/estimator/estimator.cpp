@@ -73,14 +73,6 @@ void propagateMidpoint(const ImuSample& a, const ImuSample& b, const Eigen::Vect
   x->t_ns = b.t_ns;
 }
 
-// Largest mean Ceres cost per visual residual of an accepted non-keyframe refinement
-// (½‖r‖² of whitened residuals: 2.0 is a 2σ fit on average).
-constexpr double kMaxMeanRefinementCost = 2.0;
-// Dead reckoning between a loss and the re-initialization: a walking person's speed, and how
-// long the IMU alone may carry the position.
-constexpr double kMaxDeadReckoningSpeed = 2.5;  // m/s
-constexpr double kMaxDeadReckoningS = 3.0;
-
 bool depthInRange(double z, const EstimatorOptions& o) {
   return z >= o.min_depth_m && z <= o.max_depth_m;
 }
@@ -138,13 +130,9 @@ class Estimator::Impl {
   void rejectOutliers();
   void marginalizeOldest();
   std::string detectFailure() const;
-  /// Motion-only refinement of a frame against the window's landmarks. `accepted`: the visual
-  /// fit was good enough to trust over the IMU prediction (else the prediction is returned).
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
-                       const std::shared_ptr<Preintegration>& preint, int* num_used, bool* accepted);
-  /// Features of `features` whose landmark has an estimate and at least `min_observations`
-  /// keyframe observations (2: it took part in the window solve).
-  int countUsableLandmarks(const FrameFeatures& features, size_t min_observations = 1) const;
+                       const std::shared_ptr<Preintegration>& preint, int* num_used);
+  int countUsableLandmarks(const FrameFeatures& features) const;
 
   // ---- initialization ----
   bool tryInitialize(std::string* why);
@@ -191,8 +179,6 @@ class Estimator::Impl {
   bool has_continuity_anchor_ = false;
   NavState continuity_anchor_;  ///< last output pose before a reset (output frame)
   NavState dead_reckoned_;      ///< continuity_anchor_ propagated with the IMU since the reset
-  bool has_last_good_ = false;
-  NavState last_good_;  ///< latest_ of the last frame that vision constrained (session frame)
 };
 
 // ---- IMU ----------------------------------------------------------------------------------
@@ -223,17 +209,7 @@ std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
   if (!initialized_ && has_continuity_anchor_) {
     // Re-initializing after a loss: dead-reckon the last output state (internal only).
     const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, dead_reckoned_.t_ns));
-    if (dt > 0.0 && dt <= options_.imu_max_gap_s) {
-      // Position by dead reckoning for a few seconds at most (its error grows with t³ from the
-      // accelerometer bias); after that only the attitude is carried, the position held.
-      const bool carry_position = 1e-9 * static_cast<double>(s.t_ns - continuity_anchor_.t_ns) < kMaxDeadReckoningS;
-      const Eigen::Vector3d p_before = dead_reckoned_.p_w_b;
-      propagateMidpoint(prev, s, g, &dead_reckoned_);
-      if (!carry_position) {
-        dead_reckoned_.p_w_b = p_before;
-        dead_reckoned_.v_w_b.setZero();
-      }
-    }
+    if (dt > 0.0 && dt <= options_.imu_max_gap_s) propagateMidpoint(prev, s, g, &dead_reckoned_);
   }
   if (!has_latest_ || !initialized_) return std::nullopt;
   // IMU-rate output: one mid-point step of the latest state with its biases.
@@ -446,23 +422,16 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
     const bool vision_ok =
         usable >= options_.min_tracked_landmarks ||
         (image_ok && decision.is_keyframe && features.num_with_depth >= options_.min_tracked_landmarks);
-    // Vision counts as used only when it actually constrained this frame: a keyframe whose
-    // landmarks survived the window's outlier rejection, or an accepted refinement. Anything
-    // else is IMU propagation, reported as such, and resets after max_imu_only_s.
-    bool vision_used = false;
+    if (vision_ok) last_vision_t_ns_ = t_state;
     if (!vision_ok) {
+      result.status = EstimatorStatus::imu_only;
       latest_ = predicted;
-    } else if (decision.is_keyframe) {
-      // Start the new keyframe from the refined pose when the refinement fits: the plain IMU
-      // prediction may have drifted far from it, and the window solve has few iterations.
-      NavState initial = predicted;
-      if (options_.refine_non_keyframes) {
-        int used = 0;
-        bool accepted = false;
-        const NavState refined = refineFrame(features, predicted, preint, &used, &accepted);
-        if (accepted) initial = refined;
+      if (1e-9 * static_cast<double>(t_state - last_vision_t_ns_) > options_.max_imu_only_s) {
+        return resetAndReport("no usable vision for more than " + std::to_string(options_.max_imu_only_s) + " s", t0,
+                              &result);
       }
-      addKeyframe(features, t_state, initial, preint);
+    } else if (decision.is_keyframe) {
+      addKeyframe(features, t_state, predicted, preint);
       closeKeyframeInterval(t_state);
       result.is_keyframe = true;
       initializeLandmarks();
@@ -473,32 +442,17 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         latest_ = window_.back()->state();
         return resetAndReport("failure: " + failure, t0, &result);
       }
-      vision_used = countUsableLandmarks(features, /*min_observations=*/2) >= options_.min_tracked_landmarks;
       if (static_cast<int>(window_.size()) > options_.window_size) {
         const auto tm = Clock::now();
         marginalizeOldest();
         result.timing.marginalization_ms = msSince(tm);
       }
       latest_ = window_.back()->state();
-    } else if (options_.refine_non_keyframes) {
+    } else {
       const auto tr = Clock::now();
       int used = 0;
-      latest_ = refineFrame(features, predicted, preint, &used, &vision_used);
+      latest_ = options_.refine_non_keyframes ? refineFrame(features, predicted, preint, &used) : predicted;
       result.timing.refinement_ms = msSince(tr);
-    } else {
-      latest_ = predicted;
-      vision_used = true;  // the caller asked for keyframe-only vision
-    }
-    if (vision_used) {
-      last_vision_t_ns_ = t_state;
-      last_good_ = latest_;
-      has_last_good_ = true;
-    } else {
-      result.status = EstimatorStatus::imu_only;
-      if (1e-9 * static_cast<double>(t_state - last_vision_t_ns_) > options_.max_imu_only_s) {
-        return resetAndReport("no usable vision for more than " + std::to_string(options_.max_imu_only_s) + " s", t0,
-                              &result);
-      }
     }
     if (result.status != EstimatorStatus::imu_only) {
       result.status = features.num_with_depth >= 5 && options_.mode != EstimatorMode::no_depth
@@ -529,18 +483,10 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
 void Estimator::Impl::reset(const std::string& why) {
   ++stats_.resets;
   if (has_latest_) {
-    // After a failure (absurd speed, a jump) the latest state has diverged: the anchor is then
-    // the last state vision confirmed. Otherwise (vision lost, IMU gap) the latest state is the
-    // IMU's best guess up to now.
-    const bool diverged = why.rfind("failure", 0) == 0;
-    const NavState& a = diverged && has_last_good_ ? last_good_ : latest_;
-    continuity_anchor_ = a;
-    continuity_anchor_.p_w_b = world_from_session_ * a.p_w_b;
-    continuity_anchor_.q_w_b = world_from_session_.rotation() * a.q_w_b;
-    continuity_anchor_.v_w_b = world_from_session_.rotation() * a.v_w_b;
-    if (continuity_anchor_.v_w_b.norm() > kMaxDeadReckoningSpeed) {
-      continuity_anchor_.v_w_b *= kMaxDeadReckoningSpeed / continuity_anchor_.v_w_b.norm();
-    }
+    continuity_anchor_ = latest_;
+    continuity_anchor_.p_w_b = world_from_session_ * latest_.p_w_b;
+    continuity_anchor_.q_w_b = world_from_session_.rotation() * latest_.q_w_b;
+    continuity_anchor_.v_w_b = world_from_session_.rotation() * latest_.v_w_b;
     dead_reckoned_ = continuity_anchor_;
     has_continuity_anchor_ = true;
   }
@@ -553,7 +499,6 @@ void Estimator::Impl::reset(const std::string& why) {
   dq_kf_prev_frame_.setIdentity();
   initialized_ = false;
   has_latest_ = false;
-  has_last_good_ = false;
   tracker_.reset();
   selector_.reset();
   td_[0] = options_.td_s;
@@ -681,14 +626,11 @@ void Estimator::Impl::initializeLandmarks() {
   }
 }
 
-int Estimator::Impl::countUsableLandmarks(const FrameFeatures& features, size_t min_observations) const {
+int Estimator::Impl::countUsableLandmarks(const FrameFeatures& features) const {
   int n = 0;
   for (const TrackedFeature& f : features.features) {
     const auto it = map_.landmarks().find(f.id);
-    if (it != map_.landmarks().end() && it->second.state != LambdaState::unknown &&
-        it->second.observations.size() >= min_observations) {
-      ++n;
-    }
+    if (it != map_.landmarks().end() && it->second.state != LambdaState::unknown) ++n;
   }
   return n;
 }
@@ -906,25 +848,22 @@ void Estimator::Impl::marginalizeOldest() {
 std::string Estimator::Impl::detectFailure() const {
   const NavState s = window_.back()->state();
   std::ostringstream os;
-  if (s.accel_bias.norm() > options_.max_accel_bias) os << "accelerometer bias " << s.accel_bias.norm() << " m/s²; ";
-  if (s.gyro_bias.norm() > options_.max_gyro_bias) os << "gyroscope bias " << s.gyro_bias.norm() << " rad/s; ";
-  if (s.v_w_b.norm() > options_.max_speed) os << "speed " << s.v_w_b.norm() << " m/s; ";
+  if (s.accel_bias.norm() > options_.max_accel_bias) os << "accelerometer bias " << s.accel_bias.norm() << " m/s²";
+  if (s.gyro_bias.norm() > options_.max_gyro_bias) os << "gyroscope bias " << s.gyro_bias.norm() << " rad/s";
+  if (s.v_w_b.norm() > options_.max_speed) os << "speed " << s.v_w_b.norm() << " m/s";
   if (window_.size() >= 2) {
     const NavState p = window_[window_.size() - 2]->state();
     const double jump = (s.p_w_b - p.p_w_b).norm();
     const double turn = rotationAngle(s.q_w_b, p.q_w_b) * 180.0 / M_PI;
-    if (jump > options_.max_keyframe_jump_m) os << "position jump " << jump << " m; ";
-    if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg; ";
+    if (jump > options_.max_keyframe_jump_m) os << "position jump " << jump << " m";
+    if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
   }
-  if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state; ";
-  std::string out = os.str();
-  if (out.size() >= 2) out.resize(out.size() - 2);  // the last "; "
-  return out;
+  if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
+  return os.str();
 }
 
 NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavState& predicted,
-                                      const std::shared_ptr<Preintegration>& preint, int* num_used, bool* accepted) {
-  *accepted = false;
+                                      const std::shared_ptr<Preintegration>& preint, int* num_used) {
   Keyframe& last = *window_.back();
   double pose[kPoseSize];
   double sb[kSpeedBiasSize];
@@ -970,21 +909,13 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
   if (used < options_.min_tracked_landmarks) return predicted;
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 10;  // a few when the prediction is good; more when it has drifted
+  so.max_num_iterations = 4;
   so.num_threads = 1;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   NavState out = unpackState(pose, sb, predicted.t_ns);
-  // Trust the vision when it fits: mean cost per visual residual of about (2σ)²/2 at most.
-  // Distance to the prediction is no criterion: when the IMU prediction has run away (a bad
-  // keyframe velocity), the fit far from it is exactly the correction needed.
-  const double mean_cost = summary.final_cost / static_cast<double>(used);
-  if (!out.p_w_b.allFinite() || !out.v_w_b.allFinite() || !(mean_cost < kMaxMeanRefinementCost) ||
-      (out.p_w_b - predicted.p_w_b).norm() > options_.max_keyframe_jump_m) {
-    return predicted;
-  }
-  *accepted = true;
+  if (!out.p_w_b.allFinite() || (out.p_w_b - predicted.p_w_b).norm() > 0.5) return predicted;
   return out;
 }
 
