@@ -14,6 +14,11 @@ if(NOT TARGET rgbdvio::rgbdvio)
   endif()
 else()
   set(WROMA_BUILD_TESTS ${RGBDVIO_BUILD_TESTS})
+  # In-tree this folder is added before rgbdvio's own tests/, so testing must be enabled here
+  # too, or its add_test() calls register nothing.
+  if(WROMA_BUILD_TESTS)
+    enable_testing()
+  endif()
 endif()
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs dnn)
 
