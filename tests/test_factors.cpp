@@ -343,6 +343,60 @@ TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProb
   }
 }
 
+// A robust residual enters the prior with the curvature Ceres' own solver gives it: for a
+// loss with ρ'' < 0 (Cauchy, Huber) Ceres scales r and J by √ρ' and applies no second-order
+// correction. Checked against Problem::Evaluate for an inlier (s < 1) and an outlier (s > 1),
+// where a Triggs correction with α clamped near 1 would blow the prior up by orders of magnitude.
+TEST(Marginalization, RobustResidualsEnterThePriorAsCeresLinearizesThem) {
+  for (const double offset : {0.3, 2.0, 6.0}) {
+    std::vector<double> x = {0.1, -0.2};  // kept
+    std::vector<double> y = {0.05};       // marginalized
+    Eigen::MatrixXd Ax(2, 2), Ay(2, 1);
+    Ax << 1.0, 0.5, -0.3, 2.0;
+    Ay << 0.7, -1.1;
+    LinearCost robust({Ax, Ay}, Eigen::Vector2d(offset, -0.5 * offset));
+    Eigen::MatrixXd By(1, 1);
+    By << 1.5;
+    LinearCost on_y({By}, Eigen::VectorXd::Constant(1, 0.2));
+    ceres::CauchyLoss loss(1.0);
+
+    Marginalizer marginalizer;
+    marginalizer.addResidualBlock(&robust, &loss, {x.data(), y.data()});
+    marginalizer.addResidualBlock(&on_y, nullptr, {y.data()});
+    const auto prior = marginalizer.marginalize({y.data()});
+    ASSERT_NE(prior, nullptr);
+    const Eigen::MatrixXd H_prior = prior->J.transpose() * prior->J;
+    const Eigen::VectorXd g_prior = prior->J.transpose() * prior->r0;
+
+    // Ceres' linearization of the same blocks (loss applied), then the Schur complement on y.
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    problem.AddResidualBlock(&robust, &loss, x.data(), y.data());
+    problem.AddResidualBlock(&on_y, nullptr, y.data());
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = {x.data(), y.data()};
+    std::vector<double> r;
+    ceres::CRSMatrix crs;
+    ASSERT_TRUE(problem.Evaluate(eo, nullptr, &r, nullptr, &crs));
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int i = 0; i < crs.num_rows; ++i) {
+      for (int k = crs.rows[i]; k < crs.rows[i + 1]; ++k) J(i, crs.cols[k]) = crs.values[k];
+    }
+    const Eigen::VectorXd rv = Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<int>(r.size()));
+    const Eigen::MatrixXd H = J.transpose() * J;
+    const Eigen::VectorXd g = J.transpose() * rv;
+    const Eigen::MatrixXd H_expected = H.topLeftCorner(2, 2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() *
+                                                                   H.bottomLeftCorner(1, 2);
+    const Eigen::VectorXd g_expected = g.head(2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() * g.tail(1);
+    const double s = std::pow((Ax * Eigen::Map<Eigen::Vector2d>(x.data()) + Ay * y[0] -
+                               Eigen::Vector2d(offset, -0.5 * offset)).norm(), 2);
+    EXPECT_NEAR((H_prior - H_expected).norm(), 0.0, 1e-9 * H_expected.norm()) << "s = " << s;
+    EXPECT_NEAR((g_prior - g_expected).norm(), 0.0, 1e-9 * (1.0 + g_expected.norm())) << "s = " << s;
+  }
+}
+
 TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {
   // A prior built on a pose and a Euclidean block, evaluated away from its linearization point.
   const Transform& T_b_c = structureCoreExtrinsic();

@@ -375,9 +375,8 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   }
 
   if (!initialized_ && !static_why.empty()) result.message += static_why + "; ";
-  if (result.has_pose) {
-    // initialized from a static start in this frame
-  } else if (!initialized_) {
+  const bool started_static_now = result.has_pose;
+  if (!started_static_now && !initialized_) {
     result.status = stats_.resets > 0 ? EstimatorStatus::lost : EstimatorStatus::initializing;
     if (image_ok && decision.is_keyframe && !features.features.empty()) {
       addKeyframe(features, t_state, NavState{}, frame_preint);
@@ -414,7 +413,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       result.has_pose = true;
       result.status = features.num_with_depth > 0 ? EstimatorStatus::ok : EstimatorStatus::degraded_vio;
     }
-  } else {
+  } else if (!started_static_now) {
     const NavState kf_state = window_.back()->state();
     const std::shared_ptr<Preintegration>& preint = frame_preint;
     NavState predicted = preint->predict(kf_state, gravityVector(options_.g_norm));

@@ -34,27 +34,27 @@ void blockDifference(const double* x, const std::vector<double>& x0, int ambient
   }
 }
 
-// Ceres' robust-loss correction, so that the linearized block has the curvature Ceres uses:
-// with s = |r|², r ← √ρ'/(1 − α) r and J ← √ρ' (I − α r rᵀ/|r|²) J, α = 1 − √(1 + 2 s ρ''/ρ').
+// The robust loss as Ceres' solver linearizes it (internal/ceres/corrector.cc), so that the
+// prior carries the curvature the window solve gave these residuals: with s = |r|², ρ'' ≤ 0
+// (every robust loss: Cauchy, Huber, ...) scales r and J by √ρ' only; ρ'' > 0 adds Triggs'
+// correction r ← √ρ'/(1 − α) r, J ← √ρ' (I − α r rᵀ/s) J, α = 1 − √(1 + 2 s ρ''/ρ').
+// (Applying the correction for ρ'' < 0 instead, with α clamped near 1 past the inlier range,
+// scaled outlier residuals by up to 10⁶ and made the prior's cost explode.)
 void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, std::vector<Eigen::MatrixXd>* J_blocks) {
   if (loss == nullptr) return;
   const double s = r->squaredNorm();
   double rho[3];
   loss->Evaluate(s, rho);
   const double sqrt_rho1 = std::sqrt(std::max(rho[1], 0.0));
-  double alpha = 0.0;
-  if (s > 0.0 && rho[2] < 0.0) {
-    const double d = 1.0 + 2.0 * s * rho[2] / rho[1];
-    alpha = d > 0.0 ? 1.0 - std::sqrt(d) : 1.0 - 1e-6;
-  }
-  if (s > 0.0 && alpha != 0.0) {
-    const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(r->size(), r->size()) - (alpha / s) * (*r) * r->transpose();
-    for (Eigen::MatrixXd& J : *J_blocks) J = sqrt_rho1 * P * J;
-    *r *= sqrt_rho1 / (1.0 - alpha);
-  } else {
+  if (s == 0.0 || rho[2] <= 0.0) {
     for (Eigen::MatrixXd& J : *J_blocks) J *= sqrt_rho1;
     *r *= sqrt_rho1;
+    return;
   }
+  const double alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(r->size(), r->size()) - (alpha / s) * (*r) * r->transpose();
+  for (Eigen::MatrixXd& J : *J_blocks) J = sqrt_rho1 * P * J;
+  *r *= sqrt_rho1 / (1.0 - alpha);
 }
 
 }  // namespace
