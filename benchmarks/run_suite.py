@@ -220,15 +220,35 @@ class Suite:
                                     env=dict(os.environ, RGBDVIO_SHARED_DIR=self.shared))
             peers = open(tmp).read() if code == 0 and os.path.exists(tmp) else None
 
-        figures = self.figures(seqs, results)
-        report = Report(self, seqs, faults, fault_seqs, results, hpnp, peers, figures)
-        md = report.markdown()
-        md_path = os.path.join(self.out, "results.md")
-        open(md_path, "w").write(md)
-        json.dump({"sequences": seqs, "runs": [dict(v, key=list(k)) for k, v in results.items()],
-                   "headline": report.headline}, open(os.path.join(self.out, "results.json"), "w"), indent=1)
-        log(f"run_suite: wrote {md_path} in {time.time() - self.t_start:.0f} s")
+        self.write_report(seqs, faults, fault_seqs, results, hpnp, peers,
+                          {"seconds": time.time() - self.t_start, "date": time.strftime("%Y-%m-%d"),
+                           "commit": git_commit()})
         return 1 if any(v["exit_code"] not in (0, 3) for v in results.values()) else 0
+
+    def write_report(self, seqs, faults, fault_seqs, results, hpnp, peers, run_info):
+        figures = self.figures(seqs, results)
+        report = Report(self, seqs, faults, fault_seqs, results, hpnp, peers, figures, run_info)
+        md_path = os.path.join(self.out, "results.md")
+        open(md_path, "w").write(report.markdown())
+        json.dump({"run": run_info, "sequences": seqs, "runs": [dict(v, key=list(k)) for k, v in results.items()],
+                   "hpnp_table": hpnp, "peers_table": peers, "headline": report.headline},
+                  open(os.path.join(self.out, "results.json"), "w"), indent=1)
+        log(f"run_suite: wrote {md_path} ({run_info['seconds']:.0f} s of suite)")
+
+    def report_only(self):
+        """Rewrites results.md (and the figures) from results.json and the cached runs, without
+        running anything: for changes to the report's wording or layout."""
+        path = os.path.join(self.out, "results.json")
+        if not os.path.exists(path):
+            sys.exit(f"run_suite: {path} not found: run the suite first")
+        data = json.load(open(path))
+        results = {tuple(r["key"]): r for r in data["runs"]}
+        seqs = data["sequences"]
+        faults = [f for f in FAULTS if f[0] == "none" or any(k[1] == "fault:" + f[0] for k in results)]
+        fault_seqs = [s for s in seqs if any(k[0] == s["name"] and k[1].startswith("fault:") for k in results)]
+        run_info = data.get("run") or {"seconds": float("nan"), "date": "unknown", "commit": "unknown"}
+        self.write_report(seqs, faults, fault_seqs, results, data.get("hpnp_table"), data.get("peers_table"), run_info)
+        return 0
 
     # ---- figures ------------------------------------------------------------------------
     def figures(self, seqs, results):
@@ -282,6 +302,14 @@ class Suite:
         return figs
 
 
+def git_commit():
+    code, out, _, _ = run(["git", "rev-parse", "--short", "HEAD"])
+    if code != 0:
+        return "unknown"
+    dirty, _, _, _ = run(["git", "diff", "--quiet", "HEAD", "--", "src", "include"])
+    return out.strip() + ("+local changes" if dirty != 0 else "")
+
+
 def read_timing(path):
     rows = []
     if not path or not os.path.exists(path):
@@ -317,9 +345,10 @@ def fmt(v, digits=3):
 
 
 class Report:
-    def __init__(self, suite, seqs, faults, fault_seqs, results, hpnp, peers, figures):
+    def __init__(self, suite, seqs, faults, fault_seqs, results, hpnp, peers, figures, run_info):
         self.s, self.seqs, self.faults, self.fault_seqs = suite, seqs, faults, fault_seqs
         self.r, self.hpnp, self.peers, self.figs = results, hpnp, peers, figures
+        self.run_info = run_info
         self.headline = {}
 
     def rel(self, path):
@@ -359,7 +388,28 @@ class Report:
                 self.headline[f"improvement_over_{m}_percent"] = gain
         self.headline["mean_ate_m"] = means
         return "\n".join(lines) + "\n\nImprovement of the full mode in mean ATE (positive = full mode better): " + \
-            "; ".join(imp) + ".\n"
+            "; ".join(imp) + ".\n\n" + self.accuracy_losses() + "\n"
+
+    def accuracy_losses(self):
+        """Where the full mode is not the best, and the issue-6 yardstick (ATE <= 0.010 m)."""
+        losses, within, ran = [], [], 0
+        for s in self.seqs:
+            full = self.r[(s["name"], "rgbdvio")].get("ate_rmse_m")
+            if full is None:
+                losses.append(f"{s['name']} (the full mode has no result)")
+                continue
+            ran += 1
+            if full <= 0.010:
+                within.append(s["name"])
+            for m in MODES[1:]:
+                other = self.r[(s["name"], m)].get("ate_rmse_m")
+                if other is not None and other < full - 1e-4:  # 0.1 mm: a tie is no loss
+                    losses.append(f"{s['name']} to `{m}` ({fmt(full, 4)} vs {fmt(other, 4)} m)")
+        self.headline["sequences_within_10mm"] = f"{len(within)}/{ran}"
+        out = (f"The full mode is within the 0.010 m yardstick on {len(within)} of {ran} sequences"
+               + (f" ({', '.join(within)})" if within else "") + ". ")
+        out += ("Where it loses: " + "; ".join(losses) + "." if losses else "It is the best mode on every sequence.")
+        return out
 
     def init_table(self):
         lines = ["| sequence | `rgbdvio` (HPnP) time to init [s] | attempts | `epnp_init` (EPnP) time to init [s] |",
@@ -403,10 +453,16 @@ class Report:
         for k, v in stage.items():
             lines.append(f"| {names[k]} | {fmt(mean(v), 2)} | {fmt(pct(v, 0.5), 2)} | {fmt(pct(v, 0.99), 2)} | {len(v)} |")
         self.headline["mean_ms_per_frame"] = mean(stage["total_ms"])
+        self.headline["mean_frontend_ms"] = mean(stage["frontend_ms"])
         self.headline["p99_keyframe_optimization_ms"] = pct(stage["optimization_ms"], 0.99)
+        verdict = lambda ok: "met" if ok else "**not met**"
+        targets = (f"Against the targets: whole frame mean ≤ 8 ms (issue 6) {verdict(mean(stage['total_ms']) <= 8.0)}; "
+                   f"front end mean ≤ 4 ms and p99 ≤ 10 ms (issue 4) "
+                   f"{verdict(mean(stage['frontend_ms']) <= 4.0 and pct(stage['frontend_ms'], 0.99) <= 10.0)} "
+                   f"(two estimator runs shared the two cores, and each had its decoding thread).\n")
         rt = seconds / est if est > 0 else float("nan")
         self.headline["real_time_factor"] = rt
-        out = "\n".join(lines) + "\n\n"
+        out = "\n".join(lines) + "\n\n" + targets + "\n"
         out += f"Single-threaded, all sequences in `rgbdvio` mode: {fmt(seconds, 0)} s of data in {fmt(est, 1)} s of " \
                f"estimator time, real-time factor **{fmt(rt, 1)}×**.\n"
         if mem:
@@ -430,7 +486,12 @@ class Report:
             cells, ok = [], True
             for s in self.fault_seqs:
                 r = self.r[(s["name"], "rgbdvio" if name == "none" else "fault:" + name)]
-                good = r["exit_code"] == 0 and r.get("final_status") in ("ok", "degraded_vio")
+                # Survived: ended normally and tracking, with the trajectory still usable (ATE under
+                # 10x that of the same sequence without the fault, and under 0.5 m).
+                base = self.r[(s["name"], "rgbdvio")].get("ate_rmse_m")
+                ate = r.get("ate_rmse_m")
+                usable = ate is not None and ate < 0.5 and (base is None or ate < 10.0 * base)
+                good = r["exit_code"] == 0 and r.get("final_status") in ("ok", "degraded_vio") and usable
                 ok = ok and good
                 if r["exit_code"] not in (0, 3):
                     cells.append(f"crash/hang (exit {r['exit_code']})")
@@ -439,13 +500,16 @@ class Report:
             survived_all += 1 if ok else 0
             lines.append(f"| {name} | " + " | ".join(cells) + f" | {'yes' if ok else '**no**'} |")
         self.headline["faults_survived"] = f"{survived_all}/{len(self.faults)}"
-        return "\n".join(lines) + "\n"
+        failed = [line.split(" | ")[0][2:] for line in lines[2:] if line.endswith("**no** |")]
+        return "\n".join(lines) + "\n\n" + (f"Not survived on every sequence: {', '.join(failed)}.\n" if failed else
+                                             "Every fault was survived on every sequence.\n")
 
     def markdown(self):
         q = self.s.args.quick
         cmd = "/usr/bin/python3 benchmarks/run_suite.py" + (" --quick" if q else "")
         out = [f"# Results{' (quick subset)' if q else ''}\n",
-               f"Generated by `{cmd}` on {time.strftime('%Y-%m-%d')} in {time.time() - self.s.t_start:.0f} s "
+               f"Generated by `{cmd}` on {self.run_info['date']} at commit `{self.run_info['commit']}` in "
+               f"{self.run_info['seconds']:.0f} s "
                f"(2-core Debian 12 VM; other jobs may have shared the machine). Every figure below comes from "
                f"that one run; rerun the command to regenerate the whole page. Sequences are simulated by "
                f"`rgbdvio_sim` (seed {self.s.args.seed}) from the real handheld VCU-RVI motion-capture "
@@ -482,7 +546,8 @@ class Report:
                 "\n## 5. Robustness (fault campaign)\n", self.robustness(),
                 "\nWhat it shows: each fault injected by `rgbdvio_run --faults` (io/fault_injection.h) into the "
                 "cached sequences; 'lost' is the time without a pose after the first initialization, 'survived' "
-                "means the run ended normally and tracking at the end. ATE is over the whole run, reset "
+                "means the run ended normally and tracking at the end, with an ATE under 0.5 m and under 10x that "
+                "of the same sequence without the fault. ATE is over the whole run, reset "
                 "included (the new session is tied to the old one by dead reckoning), so a loss shows as a "
                 "large ATE. Exact commands: `rgbdvio_run SEQ --faults SPEC` with the specs in "
                 "`benchmarks/run_suite.py` (FAULTS).\n",
@@ -501,11 +566,14 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--generate-only", action="store_true", help="only simulate (fill the cache) and stop")
+    ap.add_argument("--report-only", action="store_true",
+                    help="rewrite results.md from results.json and the cached runs (nothing is run)")
     ap.add_argument("--only", default="", help="comma-separated sequence names (full suite only)")
     args = ap.parse_args()
     args.cache = args.cache or os.path.join(args.build, "bench_cache")
     args.out_dir = args.out_dir or (os.path.join(args.build, "suite_quick") if args.quick else os.path.join(ROOT, "docs"))
-    return Suite(args).main()
+    suite = Suite(args)
+    return suite.report_only() if args.report_only else suite.main()
 
 
 if __name__ == "__main__":

@@ -73,6 +73,7 @@ struct EstimatorRun {
   std::map<EstimatorStatus, int> status_count;
   std::vector<std::pair<int64_t, EstimatorStatus>> statuses;
   std::vector<std::string> messages;
+  std::vector<int64_t> message_t_ns;  ///< frame time of each message
   EstimatorStats stats;
   int64_t first_t_ns = 0;
 };
@@ -100,7 +101,10 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
     const EstimatorResult r = estimator.addFrame(ev.frame);
     ++run.status_count[r.status];
     run.statuses.emplace_back(r.t_ns, r.status);
-    if (!r.message.empty()) run.messages.push_back(r.message);
+    if (!r.message.empty()) {
+      run.messages.push_back(r.message);
+      run.message_t_ns.push_back(r.t_ns);
+    }
     if (r.has_pose && (run.trajectory.empty() || r.state.t_ns > run.trajectory.back().t_ns)) {
       StampedPose p;
       p.t_ns = r.state.t_ns;
@@ -199,6 +203,37 @@ TEST(Estimator, FallsBackToImuOnlyWithoutVisionAndRecovers) {
   EXPECT_GT(tracking_after, 60) << "tracking must resume when the images return";
   // 1 s of BMI055 dead reckoning with a converged bias drifts centimetres, not metres.
   EXPECT_LT(ate(run), 0.2);
+}
+
+TEST(Estimator, ResetsOnAnImuGapWhileFramesContinue) {
+  // No IMU for 0.5 s from 7 s while the camera keeps running: the preintegration cannot span
+  // it, so the estimator must reset within imu_max_gap_s (0.25 s) and re-initialize; keyframes
+  // inside the gap must not hide it.
+  int64_t t0 = -1;
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
+    const int64_t t_ns = ev->kind == SensorEvent::Kind::imu ? ev->imu.t_ns : ev->frame.t_ns;
+    if (t0 < 0) t0 = t_ns;
+    const double t = seconds(t_ns, t0);
+    return !(ev->kind == SensorEvent::Kind::imu && t > 7.0 && t < 7.5);
+  });
+  double first_reset_s = -1.0;
+  for (size_t k = 0; k < run.messages.size(); ++k) {
+    if (first_reset_s < 0.0 && run.messages[k].find("reset: IMU") != std::string::npos) {
+      first_reset_s = seconds(run.message_t_ns[k], t0);
+    }
+  }
+  ASSERT_GE(first_reset_s, 0.0) << "the IMU gap must cause a reset";
+  EXPECT_GT(first_reset_s, 7.0);
+  EXPECT_LT(first_reset_s, 7.0 + 0.25 + 0.05);
+  int tracking_after = 0;
+  for (const auto& [t_ns, st] : run.statuses) {
+    if (seconds(t_ns, t0) > 11.0 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) ++tracking_after;
+  }
+  EXPECT_GT(tracking_after, 60) << "tracking must resume after the gap";
+  std::printf("[ estimator ] IMU gap 0.5 s: reset at %.3f s, ATE %.3f m, resets %ld\n", first_reset_s, ate(run),
+              static_cast<long>(run.stats.resets));
+  // Without IMU the 0.5 s are not dead-reckoned: the output jumps by about the distance walked.
+  EXPECT_LT(ate(run), 1.0);
 }
 
 TEST(Estimator, ReportsAndSurvivesCorruptInput) {

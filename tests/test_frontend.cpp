@@ -454,7 +454,9 @@ TEST(KeyframeSelector, StillCameraGetsAKeyframeEveryMaxInterval) {
     const KeyframeDecision d = selector.decide(ff);
     if (d.is_keyframe) {
       keyframes.push_back(k);
-      if (k > 0) EXPECT_EQ(d.reason, KeyframeReason::interval);
+      if (k > 0) {
+        EXPECT_EQ(d.reason, KeyframeReason::interval);
+      }
     }
   }
   // The first frame at least 0.5 s after the keyframe: 15 frames are 0.499999995 s, so 16.

@@ -106,6 +106,26 @@ TEST(SO3, QuaternionProductMatrices) {
   EXPECT_LT((quaternionRight(q) * Eigen::Vector4d(p.w(), p.x(), p.y(), p.z()) - pq_wxyz).norm(), 1e-14);
 }
 
+TEST(SO3, ClosestYawAngleIsTheHeadingOfARotationForEveryAttitude) {
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  for (const double psi : {0.0, 0.3, -1.2, 3.0}) {
+    const Eigen::Matrix3d Rz = Eigen::AngleAxisd(psi, z).toRotationMatrix();
+    EXPECT_NEAR(closestYawAngle(Rz), psi, 1e-12);
+    // A small tilt on top changes the heading only to second order.
+    const Eigen::Matrix3d tilted = Rz * expSO3(Eigen::Vector3d(0.01, -0.02, 0.0));
+    EXPECT_NEAR(closestYawAngle(tilted), psi, 1e-3);
+  }
+  // The failure it replaces: a device whose body x axis is nearly vertical (as held in the
+  // VCU-RVI recordings and the built-in walks). A pure 0.1° tilt of its attitude has no heading
+  // change, but the heading of its x axis moves by degrees.
+  const Eigen::Matrix3d R_w_b = expSO3(Eigen::Vector3d(0.0, -M_PI / 2 + 0.05, 0.0));  // x axis 2.9° off vertical
+  const Eigen::Matrix3d tilt = expSO3(Eigen::Vector3d(0.0017, 0.0, 0.0));
+  const Eigen::Matrix3d D = (tilt * R_w_b) * R_w_b.transpose();
+  EXPECT_NEAR(closestYawAngle(D), 0.0, 1e-9);
+  const auto axis_heading = [](const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); };
+  EXPECT_GT(std::abs(axis_heading(tilt * R_w_b) - axis_heading(R_w_b)), 10.0 * 0.0017);
+}
+
 TEST(SE3, CompositionInverseAndPointMapping) {
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0.0, 1.0);

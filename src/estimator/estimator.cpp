@@ -262,6 +262,14 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
     *problem = "no IMU sample before the frame at t_ns=" + std::to_string(t_state);
     return nullptr;
   }
+  // The gap is measured from the last real sample: the interval may start at a keyframe inside
+  // a gap (a held sample), and keyframes every few frames would otherwise hide any gap.
+  const double since_real_s = 1e-9 * static_cast<double>(t_state - last_real_sample_->t_ns);
+  if (since_real_s > options_.imu_max_gap_s) {
+    *problem = "no IMU sample for " + std::to_string(since_real_s) + " s before the frame at t_ns=" +
+               std::to_string(t_state) + " (imu_max_gap_s " + std::to_string(options_.imu_max_gap_s) + ")";
+    return nullptr;
+  }
   auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
   if (frame_preint->endTimeNs() < t_state) {
     const ImuSampleStatus st = frame_preint->add(heldSample(frame_preint->samples().back(), t_state));
@@ -307,8 +315,13 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   std::string imu_problem;
   const std::shared_ptr<Preintegration> frame_preint = integrateUpTo(t_state, &imu_problem);
   if (!frame_preint) {
-    reset("IMU: " + imu_problem);
-    result.status = EstimatorStatus::lost;
+    // Once reset, the frames of the same gap only report it.
+    if (initialized_ || !window_.empty()) {
+      reset("IMU: " + imu_problem);
+    } else {
+      pending_message_ += "IMU: " + imu_problem + "; ";
+    }
+    result.status = stats_.resets > 0 ? EstimatorStatus::lost : EstimatorStatus::initializing;
     result.message = pending_message_;
     pending_message_.clear();
     return result;
@@ -738,12 +751,9 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   if (prior_) {
     const Eigen::Vector3d p0_after(posePosition(window_.front()->pose));
     const Eigen::Quaterniond q0_after(poseRotation(window_.front()->pose));
-    const auto yaw = [](const Eigen::Quaterniond& q) {
-      const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
-      return std::atan2(x.y(), x.x());
-    };
-    const Eigen::Quaterniond dyaw(Eigen::AngleAxisd(yaw(q0_before) - yaw(q0_after), Eigen::Vector3d::UnitZ()));
-    if (std::abs(yaw(q0_before) - yaw(q0_after)) > 1e-9 || (p0_before - p0_after).norm() > 1e-9) {
+    const double psi = closestYawAngle((q0_before * q0_after.conjugate()).toRotationMatrix());
+    const Eigen::Quaterniond dyaw(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+    if (std::abs(psi) > 1e-9 || (p0_before - p0_after).norm() > 1e-9) {
       for (auto& kf : window_) {
         NavState s = kf->state();
         s.p_w_b = dyaw * (s.p_w_b - p0_after) + p0_before;
@@ -927,11 +937,8 @@ void Estimator::Impl::tieToPreviousSession() {
   const Keyframe& kf = *window_.front();
   const NavState anchor = kf.dead_reckoned.value_or(continuity_anchor_);
   const NavState s = kf.state();
-  const auto yaw = [](const Eigen::Quaterniond& q) {
-    const Eigen::Vector3d x = q * Eigen::Vector3d::UnitX();
-    return std::atan2(x.y(), x.x());
-  };
-  const Eigen::Quaterniond R(Eigen::AngleAxisd(yaw(anchor.q_w_b) - yaw(s.q_w_b), Eigen::Vector3d::UnitZ()));
+  const double psi = closestYawAngle((anchor.q_w_b * s.q_w_b.conjugate()).toRotationMatrix());
+  const Eigen::Quaterniond R(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
   world_from_session_ = Transform(R, anchor.p_w_b - R * s.p_w_b);
   has_continuity_anchor_ = false;
 }

@@ -138,4 +138,10 @@ inline double rotationAngle(const Eigen::Quaterniond& a, const Eigen::Quaternion
   return logQuaternion(a.conjugate() * b).norm();
 }
 
+/// The angle ψ of the rotation about the z axis closest to R (Frobenius norm):
+/// ψ = atan2(R₁₀ − R₀₁, R₀₀ + R₁₁), the heading part of R for every attitude. (The heading of
+/// one body axis, atan2(x_y, x_x), is undefined when that axis is vertical, and near there it
+/// turns small tilts into large yaw angles.)
+inline double closestYawAngle(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0) - R(0, 1), R(0, 0) + R(1, 1)); }
+
 }  // namespace rgbdvio
