@@ -481,7 +481,7 @@ class Report:
     def robustness(self):
         lines = ["| fault | " + " | ".join(f"{s['name']}: ATE [m] / lost [s] / resets" for s in self.fault_seqs) +
                  " | survived |", "|---|" + "---:|" * len(self.fault_seqs) + "---|"]
-        survived_all = 0
+        survived_all, failed = 0, []
         for name, _ in self.faults:
             cells, ok = [], True
             for s in self.fault_seqs:
@@ -498,9 +498,10 @@ class Report:
                 else:
                     cells.append(f"{fmt(r.get('ate_rmse_m'), 3)} / {fmt(r.get('lost_s'), 1)} / {r.get('resets', '—')}")
             survived_all += 1 if ok else 0
+            if not ok:
+                failed.append(name)
             lines.append(f"| {name} | " + " | ".join(cells) + f" | {'yes' if ok else '**no**'} |")
         self.headline["faults_survived"] = f"{survived_all}/{len(self.faults)}"
-        failed = [line.split(" | ")[0][2:] for line in lines[2:] if line.endswith("**no** |")]
         return "\n".join(lines) + "\n\n" + (f"Not survived on every sequence: {', '.join(failed)}.\n" if failed else
                                              "Every fault was survived on every sequence.\n")
 

@@ -73,6 +73,12 @@ void propagateMidpoint(const ImuSample& a, const ImuSample& b, const Eigen::Vect
   x->t_ns = b.t_ns;
 }
 
+// The heading change about the vertical that turns attitude `from` into `to`, well defined for
+// every attitude (see closestYawAngle).
+double headingChange(const Eigen::Quaterniond& to, const Eigen::Quaterniond& from) {
+  return closestYawAngle((to * from.conjugate()).toRotationMatrix());
+}
+
 bool depthInRange(double z, const EstimatorOptions& o) {
   return z >= o.min_depth_m && z <= o.max_depth_m;
 }
@@ -272,12 +278,8 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
   }
   auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
   if (frame_preint->endTimeNs() < t_state) {
-    const ImuSampleStatus st = frame_preint->add(heldSample(frame_preint->samples().back(), t_state));
-    if (st == ImuSampleStatus::gap_too_large) {
-      *problem = "IMU gap of " + std::to_string(1e-9 * static_cast<double>(t_state - preint_kf_->endTimeNs())) +
-                 " s before the frame at t_ns=" + std::to_string(t_state);
-      return nullptr;
-    }
+    // Cannot be a gap: the last sample is no older than the last real one, checked above.
+    (void)frame_preint->add(heldSample(frame_preint->samples().back(), t_state));
   }
   return frame_preint;
 }
@@ -751,7 +753,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   if (prior_) {
     const Eigen::Vector3d p0_after(posePosition(window_.front()->pose));
     const Eigen::Quaterniond q0_after(poseRotation(window_.front()->pose));
-    const double psi = closestYawAngle((q0_before * q0_after.conjugate()).toRotationMatrix());
+    const double psi = headingChange(q0_before, q0_after);
     const Eigen::Quaterniond dyaw(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
     if (std::abs(psi) > 1e-9 || (p0_before - p0_after).norm() > 1e-9) {
       for (auto& kf : window_) {
@@ -937,7 +939,7 @@ void Estimator::Impl::tieToPreviousSession() {
   const Keyframe& kf = *window_.front();
   const NavState anchor = kf.dead_reckoned.value_or(continuity_anchor_);
   const NavState s = kf.state();
-  const double psi = closestYawAngle((anchor.q_w_b * s.q_w_b.conjugate()).toRotationMatrix());
+  const double psi = headingChange(anchor.q_w_b, s.q_w_b);
   const Eigen::Quaterniond R(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
   world_from_session_ = Transform(R, anchor.p_w_b - R * s.p_w_b);
   has_continuity_anchor_ = false;
