@@ -71,6 +71,20 @@ void BM_RenderIdeal(benchmark::State& state) {
 }
 BENCHMARK(BM_RenderIdeal)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
+// The default with one effect off: where the default's time goes.
+void BM_RenderDefaultWithout(benchmark::State& state) {
+  RenderOptions o;
+  switch (state.range(0)) {
+    case 0: o.anti_aliasing = false; state.SetLabel("anti-aliasing off"); break;
+    case 1: o.lighting = false; state.SetLabel("lighting off"); break;
+    case 2: o.read_noise_dn = 0.0, o.shot_noise_gain = 0.0; state.SetLabel("image noise off"); break;
+    default: o.depth_noise = false, o.depth_dropout_probability = 0.0, o.depth_hole_fraction = 0.0;
+      state.SetLabel("depth noise and holes off"); break;
+  }
+  renderLoop(state, o);
+}
+BENCHMARK(BM_RenderDefaultWithout)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
 void BM_RenderMotionBlur4(benchmark::State& state) {
   RenderOptions o;
   o.motion_blur_samples = 4;

@@ -11,6 +11,8 @@
 #include <rgbdvio/io/fault_injection.h>
 #include <rgbdvio/io/prefetching_reader.h>
 #include <rgbdvio/io/trajectory_io.h>
+#include <rgbdvio/sim/sim_config.h>
+#include <rgbdvio/sim/simulated_dataset.h>
 
 #include <opencv2/core/utility.hpp>
 
@@ -43,6 +45,10 @@ const char* kUsage =
     "folder, or a ROS1 .bag when built with rosbag support) and writes the estimated body\n"
     "trajectory (TUM format; VINS csv with --csv).\n"
     "\n"
+    "DATASET sim:NAME (a built-in trajectory of rgbdvio_sim, e.g. sim:handheld_loop) or\n"
+    "sim:FILE.yaml (an rgbdvio_sim config) simulates the sequence in memory while it runs:\n"
+    "frames rendered on demand, nothing written to disk, constant memory for any length.\n"
+    "\n"
     "options:\n"
     "  --config FILE    VINS-style YAML calibration (camera, extrinsics, IMU noise, depth range);\n"
     "                   default: the calibration the dataset carries\n"
@@ -67,6 +73,8 @@ const char* kUsage =
     "  --no-prefetch    decode images on the estimator's thread (default: one frame decoder\n"
     "                   thread runs ahead, so decoding overlaps with estimation)\n"
     "  --max-frames N   stop after N frames\n"
+    "  --sim-duration S with sim:, simulate S seconds (built-in trajectories repeat their laps)\n"
+    "  --sim-seed N     with sim:, the simulation's seed (default 1)\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
@@ -90,6 +98,8 @@ struct Arguments {
   std::vector<std::string> option_assignments;
   int threads = 1;
   long max_frames = -1;
+  std::string sim_duration;
+  std::string sim_seed;
   rgbdvio::EstimatorMode mode = rgbdvio::EstimatorMode::rgbdvio;
 };
 
@@ -142,6 +152,10 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->print_options = true;
     } else if (s == "--max-frames") {
       a->max_frames = parseInt(s, value());
+    } else if (s == "--sim-duration") {
+      a->sim_duration = value();
+    } else if (s == "--sim-seed") {
+      a->sim_seed = value();
     } else if (s == "--quiet") {
       a->quiet = true;
     } else if (!s.empty() && s[0] == '-') {
@@ -155,7 +169,40 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
   if (a->dataset.empty()) throw rgbdvio::ConfigError("missing DATASET (see --help)");
   if (a->out.empty() && !a->print_options) throw rgbdvio::ConfigError("missing --out TRAJ.tum (see --help)");
   if (a->threads < 1) throw rgbdvio::ConfigError("--threads must be at least 1");
+  const bool sim = a->dataset.rfind("sim:", 0) == 0;
+  if (!sim && (!a->sim_duration.empty() || !a->sim_seed.empty())) {
+    throw rgbdvio::ConfigError("--sim-duration and --sim-seed need a sim: DATASET (see --help)");
+  }
+  if (sim && !a->config.empty()) {
+    throw rgbdvio::ConfigError("--config does not apply to a sim: DATASET (the simulation gives the calibration)");
+  }
   return true;
+}
+
+// DATASET "sim:NAME" or "sim:FILE.yaml" with --sim-duration / --sim-seed → the simulator config.
+rgbdvio::sim::SimConfig simConfigFor(const Arguments& a) {
+  rgbdvio::sim::SimConfig cfg;
+  const std::string what = a.dataset.substr(4);
+  const auto ends_with = [&](const char* ext) {
+    const std::string e(ext);
+    return what.size() > e.size() && what.compare(what.size() - e.size(), e.size(), e) == 0;
+  };
+  if (ends_with(".yaml") || ends_with(".yml")) {
+    cfg.loadYaml(what);
+  } else if (!what.empty()) {
+    cfg.builtin = what;
+  }
+  if (!a.sim_duration.empty()) {
+    char* end = nullptr;
+    const double d = std::strtod(a.sim_duration.c_str(), &end);
+    if (end != a.sim_duration.c_str() + a.sim_duration.size() || !(d > 0.0) || !std::isfinite(d)) {
+      throw rgbdvio::ConfigError("--sim-duration: expected a positive number of seconds, got '" + a.sim_duration + "'");
+    }
+    cfg.sequence.duration_s = d;
+  }
+  if (!a.sim_seed.empty()) cfg.seed = static_cast<uint64_t>(parseInt("--sim-seed", a.sim_seed));
+  cfg.validate();
+  return cfg;
 }
 
 // Mean, median and 99th percentile of a list of milliseconds.
@@ -221,7 +268,13 @@ int main(int argc, char** argv) {
   try {
     rgbdvio::DatasetOpenOptions open;
     open.calibration_path = args.config;
-    std::unique_ptr<rgbdvio::DatasetReader> reader = rgbdvio::openDataset(args.dataset, open);
+    std::unique_ptr<rgbdvio::DatasetReader> reader;
+    if (args.dataset.rfind("sim:", 0) == 0) {
+      // The renderer is the slow half here: prefetching runs it on a second thread.
+      reader = std::make_unique<rgbdvio::sim::SimulatedDataset>(simConfigFor(args), args.quiet ? nullptr : &std::cerr);
+    } else {
+      reader = rgbdvio::openDataset(args.dataset, open);
+    }
     if (args.prefetch) reader = std::make_unique<rgbdvio::PrefetchingReader>(std::move(reader));
     rgbdvio::FaultInjectingReader* faulty = nullptr;
     if (!args.faults.empty()) {

@@ -72,45 +72,84 @@ SynthesizedImu ImuSynthesizer::generate(uint64_t seed) const {
   return generate(secondsToNs(spline_.startTime()), secondsToNs(spline_.endTime()), seed);
 }
 
-SynthesizedImu ImuSynthesizer::generate(int64_t t_start_ns, int64_t t_end_ns, uint64_t seed) const {
-  const int64_t lo = std::max(t_start_ns, secondsToNs(spline_.startTime()));
-  const int64_t hi = std::min(t_end_ns, secondsToNs(spline_.endTime()));
-  SynthesizedImu out;
-  if (hi < lo) return out;
-  const double period_ns = 1e9 / options_.rate_hz;
-  const auto n = static_cast<size_t>(std::floor(static_cast<double>(hi - lo) / period_ns + 1e-9)) + 1;
-  out.measured.reserve(n);
-  out.truth.reserve(n);
-  out.gyro_bias.reserve(n);
-  out.accel_bias.reserve(n);
+namespace {
+// The sample grid: t_k = lo + round(k · 10⁹ / rate) ns for k < n, inside the spline's support.
+struct SampleGrid {
+  int64_t lo = 0;
+  size_t n = 0;
+};
+SampleGrid sampleGrid(const Se3Spline& spline, double rate_hz, int64_t t_start_ns, int64_t t_end_ns) {
+  const int64_t lo = std::max(t_start_ns, secondsToNs(spline.startTime()));
+  const int64_t hi = std::min(t_end_ns, secondsToNs(spline.endTime()));
+  if (hi < lo) return {lo, 0};
+  const double period_ns = 1e9 / rate_hz;
+  return {lo, static_cast<size_t>(std::floor(static_cast<double>(hi - lo) / period_ns + 1e-9)) + 1};
+}
+int64_t gridStamp(int64_t lo, size_t k, double rate_hz) {
+  return lo + static_cast<int64_t>(std::llround(static_cast<double>(k) * (1e9 / rate_hz)));
+}
+}  // namespace
 
-  // Separate engines for biases and white noise, so that switching the noise off leaves the
-  // bias draw unchanged.
-  std::mt19937_64 bias_rng(seed ^ 0x9e3779b97f4a7c15ULL);
-  std::mt19937_64 noise_rng(seed * 0xbf58476d1ce4e5b9ULL + 1);
-  Eigen::Vector3d bg = gaussian3(bias_rng, options_.initial_gyro_bias_std_radps);
-  Eigen::Vector3d ba = gaussian3(bias_rng, options_.initial_accel_bias_std_mps2);
-  const double dt = 1.0 / options_.rate_hz;
-  const ImuNoise& nz = options_.noise;
-  for (size_t k = 0; k < n; ++k) {
-    const int64_t t_ns = lo + static_cast<int64_t>(std::llround(static_cast<double>(k) * period_ns));
-    ImuSample truth = trueSample(nsToSeconds(t_ns));
-    truth.t_ns = t_ns;
-    ImuSample meas = truth;
-    if (k > 0 && options_.add_noise) {
-      bg += gaussian3(bias_rng, nz.gyroBiasStepStd(dt));
-      ba += gaussian3(bias_rng, nz.accelBiasStepStd(dt));
-    }
-    meas.gyro += bg;
-    meas.accel += ba;
-    if (options_.add_noise) {
-      meas.gyro += gaussian3(noise_rng, nz.gyroNoiseStd(dt));
-      meas.accel += gaussian3(noise_rng, nz.accelNoiseStd(dt));
-    }
-    out.truth.push_back(truth);
-    out.measured.push_back(meas);
-    out.gyro_bias.push_back(bg);
-    out.accel_bias.push_back(ba);
+ImuStream::ImuStream(const ImuSynthesizer& synth, int64_t lo_ns, size_t n, uint64_t seed)
+    : synth_(&synth), lo_ns_(lo_ns), n_(n), bias_rng_(seed ^ 0x9e3779b97f4a7c15ULL),
+      noise_rng_(seed * 0xbf58476d1ce4e5b9ULL + 1) {
+  const ImuSynthesisOptions& o = synth.options();
+  bg_ = gaussian3(bias_rng_, o.initial_gyro_bias_std_radps);
+  ba_ = gaussian3(bias_rng_, o.initial_accel_bias_std_mps2);
+}
+
+bool ImuStream::next(SynthesizedSample* out) {
+  if (k_ >= n_) return false;
+  const ImuSynthesisOptions& o = synth_->options();
+  const int64_t t_ns = gridStamp(lo_ns_, k_, o.rate_hz);
+  const double dt = 1.0 / o.rate_hz;
+  const ImuNoise& nz = o.noise;
+  ImuSample truth = synth_->trueSample(nsToSeconds(t_ns));
+  truth.t_ns = t_ns;
+  ImuSample meas = truth;
+  if (k_ > 0 && o.add_noise) {
+    bg_ += gaussian3(bias_rng_, nz.gyroBiasStepStd(dt));
+    ba_ += gaussian3(bias_rng_, nz.accelBiasStepStd(dt));
+  }
+  meas.gyro += bg_;
+  meas.accel += ba_;
+  if (o.add_noise) {
+    meas.gyro += gaussian3(noise_rng_, nz.gyroNoiseStd(dt));
+    meas.accel += gaussian3(noise_rng_, nz.accelNoiseStd(dt));
+  }
+  out->measured = meas;
+  out->truth = truth;
+  out->gyro_bias = bg_;
+  out->accel_bias = ba_;
+  ++k_;
+  return true;
+}
+
+ImuStream ImuSynthesizer::stream(int64_t t_start_ns, int64_t t_end_ns, uint64_t seed) const {
+  const SampleGrid g = sampleGrid(spline_, options_.rate_hz, t_start_ns, t_end_ns);
+  return ImuStream(*this, g.lo, g.n, seed);
+}
+
+std::vector<int64_t> ImuSynthesizer::sampleStamps(int64_t t_start_ns, int64_t t_end_ns) const {
+  const SampleGrid g = sampleGrid(spline_, options_.rate_hz, t_start_ns, t_end_ns);
+  std::vector<int64_t> out(g.n);
+  for (size_t k = 0; k < g.n; ++k) out[k] = gridStamp(g.lo, k, options_.rate_hz);
+  return out;
+}
+
+SynthesizedImu ImuSynthesizer::generate(int64_t t_start_ns, int64_t t_end_ns, uint64_t seed) const {
+  ImuStream s = stream(t_start_ns, t_end_ns, seed);
+  SynthesizedImu out;
+  out.measured.reserve(s.size());
+  out.truth.reserve(s.size());
+  out.gyro_bias.reserve(s.size());
+  out.accel_bias.reserve(s.size());
+  SynthesizedSample x;
+  while (s.next(&x)) {
+    out.measured.push_back(x.measured);
+    out.truth.push_back(x.truth);
+    out.gyro_bias.push_back(x.gyro_bias);
+    out.accel_bias.push_back(x.accel_bias);
   }
   return out;
 }

@@ -97,6 +97,13 @@ double inverseNormalCdf(double p) {
          (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
 }
 
+// floor() by truncation and a correction (baseline x86-64 lacks SSE4.1's roundsd, and
+// std::floor is then a library call per pixel).
+inline int64_t floorToInt(double x) {
+  const auto i = static_cast<int64_t>(x);
+  return static_cast<double>(i) > x ? i - 1 : i;
+}
+
 // log2 for positive finite floats from the exponent bits and a cubic on the mantissa (error
 // < 0.01, ample for choosing a mip level).
 inline float fastLog2(float x) {
@@ -727,7 +734,7 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
             correlated ? w_white * depth_noise.next() + w_corr * field_row[static_cast<size_t>(x)] : depth_noise.next();
         z += depthSigma(opt_, z) * nrm;
       }
-      if (opt_.quantize_depth) z = std::floor(z * scale + 0.5) / scale;
+      if (opt_.quantize_depth) z = static_cast<double>(floorToInt(z * scale + 0.5)) / scale;
       bool valid = zt[x] > 0.0f && z >= zmin && z <= zmax && !bad[x] && b.cosi[i] >= cos_min;
       if (valid && p_drop > 0.0 && hole_noise.uniform() < p_drop) valid = false;
       if (valid && holes && hole_row[static_cast<size_t>(x)] > hole_threshold) valid = false;

@@ -3,6 +3,7 @@
 #include <rgbdvio/error.h>
 #include <rgbdvio/io/imu_csv.h>
 #include <rgbdvio/io/trajectory_io.h>
+#include <rgbdvio/sim/frame_schedule.h>
 #include <rgbdvio/sim/imu_synthesizer.h>
 
 #include <opencv2/core.hpp>
@@ -20,7 +21,6 @@
 #include <fstream>
 #include <mutex>
 #include <ostream>
-#include <random>
 #include <thread>
 
 namespace rgbdvio::sim {
@@ -53,10 +53,11 @@ std::ofstream openOut(const fs::path& p) {
   return out;
 }
 
-void writePng(const fs::path& p, const cv::Mat& image, int compression) {
+void writePng(const fs::path& p, const cv::Mat& image, int compression, int strategy) {
   bool ok = false;
   try {
-    ok = cv::imwrite(p.string(), image, {cv::IMWRITE_PNG_COMPRESSION, compression});
+    ok = cv::imwrite(p.string(), image,
+                     {cv::IMWRITE_PNG_COMPRESSION, compression, cv::IMWRITE_PNG_STRATEGY, strategy});
   } catch (const cv::Exception& e) {
     throw DataError(p.string() + ": cannot write the image: " + e.what());
   }
@@ -76,11 +77,12 @@ class AsyncPngWriter {
  public:
   explicit AsyncPngWriter(int compression) : compression_(compression), worker_([this] { run(); }) {}
   ~AsyncPngWriter() { stopWorker(); }
-  void write(const fs::path& path, cv::Mat image) {
+  /// strategy: a cv::ImwritePNGFlags strategy (IMWRITE_PNG_STRATEGY_*).
+  void write(const fs::path& path, cv::Mat image, int strategy) {
     std::unique_lock<std::mutex> lock(mutex_);
     cv_.wait(lock, [&] { return queue_.size() < kMaxPending || error_; });
     rethrowLocked();
-    queue_.push_back({path, std::move(image)});
+    queue_.push_back({path, std::move(image), strategy});
     lock.unlock();
     cv_.notify_all();
   }
@@ -95,6 +97,7 @@ class AsyncPngWriter {
   struct Job {
     fs::path path;
     cv::Mat image;
+    int strategy = cv::IMWRITE_PNG_STRATEGY_DEFAULT;
   };
   void run() {
     for (;;) {
@@ -108,7 +111,7 @@ class AsyncPngWriter {
       }
       cv_.notify_all();
       try {
-        writePng(job.path, job.image, compression_);
+        writePng(job.path, job.image, compression_, job.strategy);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex_);
         if (!error_) error_ = std::current_exception();
@@ -140,10 +143,19 @@ class AsyncPngWriter {
   std::thread worker_;
 };
 
-// Uniform in [0, 1) from the engine's top 53 bits (identical across standard libraries).
-double uniform01(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+}  // namespace
+
+void checkRendered(const SimFrameImages& img, const SimConfig& cfg) {
+  if (img.color.type() != CV_8UC3 || img.color.cols != cfg.camera.width || img.color.rows != cfg.camera.height) {
+    throw InputError("the renderer returned a colour image that is not " + std::to_string(cfg.camera.width) + "x" +
+                     std::to_string(cfg.camera.height) + " CV_8UC3");
+  }
+  if (!img.depth_m.empty() && (img.depth_m.type() != CV_32FC1 || img.depth_m.size() != img.color.size())) {
+    throw InputError("the renderer returned a depth image that is not CV_32FC1 of the colour image's size");
+  }
 }
+
+namespace {
 
 cv::Mat toCv(const Eigen::MatrixXd& m) {
   cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
@@ -258,6 +270,8 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   const Se3Spline& spline = *source.spline_w_b;
   const SequenceOptions& seq = cfg.sequence;
   AsyncPngWriter png_writer(seq.png_compression);
+  const int color_strategy = seq.png_fast_strategies ? cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
+  const int depth_strategy = seq.png_fast_strategies ? cv::IMWRITE_PNG_STRATEGY_RLE : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
   const fs::path root(out_dir);
   for (const char* sub : {"cam0/data", "depth0/data", "imu0", "state_groundtruth_estimate0"}) makeDir(root / sub);
 
@@ -304,62 +318,42 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   // ---- camera frames: true time t_f = t_begin + (f + 1)/rate, stamped t_f − td ----
   const double period = 1.0 / cfg.camera.rate_hz;
   const Transform T_b_c = cfg.camera.T_b_c();
-  const auto num_frames = static_cast<size_t>(std::floor((t_end - t_begin) / period + 1e-9));
   std::ofstream cam_csv = openOut(root / "cam0/data.csv");
   std::ofstream depth_csv = openOut(root / "depth0/data.csv");
   cam_csv << "#timestamp [ns],filename\n";
   depth_csv << "#timestamp [ns],filename\n";
-  std::mt19937_64 drop_rng(mixSeed(cfg.seed, 0xfffffffdULL));
-  int burst_left = 0;
+  FrameSchedule schedule(cfg, t_begin, t_end);
+  const size_t num_frames = schedule.slots();
   Progress bar(progress, num_frames);
-  for (size_t f = 0; f < num_frames; ++f) {
-    const double t_true = t_begin + static_cast<double>(f + 1) * period;
-    if (t_true > t_end + 1e-12) break;
-    const int64_t stamp_ns = secondsToNs(t_true - seq.time_offset_s);
-    if (stamp_ns < sum.t_start_ns || stamp_ns > sum.t_end_ns) continue;  // keep frames inside the IMU span
+  ScheduledFrame sf;
+  while (schedule.next(&sf)) {
     ++sum.frames_scheduled;
-    // Drops are drawn for every scheduled frame, so that they do not depend on the renderer.
-    const double draw = uniform01(drop_rng);
-    const uint64_t burst_draw = drop_rng();
-    bool dropped = false;
-    if (burst_left > 0) {
-      --burst_left;
-      dropped = true;
-    } else if (draw < seq.frame_drop_probability) {
-      burst_left = static_cast<int>(burst_draw % static_cast<uint64_t>(seq.max_drop_burst));  // 0..max−1 more
-      dropped = true;
-    }
-    if (dropped) {
+    if (sf.dropped) {
       ++sum.frames_dropped;
-      sum.dropped_stamps_ns.push_back(stamp_ns);
-      bar.update(f + 1);
+      sum.dropped_stamps_ns.push_back(sf.stamp_ns);
+      bar.update(sf.index + 1);
       continue;
     }
-    const Transform T_w_c = spline.pose(t_true) * T_b_c;
-    const Transform T_w_c_prev = spline.pose(std::max(t_begin, t_true - period)) * T_b_c;
+    const Transform T_w_c = spline.pose(sf.t_true_s) * T_b_c;
+    const Transform T_w_c_prev = spline.pose(std::max(t_begin, sf.t_true_s - period)) * T_b_c;
     const auto render_start = Clock::now();
     const double render_cpu_start = threadCpuSeconds();
-    const SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, f));
+    const SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, sf.index));
     sum.render_seconds += since(render_start);
     sum.render_cpu_seconds += threadCpuSeconds() - render_cpu_start;
-    if (img.color.type() != CV_8UC3 || img.color.cols != cfg.camera.width || img.color.rows != cfg.camera.height) {
-      throw InputError("writeSequence: the renderer returned a colour image that is not " +
-                       std::to_string(cfg.camera.width) + "x" + std::to_string(cfg.camera.height) + " CV_8UC3");
-    }
-    const std::string name = std::to_string(stamp_ns) + ".png";
-    png_writer.write(root / "cam0/data" / name, img.color.clone());  // the renderer reuses its buffers
-    cam_csv << stamp_ns << ',' << name << '\n';
-    const double t_rel = t_true - t_begin;
-    const bool outage = std::any_of(seq.depth_outages.begin(), seq.depth_outages.end(),
-                                    [&](const DepthOutage& o) { return t_rel >= o.start_s && t_rel <= o.end_s; });
-    if (outage || img.depth_m.empty()) {
+    checkRendered(img, cfg);
+    const std::string name = std::to_string(sf.stamp_ns) + ".png";
+    png_writer.write(root / "cam0/data" / name, img.color.clone(), color_strategy);  // the renderer reuses its buffers
+    cam_csv << sf.stamp_ns << ',' << name << '\n';
+    if (sf.depth_outage || img.depth_m.empty()) {
       ++sum.depth_frames_missing;
     } else {
-      png_writer.write(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale));
-      depth_csv << stamp_ns << ',' << name << '\n';
+      png_writer.write(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale),
+                       depth_strategy);
+      depth_csv << sf.stamp_ns << ',' << name << '\n';
     }
     ++sum.frames_written;
-    bar.update(f + 1);
+    bar.update(sf.index + 1);
   }
   png_writer.finish();
   bar.update(num_frames, true);

@@ -80,6 +80,7 @@ void visitSequence(S& o, V& v) {
   v("accel_in_inverted_g", o.accel_in_inverted_g);
   v("g_unit", o.g_unit);
   v("png_compression", o.png_compression);
+  v("png_fast_strategies", o.png_fast_strategies);
   v("show_progress", o.show_progress);
 }
 

@@ -8,7 +8,9 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <cstdint>
+#include <random>
 #include <vector>
 
 namespace rgbdvio::sim {
@@ -37,6 +39,40 @@ struct SynthesizedImu {
   std::vector<Eigen::Vector3d> accel_bias;  ///< true b_a at each sample
 };
 
+/// One sample of a synthesized stream with its ground truth.
+struct SynthesizedSample {
+  ImuSample measured;
+  ImuSample truth;
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+};
+
+class ImuSynthesizer;
+
+/// The samples of ImuSynthesizer::generate one at a time, in constant memory (a 30-minute
+/// stream at 200 Hz would otherwise hold 360 000 samples with their truths).
+class ImuStream {
+ public:
+  /// The next sample; false at the end.
+  bool next(SynthesizedSample* out);
+  /// Samples in the whole stream.
+  size_t size() const { return n_; }
+
+ private:
+  friend class ImuSynthesizer;
+  ImuStream(const ImuSynthesizer& synth, int64_t lo_ns, size_t n, uint64_t seed);
+  const ImuSynthesizer* synth_;
+  int64_t lo_ns_;
+  size_t n_;
+  size_t k_ = 0;
+  // Separate engines for biases and white noise, so that switching the noise off leaves the
+  // bias draw unchanged.
+  std::mt19937_64 bias_rng_;
+  std::mt19937_64 noise_rng_;
+  Eigen::Vector3d bg_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ba_ = Eigen::Vector3d::Zero();
+};
+
 /// Measurement model at time t (spline in W, gravity g_w):
 ///   ω_m = ω_b + b_g + n_g,   f_m = R_w_bᵀ (a_w − g_w) + b_a + n_a,
 ///   n ~ N(0, σ²/Δt) per sample,   b_{k+1} = b_k + N(0, σ_b² Δt).
@@ -53,6 +89,11 @@ class ImuSynthesizer {
   SynthesizedImu generate(int64_t t_start_ns, int64_t t_end_ns, uint64_t seed) const;
   /// Over the whole spline.
   SynthesizedImu generate(uint64_t seed) const;
+  /// The same samples as generate(t_start_ns, t_end_ns, seed), one at a time. The stream
+  /// refers to this synthesizer, which must outlive it.
+  ImuStream stream(int64_t t_start_ns, int64_t t_end_ns, uint64_t seed) const;
+  /// The stamps generate(t_start_ns, t_end_ns, ·) gives, without synthesizing.
+  std::vector<int64_t> sampleStamps(int64_t t_start_ns, int64_t t_end_ns) const;
 
   const ImuSynthesisOptions& options() const { return options_; }
   Eigen::Vector3d gravityWorld() const { return {0.0, 0.0, -options_.g_norm}; }

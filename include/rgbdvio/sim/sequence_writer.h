@@ -84,6 +84,10 @@ struct SequenceSummary {
 SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& config, const SequenceSource& source,
                               const FrameRenderer& renderer, std::ostream* progress = nullptr);
 
+/// Throws InputError unless the colour image is config.camera's size and CV_8UC3 and the depth
+/// (when present) CV_32FC1 of the same size.
+void checkRendered(const SimFrameImages& images, const SimConfig& config);
+
 /// Float metres → uint16 in depth_scale units; 0 for invalid, non-finite or out-of-range values.
 cv::Mat depthToUint16(const cv::Mat& depth_m, double depth_scale);
 

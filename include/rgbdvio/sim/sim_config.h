@@ -66,6 +66,10 @@ struct SequenceOptions {
   bool accel_in_inverted_g = false;
   double g_unit = 9.8;
   int png_compression = 1;  ///< 0–9 (OpenCV IMWRITE_PNG_COMPRESSION); 1 is the fastest that compresses
+  /// Colour PNGs Huffman-only and depth PNGs run-length coded (zlib strategies). On the noisy
+  /// rendered images both are faster to encode than plain deflate at level 1 and the colour
+  /// files come out smaller (docs/simulator.md); false: plain deflate at png_compression.
+  bool png_fast_strategies = true;
   bool show_progress = true;
   void validate() const;
 };

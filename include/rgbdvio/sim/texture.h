@@ -39,13 +39,11 @@ class Texture {
     const float scale = 1.0f / static_cast<float>(1 << l);
     const float x = s * scale - 0.5f;
     const float y = t * scale - 0.5f;
-    const float xf = std::floor(x);
-    const float yf = std::floor(y);
-    const float ax = x - xf;
-    const float ay = y - yf;
     // Casting through int64 keeps negative coordinates correct under the mask (two's complement).
-    const int64_t xi = static_cast<int64_t>(xf);
-    const int64_t yi = static_cast<int64_t>(yf);
+    const int64_t xi = floorToInt(x);
+    const int64_t yi = floorToInt(y);
+    const float ax = x - static_cast<float>(xi);
+    const float ay = y - static_cast<float>(yi);
     const int x0 = wrap(xi, w_[l]);
     const int x1 = wrap(xi + 1, w_[l]);
     const int y0 = wrap(yi, h_[l]);
@@ -90,6 +88,12 @@ class Texture {
   bool mirrored() const { return mirrored_; }
 
  private:
+  // floor() by truncation and a correction: baseline x86-64 has no SSE4.1 round instruction, and
+  // std::floor then costs a library call per coordinate (a third of a bilinear sample's time).
+  static int64_t floorToInt(float x) {
+    const auto i = static_cast<int64_t>(x);
+    return static_cast<float>(i) > x ? i - 1 : i;
+  }
   // Index i wrapped into [0, n), n a power of two.
   int wrap(int64_t i, int n) const {
     if (!mirrored_) return static_cast<int>(i & (n - 1));
