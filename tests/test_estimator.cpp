@@ -20,8 +20,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <iostream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 using namespace rgbdvio;
@@ -74,18 +76,21 @@ struct EstimatorRun {
   std::vector<std::pair<int64_t, EstimatorStatus>> statuses;
   std::vector<std::string> messages;
   std::vector<int64_t> message_t_ns;  ///< frame time of each message
+  std::vector<double> td_s;           ///< the time offset in force at each frame
   EstimatorStats stats;
   int64_t first_t_ns = 0;
 };
 
-// Runs the estimator over the shared sequence; `edit` may change (or drop) each event.
-template <typename Edit>
-EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
+// Runs the estimator over the shared sequence; `edit` may change (or drop) each event,
+// `configure` the options.
+template <typename Edit, typename Configure>
+EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure) {
   std::unique_ptr<DatasetReader> reader = openDataset(sequenceDir());
   const SensorCalibration& cal = *reader->calibration();
   EstimatorOptions options;
   options.mode = mode;
   options.imu_noise = cal.imu_noise;
+  configure(&options);
   Estimator estimator(cal.camera, cal.T_b_c, options);
   EstimatorRun run;
   SensorEvent ev;
@@ -101,6 +106,7 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
     const EstimatorResult r = estimator.addFrame(ev.frame);
     ++run.status_count[r.status];
     run.statuses.emplace_back(r.t_ns, r.status);
+    run.td_s.push_back(r.td_s);
     if (!r.message.empty()) {
       run.messages.push_back(r.message);
       run.message_t_ns.push_back(r.t_ns);
@@ -114,6 +120,11 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
   }
   run.stats = estimator.stats();
   return run;
+}
+
+template <typename Edit>
+EstimatorRun runSequence(EstimatorMode mode, Edit&& edit) {
+  return runSequence(mode, std::forward<Edit>(edit), [](EstimatorOptions*) {});
 }
 
 EstimatorRun runSequence(EstimatorMode mode) {
@@ -271,6 +282,30 @@ TEST(Estimator, RejectsInvalidOptions) {
 // A device held still for 4 s, then walked: the static start initializes within the first
 // second and from the IMU's gravity alone gets the tilt right; without it the estimator has to
 // wait for the walk's parallax.
+TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
+  // Frame stamps 25 ms early (t_imu = stamp + 25 ms), as an unsynchronized RGB-D camera gives.
+  // Online estimation must find the offset and track better than ignoring it.
+  constexpr int64_t kOffsetNs = 25'000'000;
+  const auto shift = [](SensorEvent* ev) {
+    if (ev->kind == SensorEvent::Kind::frame) ev->frame.t_ns -= kOffsetNs;
+    return true;
+  };
+  const EstimatorRun fixed = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions*) {});
+  const EstimatorRun estimated =
+      runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) { o->estimate_td = true; });
+  ASSERT_FALSE(estimated.td_s.empty());
+  // The ground truth is on the IMU clock, the output is too (stamp + t_d): both comparable.
+  const double ate_fixed = ate(fixed);
+  const double ate_estimated = ate(estimated);
+  const double td_final = estimated.td_s.back();
+  std::cout << "t_d estimated " << 1e3 * td_final << " ms (true 25 ms); ATE " << ate_estimated << " m estimated, "
+            << ate_fixed << " m ignored\n";
+  EXPECT_NEAR(td_final, 1e-9 * kOffsetNs, 0.004) << "after " << estimated.td_s.size() << " frames";
+  EXPECT_LT(ate_estimated, 0.8 * ate_fixed) << "estimated " << ate_estimated << " m, ignored " << ate_fixed << " m";
+  EXPECT_LT(ate_estimated, 0.05);
+  EXPECT_DOUBLE_EQ(fixed.td_s.back(), 0.0);
+}
+
 TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
   const std::filesystem::path d =
       std::filesystem::path(RGBDVIO_TEST_TMP_DIR) / ("static_start_" + std::to_string(::getpid()));

@@ -157,20 +157,30 @@ TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
   obs.xy_j = P_cj.head<2>() / P_cj.z();
   obs.velocity_i = {0.3, -0.1};
   obs.velocity_j = {-0.2, 0.4};
-  obs.td_reference_s = 0.0;
+  // Both states placed with t_d = 4 ms: at t_d = 4 ms nothing moves.
+  obs.td_reference_i_s = 0.004;
+  obs.td_reference_j_s = 0.004;
   const ReprojectionFactor factor(obs, T_b_c, 1.5 / 460.0);
   Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
                    poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
                    {1.0 / P_ci.z()},
-                   {0.0}};
+                   {0.004}};
   std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
   Eigen::Vector2d r;
   ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
   EXPECT_LT(r.norm(), 1e-9);
+  // The observing state placed by a later estimate of t_d: the residual at t_d = 4 ms is what
+  // moving x_j by the difference gives.
+  AnchoredObservation later = obs;
+  later.td_reference_j_s = 0.010;
+  const ReprojectionFactor shifted(later, T_b_c, 1.5 / 460.0);
+  ASSERT_TRUE(shifted.Evaluate(ptrs.data(), r.data(), nullptr));
+  EXPECT_NEAR(r.norm(), (0.006 * obs.velocity_j).norm() / (1.5 / 460.0), 1e-3 * r.norm());
   // Away from the optimum, with a time offset in play.
   blocks[2][0] = 0.33;
   blocks[3][0] = 0.012;
   expectJacobiansMatch(factor, blocks);
+  expectJacobiansMatch(shifted, blocks);
 }
 
 TEST(InverseDepthPrior, ResidualAndJacobian) {

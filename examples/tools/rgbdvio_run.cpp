@@ -69,7 +69,7 @@ const char* kUsage =
     "                   drop=10:11,depth_outage=5:8,blank=12:14,imu_gap=3:3.3,td_ms=20,\n"
     "                   extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,frame_jitter_ms=2\n"
     "                   (docs/robustness.md lists every key)\n"
-    "  --timing-csv F   per-frame log: t, status, stage times, resident memory\n"
+    "  --timing-csv F   per-frame log: t, status, stage times, resident memory, t_d\n"
     "  --no-prefetch    decode images on the estimator's thread (default: one frame decoder\n"
     "                   thread runs ahead, so decoding overlaps with estimation)\n"
     "  --max-frames N   stop after N frames\n"
@@ -325,7 +325,7 @@ int main(int argc, char** argv) {
       timing_log.open(args.timing_csv);
       if (!timing_log) throw rgbdvio::DataError(args.timing_csv + ": cannot write");
       timing_log << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
-                    "features,features_with_depth,resident_mb\n";
+                    "features,features_with_depth,resident_mb,td_ms\n";
     }
     // Time without a pose after the first initialization (re-initializations after a loss).
     double lost_s = 0.0;
@@ -354,7 +354,8 @@ int main(int argc, char** argv) {
                    << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "," << fmt(r.timing.total_ms)
                    << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
                    << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
-                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << "\n";
+                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
+                   << fmt(1e3 * r.td_s) << "\n";
       }
       frame_ms.push_back(r.timing.total_ms);
       frontend_ms.push_back(r.timing.frontend_ms);

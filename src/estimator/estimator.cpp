@@ -39,6 +39,8 @@ double msSince(Clock::time_point t0) {
 struct Keyframe {
   uint64_t id = 0;
   int64_t t_ns = 0;  ///< IMU clock
+  /// t_d that placed the state: t_ns = camera stamp + td_reference_s (the estimate of the time).
+  double td_reference_s = 0.0;
   double pose[kPoseSize] = {0, 0, 0, 0, 0, 0, 1};
   double speed_bias[kSpeedBiasSize] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   /// IMU from the previous keyframe to this one (null for the first of the window).
@@ -113,7 +115,8 @@ class Estimator::Impl {
 
   /// Resets, and finishes `result` as the `lost` frame that continues from the last pose.
   EstimatorResult resetAndReport(const std::string& why, Clock::time_point t0, EstimatorResult* result);
-  AnchoredObservation anchoredObservation(const Landmark& lm, const Eigen::Vector2d& xy_j,
+  AnchoredObservation anchoredObservation(const Landmark& lm, const Keyframe& anchor, double td_reference_j_s,
+                                          const Eigen::Vector2d& xy_j,
                                           const Eigen::Vector2d& velocity_j) const;
 
   // ---- window management ----
@@ -536,6 +539,7 @@ void Estimator::Impl::addKeyframe(const FrameFeatures& features, int64_t t_state
   auto kf = std::make_unique<Keyframe>();
   kf->id = next_kf_id_++;
   kf->t_ns = t_state;
+  kf->td_reference_s = 1e-9 * static_cast<double>(t_state - features.t_ns);
   kf->setState(state);
   kf->preint = window_.empty() ? nullptr : std::move(preint);
   kf->num_with_depth = features.num_with_depth;
@@ -651,14 +655,16 @@ int Estimator::Impl::countUsableLandmarks(const FrameFeatures& features) const {
 
 // ---- optimization -------------------------------------------------------------------------
 
-AnchoredObservation Estimator::Impl::anchoredObservation(const Landmark& lm, const Eigen::Vector2d& xy_j,
+AnchoredObservation Estimator::Impl::anchoredObservation(const Landmark& lm, const Keyframe& anchor,
+                                                         double td_reference_j_s, const Eigen::Vector2d& xy_j,
                                                          const Eigen::Vector2d& velocity_j) const {
   AnchoredObservation ao;
   ao.xy_i = lm.anchor().xy;
   ao.velocity_i = lm.anchor().velocity;
   ao.xy_j = xy_j;
   ao.velocity_j = velocity_j;
-  ao.td_reference_s = options_.td_s;
+  ao.td_reference_i_s = anchor.td_reference_s;
+  ao.td_reference_j_s = td_reference_j_s;
   return ao;
 }
 
@@ -685,7 +691,7 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     const LandmarkObservation& o = lm.observations[k];
     const Keyframe* kf = keyframeById(o.keyframe_id);
     if (kf == nullptr) continue;
-    const AnchoredObservation ao = anchoredObservation(lm, o.xy, o.velocity);
+    const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
       add(new DepthEdgeFactor(ao, o.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss,
@@ -900,7 +906,8 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     if (lm == nullptr || lm->state == LambdaState::unknown) continue;
     const Keyframe* anchor = keyframeById(lm->anchorKeyframe());
     if (anchor == nullptr) continue;
-    const AnchoredObservation ao = anchoredObservation(*lm, f.xy, f.velocity_xy_s);
+    // This frame's state was placed with the current t_d.
+    const AnchoredObservation ao = anchoredObservation(*lm, *anchor, td_[0], f.xy, f.velocity_xy_s);
     double* pose_i = const_cast<double*>(anchor->pose);
     problem.AddParameterBlock(pose_i, kPoseSize, &pose_manifold_);
     problem.SetParameterBlockConstant(pose_i);

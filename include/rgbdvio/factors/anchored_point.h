@@ -10,22 +10,25 @@
 namespace rgbdvio {
 
 /// One feature seen in anchor keyframe i and observing keyframe j: undistorted normalized
-/// coordinates and their image velocities (for the time-offset correction), and the time
-/// offset t_d in force when the observations were made.
+/// coordinates and their image velocities (for the time-offset correction), and for each of
+/// the two frames the time offset t_d that placed its state (state time = stamp + t_d then).
+/// The offsets differ once t_d is estimated online: each frame's state sits at the time the
+/// estimate of its day gave, and only the change since then may move its observation.
 struct AnchoredObservation {
   Eigen::Vector2d xy_i = Eigen::Vector2d::Zero();
   Eigen::Vector2d xy_j = Eigen::Vector2d::Zero();
   Eigen::Vector2d velocity_i = Eigen::Vector2d::Zero();  ///< normalized units per second
   Eigen::Vector2d velocity_j = Eigen::Vector2d::Zero();
-  double td_reference_s = 0.0;
+  double td_reference_i_s = 0.0;
+  double td_reference_j_s = 0.0;
 
   /// Observations moved to the state time for offset t_d: x̄ = x − (t_d − t_d,ref) · ẋ.
   Eigen::Vector3d rayI(double td) const {
-    const Eigen::Vector2d xy = xy_i - (td - td_reference_s) * velocity_i;
+    const Eigen::Vector2d xy = xy_i - (td - td_reference_i_s) * velocity_i;
     return {xy.x(), xy.y(), 1.0};
   }
   Eigen::Vector3d rayJ(double td) const {
-    const Eigen::Vector2d xy = xy_j - (td - td_reference_s) * velocity_j;
+    const Eigen::Vector2d xy = xy_j - (td - td_reference_j_s) * velocity_j;
     return {xy.x(), xy.y(), 1.0};
   }
 };
