@@ -38,6 +38,7 @@ FAULTS = [
     ("IMU gap 0.5 s (loss)", ["--faults", "imu_gap=10:10.5"]),
     ("stamp jitter 2 ms / 0.5 ms", ["--faults", "frame_jitter_ms=2,imu_jitter_ms=0.5"]),
     ("time offset 10 ms", ["--faults", "td_ms=10"]),
+    ("time offset 10 ms, estimated", ["--faults", "td_ms=10", "--estimate-td"]),
     ("time offset 30 ms", ["--faults", "td_ms=30"]),
     ("time offset 30 ms, estimated", ["--faults", "td_ms=30", "--estimate-td"]),
     ("extrinsic rotation 1 deg", ["--faults", "extrinsic_deg=1"]),

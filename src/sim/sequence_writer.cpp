@@ -155,6 +155,17 @@ void checkRendered(const SimFrameImages& img, const SimConfig& cfg) {
   }
 }
 
+SimFrameImages renderScheduledFrame(const FrameRenderer& renderer, const Se3Spline& spline, const SimConfig& cfg,
+                                    double t_begin, const ScheduledFrame& f) {
+  const double period = 1.0 / cfg.camera.rate_hz;
+  const Transform T_b_c = cfg.camera.T_b_c();
+  const Transform T_w_c = spline.pose(f.t_true_s) * T_b_c;
+  const Transform T_w_c_prev = spline.pose(std::max(t_begin, f.t_true_s - period)) * T_b_c;
+  SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, f.index));
+  checkRendered(img, cfg);
+  return img;
+}
+
 namespace {
 
 cv::Mat toCv(const Eigen::MatrixXd& m) {
@@ -316,8 +327,6 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   writeCalibration(root / "calibration.yaml", cfg);
 
   // ---- camera frames: true time t_f = t_begin + (f + 1)/rate, stamped t_f − td ----
-  const double period = 1.0 / cfg.camera.rate_hz;
-  const Transform T_b_c = cfg.camera.T_b_c();
   std::ofstream cam_csv = openOut(root / "cam0/data.csv");
   std::ofstream depth_csv = openOut(root / "depth0/data.csv");
   cam_csv << "#timestamp [ns],filename\n";
@@ -334,14 +343,11 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
       bar.update(sf.index + 1);
       continue;
     }
-    const Transform T_w_c = spline.pose(sf.t_true_s) * T_b_c;
-    const Transform T_w_c_prev = spline.pose(std::max(t_begin, sf.t_true_s - period)) * T_b_c;
     const auto render_start = Clock::now();
     const double render_cpu_start = threadCpuSeconds();
-    const SimFrameImages img = renderer.renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, sf.index));
+    const SimFrameImages img = renderScheduledFrame(renderer, spline, cfg, t_begin, sf);
     sum.render_seconds += since(render_start);
     sum.render_cpu_seconds += threadCpuSeconds() - render_cpu_start;
-    checkRendered(img, cfg);
     const std::string name = std::to_string(sf.stamp_ns) + ".png";
     png_writer.write(root / "cam0/data" / name, img.color.clone(), color_strategy);  // the renderer reuses its buffers
     cam_csv << sf.stamp_ns << ',' << name << '\n';

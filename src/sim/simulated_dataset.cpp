@@ -5,7 +5,6 @@
 #include <rgbdvio/sim/sequence_writer.h>
 #include <rgbdvio/sim/simulate.h>
 
-#include <algorithm>
 #include <sstream>
 
 namespace rgbdvio::sim {
@@ -56,14 +55,9 @@ bool SimulatedDataset::next(SensorEvent* event) {
   }
   if (!have_frame_) return false;
   const SimConfig& cfg = world_->config();
-  const double period = 1.0 / cfg.camera.rate_hz;
-  const Transform T_b_c = cfg.camera.T_b_c();
-  const Se3Spline& spline = world_->spline();
   const ScheduledFrame& sf = pending_frame_;
-  const Transform T_w_c = spline.pose(sf.t_true_s) * T_b_c;
-  const Transform T_w_c_prev = spline.pose(std::max(world_->beginTime(), sf.t_true_s - period)) * T_b_c;
-  const SimFrameImages img = world_->frameRenderer().renderFrame(T_w_c, T_w_c_prev, mixSeed(cfg.seed, sf.index));
-  checkRendered(img, cfg);
+  const SimFrameImages img =
+      renderScheduledFrame(world_->frameRenderer(), world_->spline(), cfg, world_->beginTime(), sf);
   event->kind = SensorEvent::Kind::frame;
   event->frame = RgbdFrame();
   event->frame.t_ns = sf.stamp_ns;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/sim/frame_schedule.h>
 #include <rgbdvio/sim/renderer.h>
 #include <rgbdvio/sim/scene.h>
 #include <rgbdvio/sim/se3_spline.h>
@@ -87,6 +88,13 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& confi
 /// Throws InputError unless the colour image is config.camera's size and CV_8UC3 and the depth
 /// (when present) CV_32FC1 of the same size.
 void checkRendered(const SimFrameImages& images, const SimConfig& config);
+
+/// Renders scheduled frame `frame` of the motion `spline_w_b` that starts at t_begin_s: the
+/// camera at the body pose of its true time times T_b_c, the pose one frame period earlier
+/// (not before t_begin_s) for motion blur, the frame's seed mixSeed(config.seed, index); the
+/// images checked with checkRendered. The writer and SimulatedDataset render through this.
+SimFrameImages renderScheduledFrame(const FrameRenderer& renderer, const Se3Spline& spline_w_b,
+                                    const SimConfig& config, double t_begin_s, const ScheduledFrame& frame);
 
 /// Float metres → uint16 in depth_scale units; 0 for invalid, non-finite or out-of-range values.
 cv::Mat depthToUint16(const cv::Mat& depth_m, double depth_scale);
