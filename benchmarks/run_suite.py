@@ -6,8 +6,8 @@ and the fault campaign; writes results.md, results.json and figures.
     /usr/bin/python3 benchmarks/run_suite.py              # full suite -> docs/results.md
     /usr/bin/python3 benchmarks/run_suite.py --quick      # CI subset -> build/suite_quick/
 
-Sequences are cached (build/bench_cache/) under a key made of the simulator binary and its
-arguments, so a second run only re-runs the estimator. Only the standard library is required;
+Sequences are cached (build/bench_cache/) under a key made of the simulator binary, its
+library and its arguments, so a second run only re-runs the estimator. Only the standard library is required;
 figures need matplotlib (Debian: python3-matplotlib) and are skipped with a note without it.
 """
 
@@ -89,10 +89,23 @@ class Suite:
         for tool in ("rgbdvio_sim", "rgbdvio_run", "rgbdvio_eval"):
             if not os.access(os.path.join(self.bin, tool), os.X_OK):
                 sys.exit(f"run_suite: {self.bin}/{tool} not found: build the project first (cmake --build build -j2)")
-        self.sim_digest = file_digest(os.path.join(self.bin, "rgbdvio_sim"))
+        self.sim_digest = self.simulator_digest()
         self.done = 0
         self.total = 0
         self.t_start = time.time()
+
+    def simulator_digest(self):
+        """Digest of what decides a simulated sequence: the rgbdvio_sim program and the simulator
+        library it loads (librgbdvio_sim.so, next to bin/ in a build tree or in lib/ of an
+        install), so that a change of the renderer invalidates the cached sequences."""
+        h = hashlib.sha1(file_digest(os.path.join(self.bin, "rgbdvio_sim")).encode())
+        root = os.path.dirname(self.bin)
+        for d in (root, os.path.join(root, "lib"), os.path.join(root, "lib64")):
+            lib = os.path.join(d, "librgbdvio_sim.so")
+            if os.path.exists(lib):
+                h.update(file_digest(os.path.realpath(lib)).encode())
+                break
+        return h.hexdigest()
 
     def progress(self, what):
         self.done += 1

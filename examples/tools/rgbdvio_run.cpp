@@ -402,6 +402,8 @@ int main(int argc, char** argv) {
             << ", resets " << st.resets << "\n";
     summary << "time to initialize " << (init_s >= 0 ? fmt(init_s, 2) + " s" : std::string("never")) << " ("
             << st.init_attempts << " attempts)\n";
+    // The run's peak, before the evaluation loads the ground truth (360 000 poses for 30 min).
+    const double run_peak_mb = peakMemoryMb();
     summary << "status:";
     for (const auto& [name, count] : status_counts) summary << " " << name << " " << count;
     summary << "\n";
@@ -412,7 +414,7 @@ int main(int argc, char** argv) {
             << "\n";
     summary << "sequence " << fmt(seq_s, 2) << " s processed in " << fmt(1e-3 * sum_frame_ms, 2)
             << " s of estimator time (real-time factor " << fmt(rtf, 1) << "x; wall " << fmt(wall_s, 2)
-            << " s with I/O), peak memory " << fmt(peakMemoryMb(), 1) << " MB\n";
+            << " s with I/O), peak memory " << fmt(run_peak_mb, 1) << " MB\n";
     summary << "IMU samples refused " << st.imu_rejected << ", late " << st.imu_late << "; frames refused "
             << st.frames_rejected << "\n";
     std::cout << summary.str();
@@ -455,7 +457,8 @@ int main(int argc, char** argv) {
          << ",\n  \"p50_ms_per_frame\": " << pf.p50 << ",\n  \"p99_ms_per_frame\": " << pf.p99
          << ",\n  \"mean_frontend_ms\": " << pfe.mean << ",\n  \"p99_frontend_ms\": " << pfe.p99
          << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
-         << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << peakMemoryMb()
+         << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << run_peak_mb
+         << ",\n  \"peak_memory_with_evaluation_mb\": " << peakMemoryMb()
          << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
          << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s
          << ",\n  \"lost_s\": " << lost_s << ",\n  \"final_status\": \"" << last_status << "\""

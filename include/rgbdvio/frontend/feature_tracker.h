@@ -31,7 +31,9 @@ struct FeatureTrackerOptions {
   /// or darkness, where corners would be sensor noise); 0 disables the check.
   double min_contrast_stddev = 2.0;
   // ---- tracking (cv::calcOpticalFlowPyrLK) ----
-  int klt_window_px = 21;       ///< side of the KLT window, odd
+  /// Side of the KLT window, odd. 17 rather than VINS' 21: the front end costs a third less
+  /// and the suite's mean ATE was 10 % lower (docs/frontend.md, "KLT window").
+  int klt_window_px = 17;
   int klt_pyramid_levels = 3;   ///< pyramid levels above full resolution
   int klt_max_iterations = 30;  ///< per level
   double klt_epsilon = 0.01;    ///< stop when the update is below this, pixels
