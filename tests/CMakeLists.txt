@@ -29,3 +29,17 @@ add_test(NAME consumer_package_builds_and_runs
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# rgbdvio_run on a sequence simulated in memory (DATASET sim:NAME), and its error for a name
+# that is not a built-in trajectory.
+if(TARGET rgbdvio_run)
+  add_test(NAME rgbdvio_run_estimates_a_sequence_simulated_in_memory
+           COMMAND rgbdvio_run sim:handheld_loop --sim-duration 5 --sim-seed 3 --quiet
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/sim_in_memory.tum)
+  set_tests_properties(rgbdvio_run_estimates_a_sequence_simulated_in_memory PROPERTIES
+                       PASS_REGULAR_EXPRESSION "frames 150, .*resets 0.*ATE rmse +0\\.0[0-4]" TIMEOUT 300)
+  add_test(NAME rgbdvio_run_names_an_unknown_simulated_trajectory
+           COMMAND rgbdvio_run sim:no_such_walk --quiet --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/unused.tum)
+  set_tests_properties(rgbdvio_run_names_an_unknown_simulated_trajectory PROPERTIES
+                       PASS_REGULAR_EXPRESSION "unknown built-in trajectory 'no_such_walk'")
+endif()
