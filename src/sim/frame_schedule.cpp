@@ -23,9 +23,7 @@ FrameSchedule::FrameSchedule(const SimConfig& cfg, double t_begin_s, double t_en
       period_s_(1.0 / cfg.camera.rate_hz),
       t_start_ns_(secondsToNs(t_begin_s)),
       t_end_ns_(secondsToNs(t_end_s)),
-      num_slots_(t_end_s > t_begin_s
-                     ? static_cast<size_t>(std::floor((t_end_s - t_begin_s) / (1.0 / cfg.camera.rate_hz) + 1e-9))
-                     : 0),
+      num_slots_(t_end_s > t_begin_s ? static_cast<size_t>(std::floor((t_end_s - t_begin_s) / period_s_ + 1e-9)) : 0),
       drop_rng_(mixSeed(cfg.seed, 0xfffffffdULL)) {}
 
 bool FrameSchedule::next(ScheduledFrame* out) {
