@@ -1,13 +1,19 @@
 // Speed of the simulator's RGB-D renderer on one core: 640×480 frames of the indoor room along a
 // handheld-like synthetic walk (frames/s in the "fps" counter), with the default sensor effects,
-// with everything off, and with 4-pose motion blur; plus building the room.
+// with everything off, and with 4-pose motion blur; plus building the room, one texture sample,
+// and the PNG encoding of a rendered frame with each zlib strategy the writer can use.
 //   build/bin/bench_sim_render [--benchmark_filter=...]
 #include <rgbdvio/sim/renderer.h>
 #include <rgbdvio/sim/scene.h>
+#include <rgbdvio/sim/sequence_writer.h>
+#include <rgbdvio/sim/texture.h>
 
 #include <benchmark/benchmark.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace {
@@ -101,6 +107,49 @@ void BM_BuildRoom(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_BuildRoom)->Unit(benchmark::kMillisecond);
+
+// One bilinear texture sample (lod ≤ 0) and one blended between two mip levels, over a
+// 640×480 grid of coherent coordinates as a plane seen by the camera gives: ns per sample.
+void BM_TextureSample(benchmark::State& state) {
+  cv::Mat img(512, 512, CV_8UC3);
+  cv::randu(img, 0, 255);
+  Texture tex = Texture::fromImage(img, "random", "benchmark", 512);
+  tex.setMirrored(true);
+  const float lod = state.range(0) == 0 ? -1.0f : 1.5f;
+  float acc = 0.0f;
+  for (auto _ : state) {
+    for (int y = 0; y < 480; ++y) {
+      for (int x = 0; x < 640; ++x) acc += tex.sample(1.3f * x + 0.2f * y, 1.1f * y - 0.1f * x, lod)[0];
+    }
+  }
+  benchmark::DoNotOptimize(acc);
+  state.SetItemsProcessed(state.iterations() * 640 * 480);
+  state.SetLabel(state.range(0) == 0 ? "bilinear" : "two mip levels");
+}
+BENCHMARK(BM_TextureSample)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
+
+// PNG encoding of one default-rendered frame (colour, then depth as the writer stores it) at
+// level 1 with zlib's default strategy, Huffman-only and run-length (the writer's
+// png_fast_strategies uses Huffman for colour and run-length for depth); bytes in the counter.
+void BM_EncodePng(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const RgbdRenderer renderer(f.scene, f.camera, rgbdvio::DepthSensorParams{}, RenderOptions{});
+  const RenderedFrame frame = renderer.render(f.poses[300], f.poses[299], 300);
+  const bool depth = state.range(0) == 1;
+  const cv::Mat image = depth ? depthToUint16(frame.depth_m, 1000.0) : frame.color;
+  const int strategy = static_cast<int>(state.range(1));
+  std::vector<uchar> bytes;
+  for (auto _ : state) {
+    cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 1, cv::IMWRITE_PNG_STRATEGY, strategy});
+  }
+  state.counters["bytes"] = static_cast<double>(bytes.size());
+  const char* names[] = {"default", "filtered", "huffman-only", "run-length"};
+  state.SetLabel(std::string(depth ? "depth " : "colour ") + names[strategy]);
+}
+BENCHMARK(BM_EncodePng)
+    ->ArgsProduct({{0, 1}, {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
+                            cv::IMWRITE_PNG_STRATEGY_RLE}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

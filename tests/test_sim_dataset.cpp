@@ -5,6 +5,7 @@
 #include <rgbdvio/sim/simulated_dataset.h>
 
 #include "shared_data.h"
+#include "sim_test_config.h"
 
 #include <gtest/gtest.h>
 
@@ -16,15 +17,7 @@ namespace rgbdvio::sim {
 namespace {
 
 SimConfig smallSceneConfig() {
-  SimConfig cfg;
-  cfg.seed = 11;
-  cfg.camera.width = 160;
-  cfg.camera.height = 120;
-  cfg.camera.fx = cfg.camera.fy = 115.0;
-  cfg.camera.cx = 80.0;
-  cfg.camera.cy = 60.0;
-  cfg.sequence.duration_s = 2.0;
-  cfg.sequence.show_progress = false;
+  SimConfig cfg = test::smallSimConfig(2.0, 11);
   cfg.sequence.time_offset_s = 0.012;
   cfg.sequence.frame_drop_probability = 0.1;
   cfg.sequence.max_drop_burst = 3;

@@ -12,6 +12,7 @@
 #include <rgbdvio/sim/sim_config.h>
 
 #include "shared_data.h"
+#include "sim_test_config.h"
 
 #include <gtest/gtest.h>
 
@@ -50,16 +51,7 @@ class PatternRenderer : public FrameRenderer {
 };
 
 SimConfig smallConfig(double duration_s) {
-  SimConfig cfg;
-  cfg.seed = 5;
-  cfg.camera.width = 160;
-  cfg.camera.height = 120;
-  cfg.camera.fx = cfg.camera.fy = 115.0;
-  cfg.camera.cx = 80.0;
-  cfg.camera.cy = 60.0;
-  cfg.sequence.duration_s = duration_s;
-  cfg.sequence.show_progress = false;
-  return cfg;
+  return test::smallSimConfig(duration_s, 5);
 }
 
 struct Written {

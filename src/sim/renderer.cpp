@@ -1,5 +1,6 @@
 // RGB-D ray casting of a sim::Scene with colour and depth sensor effects.
 #include <rgbdvio/error.h>
+#include <rgbdvio/sim/fast_floor.h>
 #include <rgbdvio/sim/renderer.h>
 
 #include <opencv2/imgproc.hpp>
@@ -95,13 +96,6 @@ double inverseNormalCdf(double p) {
   const double r = q * q;
   return (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
          (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
-}
-
-// floor() by truncation and a correction (baseline x86-64 lacks SSE4.1's roundsd, and
-// std::floor is then a library call per pixel).
-inline int64_t floorToInt(double x) {
-  const auto i = static_cast<int64_t>(x);
-  return static_cast<double>(i) > x ? i - 1 : i;
 }
 
 // log2 for positive finite floats from the exponent bits and a cubic on the mantissa (error

@@ -30,8 +30,6 @@ class FrameSchedule {
   bool next(ScheduledFrame* out);
   /// Frame slots visited, for progress (some may be skipped as outside the IMU span).
   size_t slots() const { return num_slots_; }
-  /// Frame slots visited so far.
-  size_t slotsDone() const { return f_; }
 
  private:
   const SequenceOptions seq_;

@@ -2,6 +2,8 @@
 // procedural fallback) sampled bilinearly / trilinearly with wrap-around addressing.
 #pragma once
 
+#include <rgbdvio/sim/fast_floor.h>
+
 #include <opencv2/core.hpp>
 
 #include <Eigen/Core>
@@ -88,12 +90,6 @@ class Texture {
   bool mirrored() const { return mirrored_; }
 
  private:
-  // floor() by truncation and a correction: baseline x86-64 has no SSE4.1 round instruction, and
-  // std::floor then costs a library call per coordinate (a third of a bilinear sample's time).
-  static int64_t floorToInt(float x) {
-    const auto i = static_cast<int64_t>(x);
-    return static_cast<float>(i) > x ? i - 1 : i;
-  }
   // Index i wrapped into [0, n), n a power of two.
   int wrap(int64_t i, int n) const {
     if (!mirrored_) return static_cast<int>(i & (n - 1));
