@@ -25,6 +25,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.0 REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d features2d)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # the simulator's PNG encoder (sim/png_encoder.h)
 
 configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/rgbdvio/version.h @ONLY)
 
@@ -68,7 +69,7 @@ if(RGBDVIO_SIM_SOURCES)
   # command-line tool can be called rgbdvio_sim.
   add_library(rgbdvio_simlib ${RGBDVIO_SIM_SOURCES})
   add_library(rgbdvio::sim ALIAS rgbdvio_simlib)
-  target_link_libraries(rgbdvio_simlib PUBLIC rgbdvio PRIVATE Threads::Threads)
+  target_link_libraries(rgbdvio_simlib PUBLIC rgbdvio PRIVATE Threads::Threads ZLIB::ZLIB)
   set_target_properties(rgbdvio_simlib PROPERTIES OUTPUT_NAME rgbdvio_sim VERSION ${PROJECT_VERSION}
                                                   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
                                                   EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git
-  libeigen3-dev libceres-dev libopencv-dev
+  libeigen3-dev libceres-dev libopencv-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib  # figures of the benchmark suite (benchmarks/run_suite.py)
   # ROS1 bag reading (VCU-RVI recordings), optional in the build, wanted for its tests

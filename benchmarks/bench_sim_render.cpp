@@ -1,8 +1,10 @@
 // Speed of the simulator's RGB-D renderer on one core: 640×480 frames of the indoor room along a
 // handheld-like synthetic walk (frames/s in the "fps" counter), with the default sensor effects,
 // with everything off, and with 4-pose motion blur; plus building the room, one texture sample,
-// and the PNG encoding of a rendered frame with each zlib strategy the writer can use.
+// and the PNG encoding of a rendered frame: OpenCV's encoder with each zlib strategy, and the
+// project's own encoder (sim/png_encoder.h) with each fixed filter.
 //   build/bin/bench_sim_render [--benchmark_filter=...]
+#include <rgbdvio/sim/png_encoder.h>
 #include <rgbdvio/sim/renderer.h>
 #include <rgbdvio/sim/scene.h>
 #include <rgbdvio/sim/sequence_writer.h>
@@ -150,6 +152,26 @@ BENCHMARK(BM_EncodePng)
     ->ArgsProduct({{0, 1}, {cv::IMWRITE_PNG_STRATEGY_DEFAULT, cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
                             cv::IMWRITE_PNG_STRATEGY_RLE}})
     ->Unit(benchmark::kMillisecond);
+
+// The project's encoder: range(0) colour/depth, range(1) the PngFilter, range(2) the PngDeflate.
+void BM_EncodePngFixedFilter(benchmark::State& state) {
+  const Fixture& f = fixture();
+  const RgbdRenderer renderer(f.scene, f.camera, rgbdvio::DepthSensorParams{}, RenderOptions{});
+  const RenderedFrame frame = renderer.render(f.poses[300], f.poses[299], 300);
+  const bool depth = state.range(0) == 1;
+  const cv::Mat image = depth ? depthToUint16(frame.depth_m, 1000.0) : frame.color;
+  const PngEncoding encoding{1, static_cast<PngDeflate>(state.range(2)), static_cast<PngFilter>(state.range(1))};
+  std::vector<uint8_t> bytes;
+  for (auto _ : state) {
+    bytes = encodePng(image, encoding);
+    benchmark::DoNotOptimize(bytes.data());
+  }
+  state.counters["bytes"] = static_cast<double>(bytes.size());
+  const char* filters[] = {"none", "sub", "up", "average", "paeth"};
+  const char* deflates[] = {"default", "huffman-only", "run-length"};
+  state.SetLabel(std::string(depth ? "depth " : "colour ") + filters[state.range(1)] + " " + deflates[state.range(2)]);
+}
+BENCHMARK(BM_EncodePngFixedFilter)->ArgsProduct({{0, 1}, {0, 1, 2, 3, 4}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

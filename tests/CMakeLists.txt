@@ -12,6 +12,9 @@ foreach(t ${test_targets})
     target_link_libraries(${t} PRIVATE rgbdvio_simlib)
   endif()
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(t STREQUAL "test_huffman_deflate")
+    target_link_libraries(${t} PRIVATE ZLIB::ZLIB)  # inflates the coder's output
+  endif()
   target_compile_definitions(${t} PRIVATE
     RGBDVIO_SHARED_DIR="${RGBDVIO_SHARED_DIR}"
     RGBDVIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -353,6 +353,41 @@ TEST(SequenceWriter, RendersTheSceneIntoTheDataset) {
   EXPECT_EQ(static_cast<std::string>(meta["target"]["name"]), scene.target().name);
 }
 
+TEST(SequenceWriter, WritesTheSameFilesWithOneOrSeveralRenderThreads) {
+  // The real ray caster, rendered one frame at a time and four at a time: every image and list
+  // must match byte for byte (each frame has its own seed; the writer keeps the order).
+  SimConfig cfg = smallConfig(0.5);
+  const Se3Spline spline = makeBuiltinTrajectory(cfg.builtin, cfg.sequence.duration_s);
+  std::vector<Transform> poses;
+  for (double t = 0.0; t <= 0.5; t += 0.1) poses.push_back(spline.pose(t) * cfg.camera.T_b_c());
+  cfg.scene.use_photographs = false;
+  cfg.sequence.frame_drop_probability = 0.2;
+  const Scene scene = Scene::buildIndoorRoom(poses, Eigen::Vector3d(0, 0, -1), cfg.scene, cfg.seed);
+  const RgbdRenderer renderer(scene, cfg.camera.camera(), cfg.camera.depth, cfg.render);
+  const SceneFrameRenderer frame_renderer(renderer);
+  SequenceSource src;
+  src.spline_w_b = &spline;
+  std::vector<std::string> dirs;
+  for (const int threads : {1, 4}) {
+    cfg.sequence.render_threads = threads;
+    dirs.push_back(test::scratchDir("sim_sequence_threads_" + std::to_string(threads)));
+    const SequenceSummary s = writeSequence(dirs.back(), cfg, src, frame_renderer);
+    EXPECT_GT(s.frames_written, 8u);
+    EXPECT_GT(s.frames_dropped, 0u);
+  }
+  size_t compared = 0;
+  for (const char* sub : {"cam0", "depth0"}) {
+    for (const auto& e : fs::recursive_directory_iterator(fs::path(dirs[0]) / sub)) {
+      if (!e.is_regular_file()) continue;
+      const fs::path other = fs::path(dirs[1]) / fs::relative(e.path(), dirs[0]);
+      ASSERT_TRUE(fs::exists(other)) << other;
+      EXPECT_EQ(slurp(e.path()), slurp(other)) << other;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 18u);
+}
+
 TEST(SimConfig, LoadsFieldsAndRejectsUnknownOrMalformedOnes) {
   const std::string dir = test::scratchDir("sim_config");
   const std::string good = dir + "/good.yaml";

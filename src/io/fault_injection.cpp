@@ -152,9 +152,11 @@ std::string FaultInjectingReader::description() const {
   return inner_->description() + " with faults: " + plan_.describe();
 }
 
+// Every change makes a new image: the inner reader's images may be shared with other
+// consumers (EventFanout), so they are never written to.
 void FaultInjectingReader::corruptFrame(RgbdFrame* frame, double t_s) {
   if (inAny(plan_.blank_images, t_s) && !frame->image.empty()) {
-    frame->image.setTo(cv::mean(frame->image));
+    frame->image = cv::Mat(frame->image.size(), frame->image.type(), cv::mean(frame->image));
     ++counts_.images_blanked;
   }
   if (plan_.motion_blur_px >= 1.0 && !frame->image.empty()) {
@@ -169,7 +171,8 @@ void FaultInjectingReader::corruptFrame(RgbdFrame* frame, double t_s) {
     ++counts_.depth_removed;
   }
   if (frame->hasDepth() && plan_.depth_scale_error != 0.0) {
-    frame->depth = frame->depth * (1.0 + plan_.depth_scale_error);
+    cv::Mat scaled = frame->depth * (1.0 + plan_.depth_scale_error);  // a new matrix, not in place
+    frame->depth = scaled;
   }
 }
 

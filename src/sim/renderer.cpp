@@ -258,11 +258,42 @@ struct RgbdRenderer::Buffers {
 };
 
 struct RgbdRenderer::ScratchPool {
-  // The motion-blur buffers are sized on first use.
-  explicit ScratchPool(size_t n) : main(n), blur(0), rgb(3 * n) {}
+  struct Set {
+    // The motion-blur buffers are sized on first use.
+    explicit Set(size_t n) : main(n), blur(0), rgb(3 * n) {}
+    Buffers main, blur;
+    std::vector<float> rgb, acc, tmp;
+  };
+  // A set lent to one render() call, returned to the pool when the call ends.
+  class Lease {
+   public:
+    explicit Lease(ScratchPool& pool) : pool_(pool), set_(pool.acquire()) {}
+    ~Lease() { pool_.release(std::move(set_)); }
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    Set& operator*() const { return *set_; }
+
+   private:
+    ScratchPool& pool_;
+    std::unique_ptr<Set> set_;
+  };
+  explicit ScratchPool(size_t n) : pixels(n) {}
+  // A free set, or a new one when every set is busy in another thread's render(). Sets are
+  // kept, so each concurrent caller page-faults its buffers in once, not once per frame.
+  std::unique_ptr<Set> acquire() {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (free.empty()) return std::make_unique<Set>(pixels);
+    std::unique_ptr<Set> set = std::move(free.back());
+    free.pop_back();
+    return set;
+  }
+  void release(std::unique_ptr<Set> set) {
+    std::lock_guard<std::mutex> lock(mutex);
+    free.push_back(std::move(set));
+  }
+  const size_t pixels;
   std::mutex mutex;
-  Buffers main, blur;
-  std::vector<float> rgb, acc, tmp;
+  std::vector<std::unique_ptr<Set>> free;
 };
 
 RgbdRenderer::RgbdRenderer(const Scene& scene, const PinholeCamera& camera, const DepthSensorParams& depth,
@@ -599,11 +630,8 @@ RenderedFrame RgbdRenderer::render(const Transform& T_w_c, const Transform& T_w_
                      std::to_string(exposure_gain));
   }
   const size_t n = static_cast<size_t>(w_) * h_;
-  // The shared scratch buffers when free, private ones when another thread renders meanwhile.
-  std::unique_lock<std::mutex> lock(scratch_->mutex, std::try_to_lock);
-  std::unique_ptr<ScratchPool> own;
-  if (!lock.owns_lock()) own = std::make_unique<ScratchPool>(n);
-  ScratchPool& pool = own ? *own : *scratch_;
+  const ScratchPool::Lease lease(*scratch_);
+  ScratchPool::Set& pool = *lease;
   Buffers& b = pool.main;
   std::vector<float>& rgb = pool.rgb;
   renderColorPass(T_w_c, &b, rgb.data());

@@ -5,9 +5,9 @@
 #include <rgbdvio/io/trajectory_io.h>
 #include <rgbdvio/sim/frame_schedule.h>
 #include <rgbdvio/sim/imu_synthesizer.h>
+#include <rgbdvio/sim/png_encoder.h>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +18,7 @@
 #include <deque>
 #include <exception>
 #include <filesystem>
+#include <future>
 #include <fstream>
 #include <mutex>
 #include <ostream>
@@ -53,36 +54,24 @@ std::ofstream openOut(const fs::path& p) {
   return out;
 }
 
-void writePng(const fs::path& p, const cv::Mat& image, int compression, int strategy) {
-  bool ok = false;
-  try {
-    ok = cv::imwrite(p.string(), image,
-                     {cv::IMWRITE_PNG_COMPRESSION, compression, cv::IMWRITE_PNG_STRATEGY, strategy});
-  } catch (const cv::Exception& e) {
-    throw DataError(p.string() + ": cannot write the image: " + e.what());
-  }
-  if (!ok) throw DataError(p.string() + ": cannot write the image");
-}
-
 double processCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// PNG encoding costs about as much as rendering; one encoder thread runs it beside the
+// PNG encoding costs about half as much as rendering; one encoder thread runs it beside the
 // renderer, a few frames behind (bounded, so memory stays flat). The first error is rethrown
 // by the next write() or by finish().
 class AsyncPngWriter {
  public:
-  explicit AsyncPngWriter(int compression) : compression_(compression), worker_([this] { run(); }) {}
+  AsyncPngWriter() : worker_([this] { run(); }) {}
   ~AsyncPngWriter() { stopWorker(); }
-  /// strategy: a cv::ImwritePNGFlags strategy (IMWRITE_PNG_STRATEGY_*).
-  void write(const fs::path& path, cv::Mat image, int strategy) {
+  void write(const fs::path& path, cv::Mat image, const PngEncoding& encoding) {
     std::unique_lock<std::mutex> lock(mutex_);
     cv_.wait(lock, [&] { return queue_.size() < kMaxPending || error_; });
     rethrowLocked();
-    queue_.push_back({path, std::move(image), strategy});
+    queue_.push_back({path, std::move(image), encoding});
     lock.unlock();
     cv_.notify_all();
   }
@@ -97,7 +86,7 @@ class AsyncPngWriter {
   struct Job {
     fs::path path;
     cv::Mat image;
-    int strategy = cv::IMWRITE_PNG_STRATEGY_DEFAULT;
+    PngEncoding encoding;
   };
   void run() {
     for (;;) {
@@ -111,7 +100,7 @@ class AsyncPngWriter {
       }
       cv_.notify_all();
       try {
-        writePng(job.path, job.image, compression_, job.strategy);
+        writePngFile(job.path.string(), job.image, job.encoding);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex_);
         if (!error_) error_ = std::current_exception();
@@ -134,7 +123,6 @@ class AsyncPngWriter {
       std::rethrow_exception(e);
     }
   }
-  const int compression_;
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Job> queue_;
@@ -280,9 +268,10 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   const double cpu_start = processCpuSeconds();
   const Se3Spline& spline = *source.spline_w_b;
   const SequenceOptions& seq = cfg.sequence;
-  AsyncPngWriter png_writer(seq.png_compression);
-  const int color_strategy = seq.png_fast_strategies ? cv::IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
-  const int depth_strategy = seq.png_fast_strategies ? cv::IMWRITE_PNG_STRATEGY_RLE : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
+  AsyncPngWriter png_writer;
+  const PngEncoding png = seq.png_fast_strategies
+                              ? fastPngEncoding()
+                              : PngEncoding{seq.png_compression, PngDeflate::kDefault, PngFilter::kSub};
   const fs::path root(out_dir);
   for (const char* sub : {"cam0/data", "depth0/data", "imu0", "state_groundtruth_estimate0"}) makeDir(root / sub);
 
@@ -334,33 +323,58 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   FrameSchedule schedule(cfg, t_begin, t_end);
   const size_t num_frames = schedule.slots();
   Progress bar(progress, num_frames);
+  // Frames are rendered render_threads at a time, ahead of the one being written, and written
+  // in schedule order: every frame has its own seed, so the files are the same for any count.
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const size_t lanes = seq.render_threads > 0 ? static_cast<size_t>(seq.render_threads) : cores;
+  struct InFlight {
+    ScheduledFrame frame;
+    std::future<SimFrameImages> images;
+  };
+  std::deque<InFlight> in_flight;
+  std::mutex timing_mutex;
+  const auto launch = [&](const ScheduledFrame& f) {
+    InFlight job{f, std::async(std::launch::async, [&, f] {
+                   const auto render_start = Clock::now();
+                   const double render_cpu_start = threadCpuSeconds();
+                   SimFrameImages img = renderScheduledFrame(renderer, spline, cfg, t_begin, f);
+                   std::lock_guard<std::mutex> lock(timing_mutex);
+                   sum.render_seconds += since(render_start);
+                   sum.render_cpu_seconds += threadCpuSeconds() - render_cpu_start;
+                   return img;
+                 })};
+    in_flight.push_back(std::move(job));
+  };
+  const auto writeOldest = [&] {
+    InFlight job = std::move(in_flight.front());
+    in_flight.pop_front();
+    const ScheduledFrame& f = job.frame;
+    const SimFrameImages img = job.images.get();
+    const std::string name = std::to_string(f.stamp_ns) + ".png";
+    png_writer.write(root / "cam0/data" / name, img.color, png);
+    cam_csv << f.stamp_ns << ',' << name << '\n';
+    if (f.depth_outage || img.depth_m.empty()) {
+      ++sum.depth_frames_missing;
+    } else {
+      png_writer.write(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale),
+                       png);
+      depth_csv << f.stamp_ns << ',' << name << '\n';
+    }
+    ++sum.frames_written;
+    bar.update(f.index + 1);
+  };
   ScheduledFrame sf;
   while (schedule.next(&sf)) {
     ++sum.frames_scheduled;
     if (sf.dropped) {
       ++sum.frames_dropped;
       sum.dropped_stamps_ns.push_back(sf.stamp_ns);
-      bar.update(sf.index + 1);
       continue;
     }
-    const auto render_start = Clock::now();
-    const double render_cpu_start = threadCpuSeconds();
-    const SimFrameImages img = renderScheduledFrame(renderer, spline, cfg, t_begin, sf);
-    sum.render_seconds += since(render_start);
-    sum.render_cpu_seconds += threadCpuSeconds() - render_cpu_start;
-    const std::string name = std::to_string(sf.stamp_ns) + ".png";
-    png_writer.write(root / "cam0/data" / name, img.color.clone(), color_strategy);  // the renderer reuses its buffers
-    cam_csv << sf.stamp_ns << ',' << name << '\n';
-    if (sf.depth_outage || img.depth_m.empty()) {
-      ++sum.depth_frames_missing;
-    } else {
-      png_writer.write(root / "depth0/data" / name, depthToUint16(img.depth_m, cfg.camera.depth.depth_scale),
-                       depth_strategy);
-      depth_csv << sf.stamp_ns << ',' << name << '\n';
-    }
-    ++sum.frames_written;
-    bar.update(sf.index + 1);
+    launch(sf);
+    if (in_flight.size() >= lanes) writeOldest();
   }
+  while (!in_flight.empty()) writeOldest();
   png_writer.finish();
   bar.update(num_frames, true);
   cam_csv.close();

@@ -81,6 +81,7 @@ void visitSequence(S& o, V& v) {
   v("g_unit", o.g_unit);
   v("png_compression", o.png_compression);
   v("png_fast_strategies", o.png_fast_strategies);
+  v("render_threads", o.render_threads);
   v("show_progress", o.show_progress);
 }
 
@@ -341,6 +342,10 @@ void SequenceOptions::validate() const {
   }
   if (png_compression < 0 || png_compression > 9) {
     throw ConfigError("sequence.png_compression must lie in 0..9, got " + std::to_string(png_compression));
+  }
+  if (render_threads < 0 || render_threads > 64) {
+    throw ConfigError("sequence.render_threads must lie in 0..64 (0: one per core), got " +
+                      std::to_string(render_threads));
   }
 }
 

@@ -122,7 +122,7 @@ class RgbdRenderer {
   float ray_x_min_, ray_x_max_, ray_y_min_, ray_y_max_;
   std::vector<float> normal_table_;  // Φ⁻¹((i + 0.5) / 65536), for fast Gaussian noise
   // Frame buffers reused from one render() to the next (a fresh 10 MB per frame costs more in
-  // page faults than the ray casting); guarded by a mutex, so concurrent render() calls stay safe.
+  // page faults than the ray casting); one set per concurrent render() call, lent under a mutex.
   std::shared_ptr<ScratchPool> scratch_;
 };
 

@@ -31,7 +31,9 @@ struct SimFrameImages {
 class FrameRenderer {
  public:
   virtual ~FrameRenderer() = default;
-  /// T_w_c_previous: the pose one frame period earlier (for motion blur).
+  /// T_w_c_previous: the pose one frame period earlier (for motion blur). The writer calls it
+  /// from several threads at once (SequenceOptions::render_threads): it must be thread-safe,
+  /// and return images that it does not write to again.
   virtual SimFrameImages renderFrame(const Transform& T_w_c, const Transform& T_w_c_previous,
                                      uint64_t frame_seed) const = 0;
 };
@@ -71,9 +73,9 @@ struct SequenceSummary {
   size_t imu_samples = 0;
   int64_t t_start_ns = 0;
   int64_t t_end_ns = 0;
-  double render_seconds = 0.0;             ///< wall time inside the renderer
+  double render_seconds = 0.0;             ///< wall time inside the renderer, summed over its threads
   double total_seconds = 0.0;              ///< wall time of the whole run, PNG encoding and IMU included
-  double render_cpu_seconds = 0.0;         ///< CPU time of this thread inside the renderer
+  double render_cpu_seconds = 0.0;         ///< CPU time inside the renderer, summed over its threads
   double total_cpu_seconds = 0.0;          ///< CPU time of the process for the whole run (PNG encoder thread included)
   std::vector<int64_t> dropped_stamps_ns;  ///< stamps the dropped frames would have had
 };

@@ -65,11 +65,15 @@ struct SequenceOptions {
   /// VCU-RVI bag convention for imu0/data.csv: accelerometer in g with the sign inverted.
   bool accel_in_inverted_g = false;
   double g_unit = 9.8;
-  int png_compression = 1;  ///< 0–9 (OpenCV IMWRITE_PNG_COMPRESSION); 1 is the fastest that compresses
-  /// Colour PNGs Huffman-only and depth PNGs run-length coded (zlib strategies). On the noisy
-  /// rendered images both are faster to encode than plain deflate at level 1 and the colour
-  /// files come out smaller (docs/simulator.md); false: plain deflate at png_compression.
+  /// zlib level 0–9 when png_fast_strategies is off; 1 is the fastest that compresses.
+  int png_compression = 1;
+  /// PNGs row-filtered with Sub and Huffman-coded without string matching (sim/png_encoder.h):
+  /// on the noisy rendered images about 5× faster to encode than deflate at level 1, and
+  /// about as small (docs/simulator.md); false: zlib's deflate at png_compression after Sub.
   bool png_fast_strategies = true;
+  /// Frames rendered at once when writing a sequence (0: one per core). Every frame has its
+  /// own seed, so the files do not depend on it.
+  int render_threads = 0;
   bool show_progress = true;
   void validate() const;
 };
