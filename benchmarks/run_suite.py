@@ -195,31 +195,93 @@ class Suite:
         self.progress(f"{seq['name']} {tag}: exit {code}, ATE {ate if ate is None else round(ate, 4)} m, {secs:.0f} s")
         return result
 
+    def estimate_batch(self, seq, runs):
+        """Several runs over one reading of the sequence (rgbdvio_run --batch): each frame is
+        decoded once for all of them. runs: [(tag, extra arguments)]; returns {tag: result}."""
+        bases = {tag: os.path.join(self.runs_dir, f"{seq['name']}.{tag}") for tag, _ in runs}
+        batch_file = os.path.join(self.runs_dir, f"{seq['name']}.batch-{runs[0][0]}.txt")
+        with open(batch_file, "w") as f:
+            for tag, extra in runs:
+                b = bases[tag]
+                f.write(" ".join(extra + ["--out", b + ".tum", "--json", b + ".json", "--timing-csv",
+                                          b + ".timing.csv"]) + "\n")
+        for b in bases.values():
+            if os.path.exists(b + ".json"):
+                os.remove(b + ".json")
+        duration = seq.get("duration") or 200.0
+        cmd = [os.path.join(self.bin, "rgbdvio_run"), seq["path"], "--batch", batch_file, "--quiet"]
+        code, out, err, secs = run(cmd, timeout=max(600.0, 10.0 * duration * len(runs)))
+        results = {}
+        for tag, extra in runs:
+            base = bases[tag]
+            result = {"sequence": seq["name"], "tag": tag, "wall_s": secs, "batch_runs": len(runs),
+                      "command": "rgbdvio_run SEQ " + " ".join(extra) + f" (one of {len(runs)} runs of a --batch)"}
+            if code in (0, 3) and os.path.exists(base + ".json"):
+                try:
+                    result.update(json.load(open(base + ".json")))
+                    result["exit_code"] = 0 if result.get("poses", 0) > 0 else 3
+                except json.JSONDecodeError as e:
+                    result["exit_code"] = 2
+                    result["error"] = f"bad JSON: {e}"
+            else:
+                result["exit_code"] = code if code not in (0, 3) else 2
+                result["error"] = err.strip()[-400:]
+            result["timing_csv"] = base + ".timing.csv"
+            result["trajectory"] = base + ".tum"
+            results[tag] = result
+        ates = ", ".join(f"{t} {results[t].get('ate_rmse_m', float('nan')):.4f}" for t, _ in runs[:4])
+        self.progress(f"{seq['name']}: batch of {len(runs)} runs, exit {code}, ATE {ates}"
+                      f"{' ...' if len(runs) > 4 else ''} m, {secs:.0f} s")
+        return results
+
     # ---- the whole suite ----------------------------------------------------------------
     def main(self):
         seqs = self.sequence_list()
         faults = [f for f in FAULTS if not self.args.quick or f[0] in QUICK_FAULTS]
         fault_seqs = seqs[:1] if self.args.quick else [s for s in seqs if s["name"] in
                                                        ("handheld_loop", "lab_simple1")]
-        self.total = len(seqs) + len(seqs) * len(MODES) + len(fault_seqs) * (len(faults) - 1) + 1
+        # Runs that read the same sequence share one decoding (rgbdvio_run --batch): the full
+        # mode runs alone (its timings are table 4's), the three ablations together, the faults
+        # together. Longest jobs first, so that no long one starts last.
+        fault_tag = lambda name: "fault-" + "".join(c if c.isalnum() else "_" for c in name)
+        self.total = len(seqs) + 2 * len(seqs) + len(fault_seqs) + 1
         log(f"run_suite: {len(seqs)} sequences x {len(MODES)} modes, {len(faults) - 1} faults on "
             f"{len(fault_seqs)} sequences, {self.args.jobs} jobs")
         pool = concurrent.futures.ThreadPoolExecutor(self.args.jobs)
         for f in [pool.submit(self.simulate, s) for s in seqs]:
             f.result()
+        self.generation_s = time.time() - self.t_start
+        self.generated = sum(1 for s in seqs if "sim_seconds" in s)
         if self.args.generate_only:
             log(f"run_suite: {len(seqs)} sequences ready in {self.cache}")
             return 0
-        jobs = {}
-        for s in seqs:
-            for m in MODES:
-                jobs[(s["name"], m)] = pool.submit(self.estimate, s, m, ["--mode", m])
-        jobs[(seqs[0]["name"], "threads2")] = pool.submit(self.estimate, seqs[0], "threads2", ["--threads", "2"])
+        for s in seqs:  # frames listed (the csv has a header line)
+            s["frames"] = sum(1 for _ in open(os.path.join(s["path"], "cam0", "data.csv"))) - 1
+        work = []  # (cost in estimator-frames, submit function)
         for s in fault_seqs:
-            for name, extra in faults[1:]:
-                jobs[(s["name"], "fault:" + name)] = pool.submit(
-                    self.estimate, s, "fault-" + "".join(c if c.isalnum() else "_" for c in name), extra)
-        results = {k: f.result() for k, f in jobs.items()}
+            runs = [(fault_tag(name), extra) for name, extra in faults[1:]]
+            work.append((s["frames"] * len(runs), lambda s=s, runs=runs: ("faults", s, pool.submit(
+                self.estimate_batch, s, runs))))
+        for s in seqs:
+            ablations = [(m, ["--mode", m]) for m in MODES[1:]]
+            work.append((s["frames"] * len(ablations), lambda s=s, a=ablations: ("ablations", s, pool.submit(
+                self.estimate_batch, s, a))))
+            work.append((s["frames"], lambda s=s: ("rgbdvio", s, pool.submit(self.estimate, s, "rgbdvio",
+                                                                                ["--mode", "rgbdvio"]))))
+        work.append((seqs[0]["frames"], lambda: ("threads2", seqs[0], pool.submit(
+            self.estimate, seqs[0], "threads2", ["--threads", "2"]))))
+        submitted = [submit() for _, submit in sorted(work, key=lambda w: -w[0])]
+        jobs = {}
+        for kind, s, future in submitted:
+            if kind == "faults":
+                for name, _ in faults[1:]:
+                    jobs[(s["name"], "fault:" + name)] = (future, fault_tag(name))
+            elif kind == "ablations":
+                for m in MODES[1:]:
+                    jobs[(s["name"], m)] = (future, m)
+            else:
+                jobs[(s["name"], kind)] = (future, None)
+        results = {k: (f.result() if tag is None else f.result()[tag]) for k, (f, tag) in jobs.items()}
         pool.shutdown()
 
         hpnp = None
@@ -236,7 +298,7 @@ class Suite:
 
         self.write_report(seqs, faults, fault_seqs, results, hpnp, peers,
                           {"seconds": time.time() - self.t_start, "date": time.strftime("%Y-%m-%d"),
-                           "commit": git_commit()})
+                           "commit": git_commit(), "generation_s": self.generation_s, "generated": self.generated})
         return 1 if any(v["exit_code"] not in (0, 3) for v in results.values()) else 0
 
     def write_report(self, seqs, faults, fault_seqs, results, hpnp, peers, run_info):
@@ -473,7 +535,7 @@ class Report:
         targets = (f"Against the targets: whole frame mean ≤ 8 ms (issue 6) {verdict(mean(stage['total_ms']) <= 8.0)}; "
                    f"front end mean ≤ 4 ms and p99 ≤ 10 ms (issue 4) "
                    f"{verdict(mean(stage['frontend_ms']) <= 4.0 and pct(stage['frontend_ms'], 0.99) <= 10.0)} "
-                   f"(two estimator runs shared the two cores, and each had its decoding thread).\n")
+                   f"(measured in the suite: two jobs shared the two cores, this run with its decoding thread beside another run or a batch of runs).\n")
         rt = seconds / est if est > 0 else float("nan")
         self.headline["real_time_factor"] = rt
         out = "\n".join(lines) + "\n\n" + targets + "\n"
@@ -524,7 +586,9 @@ class Report:
         cmd = "/usr/bin/python3 benchmarks/run_suite.py" + (" --quick" if q else "")
         out = [f"# Results{' (quick subset)' if q else ''}\n",
                f"Generated by `{cmd}` on {self.run_info['date']} at commit `{self.run_info['commit']}` in "
-               f"{self.run_info['seconds']:.0f} s "
+               f"{self.run_info['seconds']:.0f} s, of which {self.run_info.get('generation_s', float('nan')):.0f} s "
+               f"went to simulating {self.run_info.get('generated', '?')} of the {len(self.seqs)} sequences "
+               f"(the others were cached) "
                f"(2-core Debian 12 VM; other jobs may have shared the machine). Every figure below comes from "
                f"that one run; rerun the command to regenerate the whole page. Sequences are simulated by "
                f"`rgbdvio_sim` (seed {self.s.args.seed}) from the real handheld VCU-RVI motion-capture "

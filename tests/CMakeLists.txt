@@ -45,4 +45,10 @@ if(TARGET rgbdvio_run)
            COMMAND rgbdvio_run sim:no_such_walk --quiet --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/unused.tum)
   set_tests_properties(rgbdvio_run_names_an_unknown_simulated_trajectory PROPERTIES
                        PASS_REGULAR_EXPRESSION "unknown built-in trajectory 'no_such_walk'")
+  # --batch: several runs over one reading give the single runs' trajectories.
+  add_test(NAME rgbdvio_run_batch_matches_single_runs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rgbdvio_run_batch_test.sh $<TARGET_FILE:rgbdvio_run>
+                   ${CMAKE_CURRENT_BINARY_DIR}/tmp/run_batch)
+  set_tests_properties(rgbdvio_run_batch_matches_single_runs PROPERTIES
+                       PASS_REGULAR_EXPRESSION "batch runs match the single runs" TIMEOUT 300)
 endif()

@@ -8,6 +8,7 @@
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/dataset_factory.h>
+#include <rgbdvio/io/event_fanout.h>
 #include <rgbdvio/io/fault_injection.h>
 #include <rgbdvio/io/prefetching_reader.h>
 #include <rgbdvio/io/trajectory_io.h>
@@ -75,6 +76,12 @@ const char* kUsage =
     "  --max-frames N   stop after N frames\n"
     "  --sim-duration S with sim:, simulate S seconds (built-in trajectories repeat their laps)\n"
     "  --sim-seed N     with sim:, the simulation's seed (default 1)\n"
+    "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
+    "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
+    "                   options, from --out, --csv, --json, --timing-csv, --mode, --estimate-td,\n"
+    "                   --threads, --options, --set, --faults; --out is then needed per line, not\n"
+    "                   on the command line. The runs take turns on one thread (timings are each\n"
+    "                   estimator's own; peak memory is the process's)\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
@@ -100,6 +107,9 @@ struct Arguments {
   long max_frames = -1;
   std::string sim_duration;
   std::string sim_seed;
+  std::string batch;
+  std::string batch_name;  ///< in a batch: the run's name in messages (its --out)
+  int batch_runs = 1;      ///< runs in the process (1 without --batch)
   rgbdvio::EstimatorMode mode = rgbdvio::EstimatorMode::rgbdvio;
 };
 
@@ -156,6 +166,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->sim_duration = value();
     } else if (s == "--sim-seed") {
       a->sim_seed = value();
+    } else if (s == "--batch") {
+      a->batch = value();
     } else if (s == "--quiet") {
       a->quiet = true;
     } else if (!s.empty() && s[0] == '-') {
@@ -167,7 +179,12 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
     }
   }
   if (a->dataset.empty()) throw rgbdvio::ConfigError("missing DATASET (see --help)");
-  if (a->out.empty() && !a->print_options) throw rgbdvio::ConfigError("missing --out TRAJ.tum (see --help)");
+  if (a->out.empty() && !a->print_options && a->batch.empty()) {
+    throw rgbdvio::ConfigError("missing --out TRAJ.tum (see --help)");
+  }
+  if (!a->batch.empty() && !a->out.empty()) {
+    throw rgbdvio::ConfigError("--out goes into the lines of the --batch file, one per run");
+  }
   if (a->threads < 1) throw rgbdvio::ConfigError("--threads must be at least 1");
   const bool sim = a->dataset.rfind("sim:", 0) == 0;
   if (!sim && (!a->sim_duration.empty() || !a->sim_seed.empty())) {
@@ -245,6 +262,300 @@ std::string fmt(double v, int digits = 3) {
   return os.str();
 }
 
+// The options one line of a --batch file may set; the rest belong to the whole program.
+bool isPerRunOption(const std::string& flag) {
+  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--mode",
+                                        "--estimate-td", "--threads", "--options", "--set", "--faults"};
+  for (const char* f : kPerRun) {
+    if (flag == f) return true;
+  }
+  return false;
+}
+
+// The runs of a --batch file: the program's own arguments with each line's options on top.
+std::vector<Arguments> readBatch(const Arguments& global) {
+  std::ifstream in(global.batch);
+  if (!in) throw rgbdvio::DataError(global.batch + ": cannot open the batch file");
+  std::vector<Arguments> runs;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string where = global.batch + ":" + std::to_string(number) + ": ";
+    std::istringstream words(line);
+    std::vector<std::string> tokens;
+    for (std::string w; words >> w;) tokens.push_back(w);
+    if (tokens.empty() || tokens[0][0] == '#') continue;
+    std::vector<std::string> argv_text = {"rgbdvio_run", global.dataset};
+    for (size_t i = 0; i < tokens.size(); ++i) {
+      if (!tokens[i].empty() && tokens[i][0] == '-' && !isPerRunOption(tokens[i])) {
+        throw rgbdvio::ConfigError(where + "'" + tokens[i] + "' is not an option of one run (see --help, --batch)");
+      }
+      argv_text.push_back(tokens[i]);
+    }
+    std::vector<char*> argv;
+    for (std::string& t : argv_text) argv.push_back(t.data());
+    Arguments run;
+    try {
+      parseArguments(static_cast<int>(argv.size()), argv.data(), &run);
+    } catch (const rgbdvio::Error& e) {
+      throw rgbdvio::ConfigError(where + e.what());
+    }
+    // Everything the line cannot set comes from the command line.
+    Arguments merged = global;
+    merged.batch.clear();
+    merged.out = run.out;
+    merged.csv = run.csv;
+    merged.json = run.json;
+    merged.timing_csv = run.timing_csv;
+    merged.mode = run.mode;
+    merged.estimate_td = run.estimate_td;
+    merged.threads = run.threads;
+    merged.options_file = run.options_file;
+    merged.option_assignments = run.option_assignments;
+    merged.faults = run.faults;
+    runs.push_back(merged);
+  }
+  if (runs.empty()) throw rgbdvio::ConfigError(global.batch + ": no run in the batch file");
+  return runs;
+}
+
+rgbdvio::EstimatorOptions estimatorOptionsFor(const Arguments& args, const rgbdvio::SensorCalibration& cal) {
+  rgbdvio::EstimatorOptions options;
+  options.mode = args.mode;
+  options.imu_noise = cal.imu_noise;
+  options.g_norm = cal.g_norm;
+  options.td_s = cal.td_s;
+  options.estimate_td = args.estimate_td;
+  options.min_depth_m = cal.depth.min_depth_m;
+  options.max_depth_m = cal.depth.max_depth_m;
+  options.near_depth_m = cal.depth.near_depth_m;
+  options.tracker.depth.min_depth_m = cal.depth.min_depth_m;
+  options.tracker.depth.max_depth_m = cal.depth.max_depth_m;
+  options.num_threads = args.threads;
+  if (!args.options_file.empty()) rgbdvio::loadEstimatorOptions(args.options_file, &options);
+  for (const std::string& a : args.option_assignments) rgbdvio::setEstimatorOptionAssignment(&options, a);
+  options.validate();
+  return options;
+}
+
+// One estimator over one event stream, with everything it writes: the whole program, or one
+// line of a --batch file.
+class EstimatorRun {
+ public:
+  /// reader: this run's stream (its faults applied); show_progress: print the progress lines.
+  EstimatorRun(const Arguments& args, std::unique_ptr<rgbdvio::DatasetReader> reader,
+               rgbdvio::FaultInjectingReader* faulty, bool show_progress)
+      : args_(args), reader_(std::move(reader)), faulty_(faulty), show_progress_(show_progress) {
+    const rgbdvio::SensorCalibration* cal = reader_->calibration();
+    if (cal == nullptr) {
+      throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
+    }
+    estimator_ = std::make_unique<rgbdvio::Estimator>(cal->camera, cal->T_b_c, estimatorOptionsFor(args, *cal));
+    if (!args_.timing_csv.empty()) {
+      timing_log_.open(args_.timing_csv);
+      if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
+      timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
+                     "features,features_with_depth,resident_mb,td_ms\n";
+    }
+    wall0_ = std::chrono::steady_clock::now();
+  }
+
+  const rgbdvio::DatasetReader& reader() const { return *reader_; }
+
+  /// Processes the next event; false when the stream (or --max-frames) has ended.
+  bool step() {
+    if (done_) return false;
+    rgbdvio::SensorEvent ev;
+    if (!reader_->next(&ev)) return end();
+    if (ev.kind == rgbdvio::SensorEvent::Kind::imu) {
+      estimator_->addImu(ev.imu);
+      return true;
+    }
+    if (args_.max_frames >= 0 && frames_ >= args_.max_frames) return end();
+    processFrame(ev.frame);
+    return true;
+  }
+
+  /// Writes the trajectory, prints the summary (and the evaluation against gt) and writes the
+  /// JSON; returns the exit code of this run.
+  int finish(const std::optional<rgbdvio::Trajectory>& gt, rgbdvio::TrajectoryFormat gt_format) {
+    if (!done_) end();
+    rgbdvio::writeTumTrajectory(args_.out, trajectory_);
+    if (!args_.csv.empty()) rgbdvio::writeVinsCsvTrajectory(args_.csv, trajectory_);
+
+    const rgbdvio::EstimatorStats& st = estimator_->stats();
+    const double seq_s = first_frame_t_ >= 0 ? 1e-9 * static_cast<double>(last_frame_t_ - first_frame_t_) : 0.0;
+    double sum_frame_ms = 0.0;
+    for (double x : frame_ms_) sum_frame_ms += x;
+    const double rtf = sum_frame_ms > 0.0 ? seq_s / (1e-3 * sum_frame_ms) : 0.0;
+    const Percentiles pf = percentiles(frame_ms_), pfe = percentiles(frontend_ms_), pko = percentiles(kf_opt_ms_),
+                      pm = percentiles(marg_ms_), pr = percentiles(refine_ms_);
+    const double init_s =
+        st.first_pose_t_ns >= 0 ? 1e-9 * static_cast<double>(st.first_pose_t_ns - first_frame_t_) : -1.0;
+
+    std::ostringstream summary;
+    if (!args_.batch_name.empty()) summary << "run " << args_.batch_name << "\n";
+    summary << "frames " << frames_ << ", keyframes " << st.keyframes << ", poses written " << trajectory_.size()
+            << ", resets " << st.resets << "\n";
+    summary << "time to initialize " << (init_s >= 0 ? fmt(init_s, 2) + " s" : std::string("never")) << " ("
+            << st.init_attempts << " attempts)\n";
+    summary << "status:";
+    for (const auto& [name, count] : status_counts_) summary << " " << name << " " << count;
+    summary << "\n";
+    summary << "time per frame [ms]: mean " << fmt(pf.mean, 2) << ", p50 " << fmt(pf.p50, 2) << ", p99 "
+            << fmt(pf.p99, 2) << " (front end mean " << fmt(pfe.mean, 2) << ", p99 " << fmt(pfe.p99, 2) << ")\n";
+    summary << "keyframe optimization [ms]: mean " << fmt(pko.mean, 2) << ", p99 " << fmt(pko.p99, 2)
+            << "; marginalization mean " << fmt(pm.mean, 2) << "; non-keyframe refinement mean " << fmt(pr.mean, 2)
+            << "\n";
+    summary << "sequence " << fmt(seq_s, 2) << " s processed in " << fmt(1e-3 * sum_frame_ms, 2)
+            << " s of estimator time (real-time factor " << fmt(rtf, 1) << "x; wall " << fmt(wall_s_, 2)
+            << " s with I/O), peak memory " << fmt(peak_mb_, 1) << " MB\n";
+    summary << "IMU samples refused " << st.imu_rejected << ", late " << st.imu_late << "; frames refused "
+            << st.frames_rejected << "\n";
+    std::cout << summary.str();
+
+    std::string eval_json;
+    double ate = -1.0;
+    if (gt && trajectory_.size() >= 3) {
+      try {
+        const rgbdvio::EvaluationResult ev_res = rgbdvio::evaluateTrajectory(*gt, trajectory_);
+        rgbdvio::EvaluationInfo info;
+        info.gt_path = args_.gt.empty() ? args_.dataset + " (ground truth)" : args_.gt;
+        info.est_path = args_.out;
+        info.gt_format = gt_format == rgbdvio::TrajectoryFormat::tum ? "tum" : "vins_csv";
+        info.est_format = "tum";
+        info.gt_poses = gt->size();
+        info.est_poses = trajectory_.size();
+        std::cout << rgbdvio::evaluationText(ev_res, info);
+        eval_json = rgbdvio::evaluationJson(ev_res, info);
+        ate = ev_res.ate.position_m.rmse;
+      } catch (const rgbdvio::Error& e) {
+        std::cout << "evaluation failed: " << e.what() << "\n";
+      }
+    }
+    if (!args_.json.empty()) {
+      std::ofstream js(args_.json);
+      js << "{\n  \"dataset\": \"" << args_.dataset << "\",\n  \"mode\": \"" << rgbdvio::toString(args_.mode)
+         << "\",\n  \"frames\": " << frames_ << ",\n  \"keyframes\": " << st.keyframes
+         << ",\n  \"resets\": " << st.resets << ",\n  \"init_attempts\": " << st.init_attempts
+         << ",\n  \"time_to_init_s\": " << init_s << ",\n  \"sequence_s\": " << seq_s
+         << ",\n  \"real_time_factor\": " << rtf << ",\n  \"mean_ms_per_frame\": " << pf.mean
+         << ",\n  \"p50_ms_per_frame\": " << pf.p50 << ",\n  \"p99_ms_per_frame\": " << pf.p99
+         << ",\n  \"mean_frontend_ms\": " << pfe.mean << ",\n  \"p99_frontend_ms\": " << pfe.p99
+         << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
+         << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << peak_mb_
+         << ",\n  \"peak_memory_with_evaluation_mb\": " << peakMemoryMb()
+         << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
+         << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s_
+         << ",\n  \"lost_s\": " << lost_s_ << ",\n  \"final_status\": \"" << last_status_ << "\""
+         << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs;
+      if (faulty_ != nullptr) {
+        const rgbdvio::FaultCounts& fc = faulty_->counts();
+        js << ",\n  \"faults\": \"" << faulty_->plan().describe()
+           << "\",\n  \"faults_injected\": {\"frames_dropped\": " << fc.frames_dropped
+           << ", \"depth_removed\": " << fc.depth_removed << ", \"images_blanked\": " << fc.images_blanked
+           << ", \"imu_dropped\": " << fc.imu_dropped << ", \"frames_blurred\": " << fc.frames_blurred << "}";
+      }
+      for (const auto& [name, count] : status_counts_) js << ",\n  \"status_" << name << "\": " << count;
+      if (ate >= 0.0) js << ",\n  \"ate_rmse_m\": " << ate;
+      if (!eval_json.empty()) js << ",\n  \"evaluation\": " << eval_json;
+      js << "\n}\n";
+      if (!js.good()) throw rgbdvio::DataError(args_.json + ": write failed");
+    }
+    if (trajectory_.empty()) {
+      std::cerr << "rgbdvio_run: " << (args_.batch_name.empty() ? "" : args_.batch_name + ": ")
+                << "the estimator never initialized" << (last_message_.empty() ? "" : ": ") << last_message_ << "\n";
+      return kExitNoInit;
+    }
+    return 0;
+  }
+
+ private:
+  bool end() {
+    done_ = true;
+    wall_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+    // The run's peak, before the evaluation loads the ground truth (360 000 poses for 30 min).
+    peak_mb_ = peakMemoryMb();
+    return false;
+  }
+
+  void processFrame(const rgbdvio::RgbdFrame& frame) {
+    const rgbdvio::EstimatorResult r = estimator_->addFrame(frame);
+    ++frames_;
+    if (first_frame_t_ < 0) first_frame_t_ = frame.t_ns;
+    last_frame_t_ = frame.t_ns;
+    ++status_counts_[rgbdvio::toString(r.status)];
+    // Time without a pose after the first initialization (re-initializations after a loss).
+    if (was_initialized_ && !r.has_pose && prev_frame_t_ >= 0) {
+      lost_s_ += 1e-9 * static_cast<double>(frame.t_ns - prev_frame_t_);
+    }
+    was_initialized_ = was_initialized_ || r.has_pose;
+    prev_frame_t_ = frame.t_ns;
+    if (timing_log_.is_open()) {
+      timing_log_ << fmt(1e-9 * static_cast<double>(frame.t_ns - first_frame_t_), 4) << ","
+                  << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "," << fmt(r.timing.total_ms)
+                  << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
+                  << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
+                  << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
+                  << fmt(1e3 * r.td_s) << "\n";
+    }
+    frame_ms_.push_back(r.timing.total_ms);
+    frontend_ms_.push_back(r.timing.frontend_ms);
+    if (r.is_keyframe && r.has_pose) kf_opt_ms_.push_back(r.timing.optimization_ms);
+    if (r.timing.marginalization_ms > 0.0) marg_ms_.push_back(r.timing.marginalization_ms);
+    if (r.timing.refinement_ms > 0.0) refine_ms_.push_back(r.timing.refinement_ms);
+    if (r.has_pose) {
+      rgbdvio::StampedPose p;
+      p.t_ns = r.state.t_ns;
+      p.T_w_b = r.state.T_w_b();
+      p.v_w_b = r.state.v_w_b;
+      if (trajectory_.empty() || p.t_ns > trajectory_.back().t_ns) trajectory_.push_back(p);
+    }
+    if (!r.message.empty() && r.message.find("reset") != std::string::npos && !args_.quiet) {
+      std::cerr << "rgbdvio_run: " << (args_.batch_name.empty() ? "" : args_.batch_name + ": ")
+                << "t=" << fmt(1e-9 * static_cast<double>(r.t_ns)) << " s: " << r.message << "\n";
+    }
+    last_message_ = r.message;
+    last_status_ = rgbdvio::toString(r.status);
+    if (show_progress_ && frames_ % 300 == 0) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+      std::cerr << "rgbdvio_run: frame " << frames_ << "/" << reader_->frameCount() << "  "
+                << rgbdvio::toString(r.status) << "  " << fmt(frames_ / std::max(wall, 1e-9), 1) << " frames/s\n";
+    }
+  }
+
+  const Arguments args_;
+  std::unique_ptr<rgbdvio::DatasetReader> reader_;
+  rgbdvio::FaultInjectingReader* faulty_;
+  const bool show_progress_;
+  std::unique_ptr<rgbdvio::Estimator> estimator_;
+  std::ofstream timing_log_;
+  std::chrono::steady_clock::time_point wall0_;
+  bool done_ = false;
+  double wall_s_ = 0.0;
+  double peak_mb_ = 0.0;
+  rgbdvio::Trajectory trajectory_;
+  std::map<std::string, long> status_counts_;
+  std::vector<double> frame_ms_, frontend_ms_, kf_opt_ms_, marg_ms_, refine_ms_;
+  int64_t first_frame_t_ = -1;
+  int64_t last_frame_t_ = -1;
+  int64_t prev_frame_t_ = -1;
+  long frames_ = 0;
+  double lost_s_ = 0.0;
+  bool was_initialized_ = false;
+  std::string last_message_;
+  std::string last_status_ = "none";
+};
+
+// The run's stream with its faults, if any, on top of `reader`.
+std::unique_ptr<rgbdvio::DatasetReader> withFaults(const Arguments& args, std::unique_ptr<rgbdvio::DatasetReader> reader,
+                                                   rgbdvio::FaultInjectingReader** faulty) {
+  *faulty = nullptr;
+  if (args.faults.empty()) return reader;
+  auto wrapped = std::make_unique<rgbdvio::FaultInjectingReader>(std::move(reader), rgbdvio::parseFaultPlan(args.faults));
+  *faulty = wrapped.get();
+  return wrapped;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -266,222 +577,75 @@ int main(int argc, char** argv) {
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
 
   try {
+    std::vector<Arguments> runs_args;
+    if (args.batch.empty()) {
+      runs_args.push_back(args);
+    } else {
+      runs_args = readBatch(args);
+      for (size_t k = 0; k < runs_args.size(); ++k) {
+        runs_args[k].batch_name = runs_args[k].out;
+        runs_args[k].batch_runs = static_cast<int>(runs_args.size());
+      }
+    }
     rgbdvio::DatasetOpenOptions open;
     open.calibration_path = args.config;
-    std::unique_ptr<rgbdvio::DatasetReader> reader;
+    std::unique_ptr<rgbdvio::DatasetReader> source;
     if (args.dataset.rfind("sim:", 0) == 0) {
       // The renderer is the slow half here: prefetching runs it on a second thread.
-      reader = std::make_unique<rgbdvio::sim::SimulatedDataset>(simConfigFor(args), args.quiet ? nullptr : &std::cerr);
+      source = std::make_unique<rgbdvio::sim::SimulatedDataset>(simConfigFor(args), args.quiet ? nullptr : &std::cerr);
     } else {
-      reader = rgbdvio::openDataset(args.dataset, open);
+      source = rgbdvio::openDataset(args.dataset, open);
     }
-    if (args.prefetch) reader = std::make_unique<rgbdvio::PrefetchingReader>(std::move(reader));
-    rgbdvio::FaultInjectingReader* faulty = nullptr;
-    if (!args.faults.empty()) {
-      auto wrapped =
-          std::make_unique<rgbdvio::FaultInjectingReader>(std::move(reader), rgbdvio::parseFaultPlan(args.faults));
-      faulty = wrapped.get();
-      reader = std::move(wrapped);
-    }
-    const rgbdvio::SensorCalibration* cal = reader->calibration();
-    if (cal == nullptr) {
-      throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
-    }
-    rgbdvio::EstimatorOptions options;
-    options.mode = args.mode;
-    options.imu_noise = cal->imu_noise;
-    options.g_norm = cal->g_norm;
-    options.td_s = cal->td_s;
-    options.estimate_td = args.estimate_td;
-    options.min_depth_m = cal->depth.min_depth_m;
-    options.max_depth_m = cal->depth.max_depth_m;
-    options.near_depth_m = cal->depth.near_depth_m;
-    options.tracker.depth.min_depth_m = cal->depth.min_depth_m;
-    options.tracker.depth.max_depth_m = cal->depth.max_depth_m;
-    options.num_threads = args.threads;
-    if (!args.options_file.empty()) rgbdvio::loadEstimatorOptions(args.options_file, &options);
-    for (const std::string& a : args.option_assignments) rgbdvio::setEstimatorOptionAssignment(&options, a);
-    options.validate();
-    if (args.print_options) {
-      for (const std::string& line : rgbdvio::describeEstimatorOptions(options)) std::cout << line << "\n";
-      return 0;
-    }
-    rgbdvio::Estimator estimator(cal->camera, cal->T_b_c, options);
+    if (args.prefetch) source = std::make_unique<rgbdvio::PrefetchingReader>(std::move(source));
 
+    // One run reads the source itself; several read branches of one fan-out of it.
+    std::unique_ptr<rgbdvio::EventFanout> fanout;
+    const rgbdvio::DatasetReader* source_view = source.get();
+    if (runs_args.size() > 1) {
+      fanout = std::make_unique<rgbdvio::EventFanout>(std::move(source));
+      source_view = &fanout->source();
+    }
+    std::vector<std::unique_ptr<EstimatorRun>> runs;
+    for (size_t k = 0; k < runs_args.size(); ++k) {
+      const Arguments& a = runs_args[k];
+      if (a.print_options) {
+        const rgbdvio::SensorCalibration* cal = source_view->calibration();
+        if (cal == nullptr) throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration");
+        for (const std::string& line : rgbdvio::describeEstimatorOptions(estimatorOptionsFor(a, *cal))) {
+          std::cout << line << "\n";
+        }
+        return 0;
+      }
+      rgbdvio::FaultInjectingReader* faulty = nullptr;
+      std::unique_ptr<rgbdvio::DatasetReader> stream = withFaults(a, fanout ? fanout->addBranch() : std::move(source), &faulty);
+      runs.push_back(std::make_unique<EstimatorRun>(a, std::move(stream), faulty, !a.quiet && k == 0));
+    }
     if (!args.quiet) {
-      std::cerr << "rgbdvio_run: " << reader->description() << "\n"
-                << "rgbdvio_run: mode " << rgbdvio::toString(args.mode) << ", calibration " << cal->source << "\n";
-    }
-    rgbdvio::Trajectory trajectory;
-    std::map<std::string, long> status_counts;
-    std::vector<double> frame_ms, frontend_ms, kf_opt_ms, marg_ms, refine_ms;
-    int64_t first_frame_t = -1;
-    int64_t last_frame_t = -1;
-    long frames = 0;
-    std::string last_message;
-    std::string last_status = "none";
-    std::ofstream timing_log;
-    if (!args.timing_csv.empty()) {
-      timing_log.open(args.timing_csv);
-      if (!timing_log) throw rgbdvio::DataError(args.timing_csv + ": cannot write");
-      timing_log << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
-                    "features,features_with_depth,resident_mb,td_ms\n";
-    }
-    // Time without a pose after the first initialization (re-initializations after a loss).
-    double lost_s = 0.0;
-    int64_t prev_frame_t = -1;
-    bool was_initialized = false;
-    const auto wall0 = std::chrono::steady_clock::now();
-    rgbdvio::SensorEvent ev;
-    while (reader->next(&ev)) {
-      if (ev.kind == rgbdvio::SensorEvent::Kind::imu) {
-        estimator.addImu(ev.imu);
-        continue;
-      }
-      if (args.max_frames >= 0 && frames >= args.max_frames) break;
-      const rgbdvio::EstimatorResult r = estimator.addFrame(ev.frame);
-      ++frames;
-      if (first_frame_t < 0) first_frame_t = ev.frame.t_ns;
-      last_frame_t = ev.frame.t_ns;
-      ++status_counts[rgbdvio::toString(r.status)];
-      if (was_initialized && !r.has_pose && prev_frame_t >= 0) {
-        lost_s += 1e-9 * static_cast<double>(ev.frame.t_ns - prev_frame_t);
-      }
-      was_initialized = was_initialized || r.has_pose;
-      prev_frame_t = ev.frame.t_ns;
-      if (timing_log.is_open()) {
-        timing_log << fmt(1e-9 * static_cast<double>(ev.frame.t_ns - first_frame_t), 4) << ","
-                   << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "," << fmt(r.timing.total_ms)
-                   << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
-                   << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
-                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
-                   << fmt(1e3 * r.td_s) << "\n";
-      }
-      frame_ms.push_back(r.timing.total_ms);
-      frontend_ms.push_back(r.timing.frontend_ms);
-      if (r.is_keyframe && r.has_pose) kf_opt_ms.push_back(r.timing.optimization_ms);
-      if (r.timing.marginalization_ms > 0.0) marg_ms.push_back(r.timing.marginalization_ms);
-      if (r.timing.refinement_ms > 0.0) refine_ms.push_back(r.timing.refinement_ms);
-      if (r.has_pose) {
-        rgbdvio::StampedPose p;
-        p.t_ns = r.state.t_ns;
-        p.T_w_b = r.state.T_w_b();
-        p.v_w_b = r.state.v_w_b;
-        if (trajectory.empty() || p.t_ns > trajectory.back().t_ns) trajectory.push_back(p);
-      }
-      if (!r.message.empty() && r.message.find("reset") != std::string::npos && !args.quiet) {
-        std::cerr << "rgbdvio_run: t=" << fmt(1e-9 * static_cast<double>(r.t_ns)) << " s: " << r.message << "\n";
-      }
-      last_message = r.message;
-      last_status = rgbdvio::toString(r.status);
-      if (!args.quiet && frames % 300 == 0) {
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        std::cerr << "rgbdvio_run: frame " << frames << "/" << reader->frameCount() << "  "
-                  << rgbdvio::toString(r.status) << "  " << fmt(frames / std::max(wall, 1e-9), 1) << " frames/s\n";
+      std::cerr << "rgbdvio_run: " << runs[0]->reader().description() << "\n";
+      for (const Arguments& a : runs_args) {
+        std::cerr << "rgbdvio_run: " << (a.batch_name.empty() ? "" : a.batch_name + ": ") << "mode "
+                  << rgbdvio::toString(a.mode) << (a.faults.empty() ? "" : ", faults " + a.faults) << ", calibration "
+                  << source_view->calibration()->source << "\n";
       }
     }
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    rgbdvio::writeTumTrajectory(args.out, trajectory);
-    if (!args.csv.empty()) rgbdvio::writeVinsCsvTrajectory(args.csv, trajectory);
+    // The runs take turns, one event each, so the fan-out holds only a few events.
+    for (bool any = true; any;) {
+      any = false;
+      for (auto& run : runs) any = run->step() || any;
+    }
 
-    const rgbdvio::EstimatorStats& st = estimator.stats();
-    const double seq_s = first_frame_t >= 0 ? 1e-9 * static_cast<double>(last_frame_t - first_frame_t) : 0.0;
-    const double sum_frame_ms = [&] {
-      double s = 0.0;
-      for (double x : frame_ms) s += x;
-      return s;
-    }();
-    const double rtf = sum_frame_ms > 0.0 ? seq_s / (1e-3 * sum_frame_ms) : 0.0;
-    const Percentiles pf = percentiles(frame_ms), pfe = percentiles(frontend_ms), pko = percentiles(kf_opt_ms),
-                      pm = percentiles(marg_ms), pr = percentiles(refine_ms);
-    const double init_s =
-        st.first_pose_t_ns >= 0 ? 1e-9 * static_cast<double>(st.first_pose_t_ns - first_frame_t) : -1.0;
-
-    std::ostringstream summary;
-    summary << "frames " << frames << ", keyframes " << st.keyframes << ", poses written " << trajectory.size()
-            << ", resets " << st.resets << "\n";
-    summary << "time to initialize " << (init_s >= 0 ? fmt(init_s, 2) + " s" : std::string("never")) << " ("
-            << st.init_attempts << " attempts)\n";
-    // The run's peak, before the evaluation loads the ground truth (360 000 poses for 30 min).
-    const double run_peak_mb = peakMemoryMb();
-    summary << "status:";
-    for (const auto& [name, count] : status_counts) summary << " " << name << " " << count;
-    summary << "\n";
-    summary << "time per frame [ms]: mean " << fmt(pf.mean, 2) << ", p50 " << fmt(pf.p50, 2) << ", p99 "
-            << fmt(pf.p99, 2) << " (front end mean " << fmt(pfe.mean, 2) << ", p99 " << fmt(pfe.p99, 2) << ")\n";
-    summary << "keyframe optimization [ms]: mean " << fmt(pko.mean, 2) << ", p99 " << fmt(pko.p99, 2)
-            << "; marginalization mean " << fmt(pm.mean, 2) << "; non-keyframe refinement mean " << fmt(pr.mean, 2)
-            << "\n";
-    summary << "sequence " << fmt(seq_s, 2) << " s processed in " << fmt(1e-3 * sum_frame_ms, 2)
-            << " s of estimator time (real-time factor " << fmt(rtf, 1) << "x; wall " << fmt(wall_s, 2)
-            << " s with I/O), peak memory " << fmt(run_peak_mb, 1) << " MB\n";
-    summary << "IMU samples refused " << st.imu_rejected << ", late " << st.imu_late << "; frames refused "
-            << st.frames_rejected << "\n";
-    std::cout << summary.str();
-
-    std::string eval_json;
     std::optional<rgbdvio::Trajectory> gt;
     rgbdvio::TrajectoryFormat gt_format = rgbdvio::TrajectoryFormat::tum;
     if (!args.no_gt) {
       if (!args.gt.empty()) {
         gt = rgbdvio::readTrajectory(args.gt, &gt_format);
       } else {
-        gt = reader->groundTruth();
+        gt = source_view->groundTruth();
       }
     }
-    double ate = -1.0;
-    if (gt && trajectory.size() >= 3) {
-      try {
-        const rgbdvio::EvaluationResult ev_res = rgbdvio::evaluateTrajectory(*gt, trajectory);
-        rgbdvio::EvaluationInfo info;
-        info.gt_path = args.gt.empty() ? args.dataset + " (ground truth)" : args.gt;
-        info.est_path = args.out;
-        info.gt_format = gt_format == rgbdvio::TrajectoryFormat::tum ? "tum" : "vins_csv";
-        info.est_format = "tum";
-        info.gt_poses = gt->size();
-        info.est_poses = trajectory.size();
-        std::cout << rgbdvio::evaluationText(ev_res, info);
-        eval_json = rgbdvio::evaluationJson(ev_res, info);
-        ate = ev_res.ate.position_m.rmse;
-      } catch (const rgbdvio::Error& e) {
-        std::cout << "evaluation failed: " << e.what() << "\n";
-      }
-    }
-    if (!args.json.empty()) {
-      std::ofstream js(args.json);
-      js << "{\n  \"dataset\": \"" << args.dataset << "\",\n  \"mode\": \"" << rgbdvio::toString(args.mode)
-         << "\",\n  \"frames\": " << frames << ",\n  \"keyframes\": " << st.keyframes
-         << ",\n  \"resets\": " << st.resets << ",\n  \"init_attempts\": " << st.init_attempts
-         << ",\n  \"time_to_init_s\": " << init_s << ",\n  \"sequence_s\": " << seq_s
-         << ",\n  \"real_time_factor\": " << rtf << ",\n  \"mean_ms_per_frame\": " << pf.mean
-         << ",\n  \"p50_ms_per_frame\": " << pf.p50 << ",\n  \"p99_ms_per_frame\": " << pf.p99
-         << ",\n  \"mean_frontend_ms\": " << pfe.mean << ",\n  \"p99_frontend_ms\": " << pfe.p99
-         << ",\n  \"mean_keyframe_optimization_ms\": " << pko.mean
-         << ",\n  \"p99_keyframe_optimization_ms\": " << pko.p99 << ",\n  \"peak_memory_mb\": " << run_peak_mb
-         << ",\n  \"peak_memory_with_evaluation_mb\": " << peakMemoryMb()
-         << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
-         << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s
-         << ",\n  \"lost_s\": " << lost_s << ",\n  \"final_status\": \"" << last_status << "\""
-         << ",\n  \"poses\": " << trajectory.size();
-      if (faulty != nullptr) {
-        const rgbdvio::FaultCounts& fc = faulty->counts();
-        js << ",\n  \"faults\": \"" << faulty->plan().describe()
-           << "\",\n  \"faults_injected\": {\"frames_dropped\": " << fc.frames_dropped
-           << ", \"depth_removed\": " << fc.depth_removed << ", \"images_blanked\": " << fc.images_blanked
-           << ", \"imu_dropped\": " << fc.imu_dropped << ", \"frames_blurred\": " << fc.frames_blurred << "}";
-      }
-      for (const auto& [name, count] : status_counts) js << ",\n  \"status_" << name << "\": " << count;
-      if (ate >= 0.0) js << ",\n  \"ate_rmse_m\": " << ate;
-      if (!eval_json.empty()) js << ",\n  \"evaluation\": " << eval_json;
-      js << "\n}\n";
-      if (!js.good()) throw rgbdvio::DataError(args.json + ": write failed");
-    }
-    if (trajectory.empty()) {
-      std::cerr << "rgbdvio_run: the estimator never initialized" << (last_message.empty() ? "" : ": ") << last_message
-                << "\n";
-      return kExitNoInit;
-    }
-    return 0;
+    int code = 0;
+    for (auto& run : runs) code = std::max(code, run->finish(gt, gt_format));
+    return code;
   } catch (const rgbdvio::Error& e) {
     std::cerr << "rgbdvio_run: " << e.what() << "\n";
     return kExitBadInput;
