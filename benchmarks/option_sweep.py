@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Estimator option variants over many sequences, each sequence read once for all variants
+(rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean.
+
+  /usr/bin/python3 benchmarks/option_sweep.py SEQ_DIR... \\
+      --variant base= --variant w12="--set window_size=12" [--jobs 2] [--build build]
+
+SEQ_DIR: datasets rgbdvio_run reads (e.g. the suite's build/bench_cache/NAME-KEY folders).
+A variant is NAME=OPTIONS, OPTIONS being options of one run (docs/estimator.md, --batch).
+"""
+import argparse
+import concurrent.futures
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def sweep_one(run, seq, variants, out_dir):
+    name = os.path.basename(seq.rstrip("/"))
+    batch = os.path.join(out_dir, name + ".batch.txt")
+    with open(batch, "w") as f:
+        for vname, opts in variants:
+            base = os.path.join(out_dir, f"{name}.{vname}")
+            f.write(f"{opts} --out {base}.tum --json {base}.json\n")
+    t0 = time.time()
+    p = subprocess.run([run, seq, "--batch", batch, "--quiet"], capture_output=True, text=True)
+    secs = time.time() - t0
+    ates = {}
+    for vname, _ in variants:
+        path = os.path.join(out_dir, f"{name}.{vname}.json")
+        ates[vname] = json.load(open(path)).get("ate_rmse_m") if os.path.exists(path) else None
+    status = "ok" if p.returncode in (0, 3) else f"exit {p.returncode}: {p.stderr.strip()[-200:]}"
+    print(f"{name}: {secs:.0f} s, {status}", file=sys.stderr, flush=True)
+    return name, ates
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sequences", nargs="+")
+    ap.add_argument("--variant", action="append", required=True, help="NAME=OPTIONS (repeatable)")
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out-dir", default=None, help="where the trajectories go (default: a temporary folder)")
+    args = ap.parse_args()
+    variants = []
+    for v in args.variant:
+        if "=" not in v:
+            sys.exit(f"option_sweep: --variant {v!r}: expected NAME=OPTIONS")
+        name, opts = v.split("=", 1)
+        variants.append((name, opts))
+    run = os.path.join(args.build, "bin", "rgbdvio_run")
+    out_dir = args.out_dir or tempfile.mkdtemp(prefix="option_sweep-")
+    os.makedirs(out_dir, exist_ok=True)
+    with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
+        rows = list(pool.map(lambda s: sweep_one(run, s, variants, out_dir), args.sequences))
+    names = [n for n, _ in variants]
+    print("| sequence | " + " | ".join(names) + " |")
+    print("|---|" + "---:|" * len(names))
+    for seq, ates in rows:
+        print(f"| {seq} | " + " | ".join("–" if ates[n] is None else f"{ates[n]:.4f}" for n in names) + " |")
+    means = []
+    for n in names:
+        vals = [a[n] for _, a in rows if a[n] is not None]
+        means.append(f"{sum(vals) / len(vals):.4f}" if len(vals) == len(rows) else "–")
+    print("| **mean** | " + " | ".join(means) + " |")
+    print(f"option_sweep: trajectories in {out_dir}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
