@@ -130,15 +130,19 @@ void BM_TextureSample(benchmark::State& state) {
 }
 BENCHMARK(BM_TextureSample)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 
-// PNG encoding of one default-rendered frame (colour, then depth as the writer stores it) at
-// level 1 with zlib's default strategy, Huffman-only and run-length (the writer's
-// png_fast_strategies uses Huffman for colour and run-length for depth); bytes in the counter.
-void BM_EncodePng(benchmark::State& state) {
+// One default-rendered frame as the writer stores it: colour, or depth in uint16 millimetres.
+cv::Mat renderedImage(bool depth) {
   const Fixture& f = fixture();
   const RgbdRenderer renderer(f.scene, f.camera, rgbdvio::DepthSensorParams{}, RenderOptions{});
   const RenderedFrame frame = renderer.render(f.poses[300], f.poses[299], 300);
+  return depth ? depthToUint16(frame.depth_m, 1000.0) : frame.color;
+}
+
+// PNG encoding of that frame by OpenCV at level 1 with zlib's default strategy, Huffman-only
+// and run-length (what the writer used before sim/png_encoder.h); bytes in the counter.
+void BM_EncodePng(benchmark::State& state) {
   const bool depth = state.range(0) == 1;
-  const cv::Mat image = depth ? depthToUint16(frame.depth_m, 1000.0) : frame.color;
+  const cv::Mat image = renderedImage(depth);
   const int strategy = static_cast<int>(state.range(1));
   std::vector<uchar> bytes;
   for (auto _ : state) {
@@ -155,11 +159,8 @@ BENCHMARK(BM_EncodePng)
 
 // The project's encoder: range(0) colour/depth, range(1) the PngFilter, range(2) the PngDeflate.
 void BM_EncodePngFixedFilter(benchmark::State& state) {
-  const Fixture& f = fixture();
-  const RgbdRenderer renderer(f.scene, f.camera, rgbdvio::DepthSensorParams{}, RenderOptions{});
-  const RenderedFrame frame = renderer.render(f.poses[300], f.poses[299], 300);
   const bool depth = state.range(0) == 1;
-  const cv::Mat image = depth ? depthToUint16(frame.depth_m, 1000.0) : frame.color;
+  const cv::Mat image = renderedImage(depth);
   const PngEncoding encoding{1, static_cast<PngDeflate>(state.range(2)), static_cast<PngFilter>(state.range(1))};
   std::vector<uint8_t> bytes;
   for (auto _ : state) {

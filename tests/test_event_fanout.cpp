@@ -5,6 +5,8 @@
 #include <rgbdvio/io/event_fanout.h>
 #include <rgbdvio/io/fault_injection.h>
 
+#include "synthetic_stream_reader.h"
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
@@ -15,41 +17,7 @@
 namespace rgbdvio {
 namespace {
 
-// 200 Hz IMU and 30 Hz frames with random 32×24 images for `seconds`; counts its reads.
-class CountingReader : public DatasetReader {
- public:
-  explicit CountingReader(double seconds, int* reads)
-      : DatasetReader(10), end_ns_(static_cast<int64_t>(seconds * 1e9)), reads_(reads) {}
-  bool next(SensorEvent* ev) override {
-    if (next_imu_ > end_ns_ && next_frame_ > end_ns_) return false;
-    ++*reads_;
-    if (next_imu_ <= next_frame_) {
-      ev->kind = SensorEvent::Kind::imu;
-      ev->imu = ImuSample{next_imu_, Eigen::Vector3d(0.0, 0.0, 0.1), Eigen::Vector3d(0.0, 0.0, 9.81)};
-      next_imu_ += 5'000'000;
-      return true;
-    }
-    ev->kind = SensorEvent::Kind::frame;
-    ev->frame.t_ns = next_frame_;
-    ev->frame.image = cv::Mat(24, 32, CV_8UC1);
-    cv::randu(ev->frame.image, 0, 255);
-    ev->frame.depth = cv::Mat(24, 32, CV_32FC1, cv::Scalar(2.0f));
-    next_frame_ += 33'333'333;
-    return true;
-  }
-  const SensorCalibration* calibration() const override { return &calibration_; }
-  std::optional<Trajectory> groundTruth() const override { return std::nullopt; }
-  std::string description() const override { return "counting"; }
-  DatasetContents contents() const override { return {true, true, true, false}; }
-  size_t frameCount() const override { return 0; }
-
- private:
-  int64_t end_ns_;
-  int* reads_;
-  int64_t next_imu_ = 0;
-  int64_t next_frame_ = 0;
-  SensorCalibration calibration_;
-};
+using CountingReader = test::SyntheticStreamReader;
 
 int64_t stamp(const SensorEvent& e) {
   return e.kind == SensorEvent::Kind::imu ? e.imu.t_ns : e.frame.t_ns;

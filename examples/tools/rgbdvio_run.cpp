@@ -85,7 +85,8 @@ const char* kUsage =
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
-    "exit codes: 0 success, 2 bad arguments or unreadable input, 3 never initialized\n";
+    "exit codes: 0 success, 2 bad arguments or unreadable input, 3 never initialized (with\n"
+    "--batch: 3 if any run never initialized)\n";
 
 struct Arguments {
   std::string dataset;
