@@ -34,7 +34,7 @@ struct FeatureTrackerOptions {
   /// Side of the KLT window, odd. 17 rather than VINS' 21: the front end costs a third less
   /// and the suite's mean ATE was 10 % lower (docs/frontend.md, "KLT window").
   int klt_window_px = 17;
-  int klt_pyramid_levels = 2;   ///< pyramid levels above full resolution (docs/frontend.md "KLT pyramid")
+  int klt_pyramid_levels = 3;   ///< pyramid levels above full resolution
   int klt_max_iterations = 30;  ///< per level
   double klt_epsilon = 0.01;    ///< stop when the update is below this, pixels
   /// Track back from the current frame; drop a track whose round trip misses by more than this.
