@@ -1,12 +1,15 @@
 // Front-end speed on one core: mean and p99 time per frame, split into detection, tracking,
-// RANSAC and depth, on a synthetic 640×480 RGB-D sequence and on the real EuRoC clip (752×480).
-//   bench_frontend [--frames N] [--detect-min-missing M] [--no-malloc-tuning] [--shared DIR]   (DIR holds
-//   data/euroc-v1_01-clip; default
-//   ../shared)
+// RANSAC and depth, on a synthetic 640×480 RGB-D sequence and on the real EuRoC clip (752×480),
+// or on the first frames of a recorded dataset (any format rgbdvio_run reads), in order and with
+// the gyro's rotation as KLT's first guess, as the estimator runs it.
+//   bench_frontend [--frames N] [--detect-min-missing M] [--no-malloc-tuning] [--shared DIR]
+//                  [--dataset PATH]
+//   (DIR holds data/euroc-v1_01-clip; default ../shared. With --dataset only that dataset runs.)
 #include "../tests/test_frontend_scene.h"
 
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/io/dataset_factory.h>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -35,6 +38,36 @@ struct Series {
   std::vector<double> cpu;  ///< CPU time of the calling thread per track() call
   double features = 0.0;
   double with_depth = 0.0;
+  /// Per frame: tracks lost by KLT, at the border, by the forward-backward check, by RANSAC,
+  /// by thinning; new corners; frames that ran the detector.
+  double lost_klt = 0.0, lost_border = 0.0, lost_fb = 0.0, lost_ransac = 0.0, thinned = 0.0, added = 0.0;
+  double detecting = 0.0;
+
+  void add(const FrameFeatures& ff, double cpu_ms) {
+    detect.push_back(ff.timing.detect_ms);
+    track.push_back(ff.timing.track_ms);
+    ransac.push_back(ff.timing.ransac_ms);
+    depth.push_back(ff.timing.depth_ms);
+    total.push_back(ff.timing.total_ms);
+    cpu.push_back(cpu_ms);
+    features += ff.features.size();
+    with_depth += ff.num_with_depth;
+    lost_klt += ff.num_lost_klt;
+    lost_border += ff.num_rejected_border;
+    lost_fb += ff.num_rejected_fb;
+    lost_ransac += ff.num_rejected_ransac;
+    thinned += ff.num_thinned;
+    added += ff.num_new;
+    detecting += ff.num_new > 0 ? 1.0 : 0.0;
+  }
+  /// Sums to means per frame.
+  void finish() {
+    const double n = static_cast<double>(std::max<size_t>(1, total.size()));
+    for (double* v : {&features, &with_depth, &lost_klt, &lost_border, &lost_fb, &lost_ransac, &thinned, &added,
+                      &detecting}) {
+      *v /= n;
+    }
+  }
 };
 
 double mean(const std::vector<double>& v) {
@@ -57,6 +90,53 @@ double threadCpuMs() {
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
+/// The first `count` frames of a dataset, each with the camera rotation since the previous frame
+/// integrated from the raw gyro (R_cprev_ccur; no bias correction, as before initialization).
+struct RecordedFrames {
+  rgbdvio::PinholeCamera camera;
+  std::vector<RgbdFrame> frames;
+  std::vector<Eigen::Matrix3d> R_cprev_ccur;
+};
+
+RecordedFrames readRecorded(const std::string& path, int count) {
+  const std::unique_ptr<rgbdvio::DatasetReader> reader = rgbdvio::openDataset(path);
+  if (reader->calibration() == nullptr) throw rgbdvio::DataError(path + ": the dataset has no calibration");
+  RecordedFrames out{reader->calibration()->camera, {}, {}};
+  const Eigen::Matrix3d R_bc = reader->calibration()->T_b_c.rotationMatrix();
+  Eigen::Matrix3d dR_b = Eigen::Matrix3d::Identity();
+  int64_t last_imu_ns = -1;
+  Eigen::Vector3d last_gyro = Eigen::Vector3d::Zero();
+  rgbdvio::SensorEvent event;
+  while (static_cast<int>(out.frames.size()) < count && reader->next(&event)) {
+    if (event.kind == rgbdvio::SensorEvent::Kind::imu) {
+      if (last_imu_ns >= 0) dR_b *= rgbdvio::expSO3(last_gyro * 1e-9 * static_cast<double>(event.imu.t_ns - last_imu_ns));
+      last_imu_ns = event.imu.t_ns;
+      last_gyro = event.imu.gyro;
+    } else if (!event.frame.image.empty()) {
+      out.frames.push_back(event.frame);
+      out.R_cprev_ccur.push_back(R_bc.transpose() * dR_b * R_bc);
+      dR_b.setIdentity();
+    }
+  }
+  if (out.frames.size() < 2) throw rgbdvio::DataError(path + ": fewer than two frames");
+  return out;
+}
+
+/// Tracks the recorded frames once, in order.
+Series runRecorded(const RecordedFrames& recorded, const rgbdvio::FeatureTrackerOptions& options) {
+  FeatureTracker tracker(recorded.camera, options);
+  Series s;
+  for (size_t i = 0; i < recorded.frames.size(); ++i) {
+    const double cpu0 = threadCpuMs();
+    const FrameFeatures ff = tracker.track(recorded.frames[i], i == 0 ? nullptr : &recorded.R_cprev_ccur[i]);
+    const double cpu_ms = threadCpuMs() - cpu0;
+    if (i == 0) continue;
+    s.add(ff, cpu_ms);
+  }
+  s.finish();
+  return s;
+}
+
 /// Plays `frames` forwards then backwards (a continuous motion) until `count` frames were tracked.
 Series run(FeatureTracker& tracker, const std::vector<RgbdFrame>& frames, int count) {
   Series s;
@@ -71,17 +151,9 @@ Series run(FeatureTracker& tracker, const std::vector<RgbdFrame>& frames, int co
     const FrameFeatures ff = tracker.track(f);
     const double cpu_ms = threadCpuMs() - cpu0;
     if (i == 0) continue;  // the first frame only detects
-    s.detect.push_back(ff.timing.detect_ms);
-    s.track.push_back(ff.timing.track_ms);
-    s.ransac.push_back(ff.timing.ransac_ms);
-    s.depth.push_back(ff.timing.depth_ms);
-    s.total.push_back(ff.timing.total_ms);
-    s.cpu.push_back(cpu_ms);
-    s.features += ff.features.size();
-    s.with_depth += ff.num_with_depth;
+    s.add(ff, cpu_ms);
   }
-  s.features /= std::max<size_t>(1, s.total.size());
-  s.with_depth /= std::max<size_t>(1, s.total.size());
+  s.finish();
   return s;
 }
 
@@ -95,6 +167,9 @@ void print(const char* name, const Series& s) {
   for (const auto& [label, v] : rows) {
     std::printf("  %-10s %8.3f %8.3f %8.3f\n", label, mean(*v), quantile(*v, 0.5), quantile(*v, 0.99));
   }
+  std::printf("  per frame: lost %.2f KLT, %.2f border, %.2f forward-backward, %.2f RANSAC, %.2f thinned; %.2f new;"
+              " detector ran in %.0f %% of frames\n",
+              s.lost_klt, s.lost_border, s.lost_fb, s.lost_ransac, s.thinned, s.added, 100.0 * s.detecting);
 }
 
 }  // namespace
@@ -103,12 +178,14 @@ int main(int argc, char** argv) {
   int count = 300;
   rgbdvio::FeatureTrackerOptions options;
   bool malloc_tuning = true;
+  std::string dataset;
   // ../shared beside the project root (this file is <root>/benchmarks/bench_frontend.cpp).
   std::string shared = (std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "shared").string();
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc) count = std::max(2, std::atoi(argv[++i]));
     if (std::strcmp(argv[i], "--shared") == 0 && i + 1 < argc) shared = argv[++i];
     if (std::strcmp(argv[i], "--no-malloc-tuning") == 0) malloc_tuning = false;
+    if (std::strcmp(argv[i], "--dataset") == 0 && i + 1 < argc) dataset = argv[++i];
     if (std::strcmp(argv[i], "--detect-min-missing") == 0 && i + 1 < argc)
       options.detect_min_missing = std::atoi(argv[++i]);
   }
@@ -129,6 +206,18 @@ int main(int argc, char** argv) {
   loadavg >> load1;
   std::printf("load average (1 min) at start: %s on %u hardware threads\n", load1.c_str(),
               std::thread::hardware_concurrency());
+
+  if (!dataset.empty()) {
+    try {
+      const RecordedFrames recorded = readRecorded(dataset, count);
+      const std::string name = dataset + " (first " + std::to_string(recorded.frames.size()) + ")";
+      print(name.c_str(), runRecorded(recorded, options));
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "bench_frontend: %s\n", e.what());
+      return 1;
+    }
+  }
 
   // Synthetic: the two-plane scene of the tests with σ = 1 cm depth noise, a hand-held sweep of
   // 1 cm and 0.15° yaw per frame, 60 distinct frames played back and forth.

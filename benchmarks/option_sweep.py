@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Estimator option variants over many sequences, each sequence read once for all variants
-(rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean.
+(rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean, and one of the
+estimator's mean time per frame (the variants of a sequence run interleaved, frame by frame,
+so they share the machine's load alike).
 
   /usr/bin/python3 benchmarks/option_sweep.py SEQ_DIR... \\
       --variant base= --variant w12="--set window_size=12" [--jobs 2] [--build build]
@@ -28,13 +30,28 @@ def sweep_one(run, seq, variants, out_dir):
     t0 = time.time()
     p = subprocess.run([run, seq, "--batch", batch, "--quiet"], capture_output=True, text=True)
     secs = time.time() - t0
-    ates = {}
+    ates, ms = {}, {}
     for vname, _ in variants:
         path = os.path.join(out_dir, f"{name}.{vname}.json")
-        ates[vname] = json.load(open(path)).get("ate_rmse_m") if os.path.exists(path) else None
+        report = json.load(open(path)) if os.path.exists(path) else {}
+        ates[vname] = report.get("ate_rmse_m")
+        ms[vname] = report.get("mean_ms_per_frame")
     status = "ok" if p.returncode in (0, 3) else f"exit {p.returncode}: {p.stderr.strip()[-200:]}"
     print(f"{name}: {secs:.0f} s, {status}", file=sys.stderr, flush=True)
-    return name, ates
+    return name, ates, ms
+
+
+def print_table(title, rows, names, fmt):
+    print(f"\n{title}\n")
+    print("| sequence | " + " | ".join(names) + " |")
+    print("|---|" + "---:|" * len(names))
+    for seq, values in rows:
+        print(f"| {seq} | " + " | ".join("–" if values[n] is None else fmt.format(values[n]) for n in names) + " |")
+    means = []
+    for n in names:
+        vals = [v[n] for _, v in rows if v[n] is not None]
+        means.append(fmt.format(sum(vals) / len(vals)) if len(vals) == len(rows) else "–")
+    print("| **mean** | " + " | ".join(means) + " |")
 
 
 def main():
@@ -57,15 +74,8 @@ def main():
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(lambda s: sweep_one(run, s, variants, out_dir), args.sequences))
     names = [n for n, _ in variants]
-    print("| sequence | " + " | ".join(names) + " |")
-    print("|---|" + "---:|" * len(names))
-    for seq, ates in rows:
-        print(f"| {seq} | " + " | ".join("–" if ates[n] is None else f"{ates[n]:.4f}" for n in names) + " |")
-    means = []
-    for n in names:
-        vals = [a[n] for _, a in rows if a[n] is not None]
-        means.append(f"{sum(vals) / len(vals):.4f}" if len(vals) == len(rows) else "–")
-    print("| **mean** | " + " | ".join(means) + " |")
+    print_table("ATE RMSE [m]", [(seq, ates) for seq, ates, _ in rows], names, "{:.4f}")
+    print_table("estimator time per frame, mean [ms]", [(seq, ms) for seq, _, ms in rows], names, "{:.2f}")
     print(f"option_sweep: trajectories in {out_dir}", file=sys.stderr)
 
 

@@ -216,35 +216,66 @@ TEST(Estimator, FallsBackToImuOnlyWithoutVisionAndRecovers) {
   EXPECT_LT(ate(run), 0.2);
 }
 
-TEST(Estimator, ResetsOnAnImuGapWhileFramesContinue) {
-  // No IMU for 0.5 s from 7 s while the camera keeps running: the preintegration cannot span
-  // it, so the estimator must reset within imu_max_gap_s (0.25 s) and re-initialize; keyframes
-  // inside the gap must not hide it.
+/// The shared walk with no IMU sample in (7 s, 7 s + gap_s) while the camera keeps running.
+EstimatorRun runWithImuGap(double gap_s) {
   int64_t t0 = -1;
-  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
+  return runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
     const int64_t t_ns = ev->kind == SensorEvent::Kind::imu ? ev->imu.t_ns : ev->frame.t_ns;
     if (t0 < 0) t0 = t_ns;
     const double t = seconds(t_ns, t0);
-    return !(ev->kind == SensorEvent::Kind::imu && t > 7.0 && t < 7.5);
+    return !(ev->kind == SensorEvent::Kind::imu && t > 7.0 && t < 7.0 + gap_s);
   });
+}
+
+TEST(Estimator, BridgesAHalfSecondImuGapWithVision) {
+  // No IMU for 0.5 s from 7 s (under imu_max_gap_s, 1 s): the frames in the gap are placed by
+  // the images, the keyframe interval across it carries the gap's motion uncertainty, and
+  // nothing resets. Without the bridge the estimator reset here and the output jumped by
+  // about the distance walked in the gap (ATE ~0.25 m on this walk).
+  const EstimatorRun run = runWithImuGap(0.5);
+  const EstimatorRun clean = runSequence(EstimatorMode::rgbdvio);
+  int bridged_messages = 0;
+  for (const std::string& m : run.messages) bridged_messages += m.find("bridged by vision") != std::string::npos;
+  std::printf("[ estimator ] IMU gap 0.5 s: %ld frames bridged, resets %ld, ATE %.4f m (without the gap %.4f m)\n",
+              static_cast<long>(run.stats.frames_in_imu_gap), static_cast<long>(run.stats.resets), ate(run), ate(clean));
+  EXPECT_EQ(run.stats.resets, 0);
+  // 15 frames in 0.5 s at 30 Hz, less the first few, within imu_gap_step_s of the last sample.
+  EXPECT_GE(run.stats.frames_in_imu_gap, 10);
+  EXPECT_EQ(bridged_messages, run.stats.frames_in_imu_gap) << "each bridged frame says so";
+  int tracking_in_gap = 0;
+  for (const auto& [t_ns, st] : run.statuses) {
+    const double t = seconds(t_ns, run.first_t_ns);
+    if (t > 7.1 && t < 7.5 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) ++tracking_in_gap;
+  }
+  EXPECT_GE(tracking_in_gap, 10) << "frames in the gap keep their poses";
+  // The bridge may cost a little accuracy, never the decimetres of a reset.
+  EXPECT_LT(ate(run), ate(clean) + 0.02);
+}
+
+TEST(Estimator, ResetsOnAnImuGapLongerThanTheBridge) {
+  // 1.5 s without IMU is more than imu_max_gap_s (1 s): the estimator must reset within it of
+  // the gap's start and re-initialize; keyframes inside the gap must not hide it.
+  const EstimatorRun run = runWithImuGap(1.5);
   double first_reset_s = -1.0;
   for (size_t k = 0; k < run.messages.size(); ++k) {
     if (first_reset_s < 0.0 && run.messages[k].find("reset: IMU") != std::string::npos) {
-      first_reset_s = seconds(run.message_t_ns[k], t0);
+      first_reset_s = seconds(run.message_t_ns[k], run.first_t_ns);
     }
   }
   ASSERT_GE(first_reset_s, 0.0) << "the IMU gap must cause a reset";
   EXPECT_GT(first_reset_s, 7.0);
-  EXPECT_LT(first_reset_s, 7.0 + 0.25 + 0.05);
+  EXPECT_LT(first_reset_s, 7.0 + EstimatorOptions{}.imu_max_gap_s + 0.05);
   int tracking_after = 0;
   for (const auto& [t_ns, st] : run.statuses) {
-    if (seconds(t_ns, t0) > 11.0 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) ++tracking_after;
+    if (seconds(t_ns, run.first_t_ns) > 12.0 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) {
+      ++tracking_after;
+    }
   }
-  EXPECT_GT(tracking_after, 60) << "tracking must resume after the gap";
-  std::printf("[ estimator ] IMU gap 0.5 s: reset at %.3f s, ATE %.3f m, resets %ld\n", first_reset_s, ate(run),
+  EXPECT_GT(tracking_after, 30) << "tracking must resume after the gap";
+  std::printf("[ estimator ] IMU gap 1.5 s: reset at %.3f s, ATE %.3f m, resets %ld\n", first_reset_s, ate(run),
               static_cast<long>(run.stats.resets));
-  // Without IMU the 0.5 s are not dead-reckoned: the output jumps by about the distance walked.
-  EXPECT_LT(ate(run), 1.0);
+  // Without IMU the gap is not dead-reckoned: the output jumps by about the distance walked.
+  EXPECT_LT(ate(run), 1.5);
 }
 
 TEST(Estimator, ReportsAndSurvivesCorruptInput) {

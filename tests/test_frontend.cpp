@@ -61,6 +61,11 @@ TEST(FeatureTrackerOptions, ValidateRejectsOutOfRangeFields) {
   o.depth.max_depth_m = 0.1;  // below min_depth_m
   EXPECT_THROW(o.validate(), ConfigError);
   o = {};
+  o.klt_backward_levels = o.klt_pyramid_levels + 1;  // more than the pyramid has
+  EXPECT_THROW(o.validate(), ConfigError);
+  o.klt_backward_levels = -2;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
   o.max_features = 0;
   EXPECT_THROW(FeatureTracker(PinholeCamera(640, 480, 500, 500, 320, 240), o), ConfigError);
 }
@@ -116,8 +121,9 @@ struct SweepStats {
 };
 
 /// Tracks the two-plane scene along the sweep and compares every feature with its ray-cast truth.
-SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_m, bool colour) {
-  FeatureTracker tracker(scene.camera);
+SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_m, bool colour,
+                    const FeatureTrackerOptions& options = {}) {
+  FeatureTracker tracker(scene.camera, options);
   std::map<uint64_t, Eigen::Vector3d> X_w_of_id;
   std::map<uint64_t, int> last_length;
   SweepStats s;
@@ -194,6 +200,24 @@ TEST(FeatureTracker, TracksAgreeWithTrueProjectionsAndIdsAreStable) {
               s.depth_errors_m.size(), median(s.depth_errors_m), depth_p99, sigma_depth);
   EXPECT_LT(median(s.depth_errors_m), sigma_depth);
   EXPECT_LT(depth_p99, 1.5 * sigma_depth);
+}
+
+TEST(FeatureTracker, BackwardPassAtFullResolutionOnlyKeepsTheSameGoodTracks) {
+  // The forward-backward check with a one-level backward pass (klt_backward_levels = 0) must
+  // keep as many tracks as the full-pyramid one and reject the bad ones at the near card's
+  // occlusion edge just as well: the same bounds as the test above.
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTrackerOptions single_level;
+  single_level.klt_backward_levels = 0;
+  const SweepStats full = runSweep(scene, 20, 0.0, false);
+  const SweepStats single = runSweep(scene, 20, 0.0, false, single_level);
+  std::printf("[ frontend ] backward pass over %d / 1 levels: %d / %d tracked observations, p95 error %.3f / %.3f px\n",
+              FeatureTrackerOptions{}.klt_pyramid_levels + 1, full.num_tracked_obs, single.num_tracked_obs,
+              quantile(full.errors_px, 0.95), quantile(single.errors_px, 0.95));
+  EXPECT_GT(single.num_tracked_obs, 0.97 * full.num_tracked_obs);
+  EXPECT_LT(median(single.errors_px), 0.2);
+  EXPECT_LT(quantile(single.errors_px, 0.95), 1.0);
+  EXPECT_GT(single.initial_survivors, 0.6 * single.initial_count);
 }
 
 TEST(FeatureTracker, EssentialMatrixFromTracksRecoversTheTrueRotation) {

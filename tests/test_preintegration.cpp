@@ -228,6 +228,63 @@ TEST(Preintegration, RefusesBadSamplesWithoutIntegratingThem) {
   EXPECT_THROW(Preintegration(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoise{0.0, 1, 1, 1}), ConfigError);
 }
 
+TEST(Preintegration, AGapStepCarriesTheUncertaintyOfTheMissingMotion) {
+  // 2 s of the wiggly motion with no samples in (0.5 s, 0.8 s): the mid-point step across the
+  // hole draws a straight line between its ends. Against the preintegration of every sample,
+  // that line is wrong by ~0.1 m/s and a few degrees; the gap covariance must cover the error
+  // (Mahalanobis distance of the 9-d [δp, δθ, δv] within its 99.9 % bound), the sensor noise
+  // alone must not (it says millimetres).
+  const std::vector<ImuSample> all = wigglyMotion(401, kDt200Hz);
+  std::vector<ImuSample> holed;
+  for (const ImuSample& s : all) {
+    const double t = 1e-9 * static_cast<double>(s.t_ns);
+    if (t <= 0.5 + 1e-9 || t >= 0.8 - 1e-9) holed.push_back(s);
+  }
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  const Preintegration full = integrate(all, zero, zero);
+  PreintegrationOptions with_gap;
+  with_gap.max_gap_s = 1.0;
+  with_gap.gap_step_s = 0.03;
+  PreintegrationOptions without_gap = with_gap;
+  without_gap.gap_step_s = 0.0;
+  Preintegration bridged(zero, zero, ImuNoise{}, with_gap);
+  Preintegration naive(zero, zero, ImuNoise{}, without_gap);
+  for (const ImuSample& s : holed) {
+    ASSERT_EQ(bridged.add(s), ImuSampleStatus::ok);
+    ASSERT_EQ(naive.add(s), ImuSampleStatus::ok);
+  }
+  EXPECT_NEAR(bridged.gapTime(), 0.3, 1e-9);
+  EXPECT_EQ(naive.gapTime(), 0.0);
+  EXPECT_NEAR(bridged.deltaTime(), full.deltaTime(), 1e-12);
+
+  Eigen::Matrix<double, 9, 1> e;
+  e.segment<3>(0) = bridged.deltaP() - full.deltaP();
+  e.segment<3>(3) = logQuaternion(full.deltaQ().conjugate() * bridged.deltaQ());
+  e.segment<3>(6) = bridged.deltaV() - full.deltaV();
+  const auto mahalanobis = [&](const Preintegration& p) {
+    const Eigen::Matrix<double, 9, 9> C = p.covariance().topLeftCorner<9, 9>();
+    return e.dot(C.ldlt().solve(e));
+  };
+  std::printf("[ preint ] 0.3 s gap: |δp| %.4f m, |δθ| %.2f deg, |δv| %.4f m/s; Mahalanobis %.1f with the gap"
+              " covariance, %.3g with the sensor noise alone\n",
+              e.segment<3>(0).norm(), e.segment<3>(3).norm() * 180.0 / M_PI, e.segment<3>(6).norm(), mahalanobis(bridged),
+              mahalanobis(naive));
+  ASSERT_GT(e.segment<3>(6).norm(), 0.01) << "the hole must hide some motion for the test to mean anything";
+  EXPECT_LT(mahalanobis(bridged), 27.9);  // χ²(9) at 99.9 %
+  EXPECT_GT(mahalanobis(naive), 1e3);
+  // The gap's own share: velocity variance ≥ (σ_a T)² per axis, rotation ≥ (σ_g T)².
+  const Matrix15d& C = bridged.covariance();
+  EXPECT_GT(C.block(kV, kV, 3, 3).trace(), 3.0 * std::pow(with_gap.gap_accel_std * 0.3, 2) * 0.9);
+  EXPECT_GT(C.block(kR, kR, 3, 3).trace(), 3.0 * std::pow(with_gap.gap_gyro_std * 0.3, 2) * 0.9);
+  // Repropagation keeps the gap.
+  bridged.repropagate(zero, zero);
+  EXPECT_NEAR(bridged.gapTime(), 0.3, 1e-9);
+  EXPECT_LT(mahalanobis(bridged), 27.9);
+  PreintegrationOptions bad = with_gap;
+  bad.gap_step_s = -1.0;
+  EXPECT_THROW(bad.validate(), ConfigError);
+}
+
 // Real data: EuRoC V1_01 (ADIS16448 at 200 Hz, Vicon at 20 Hz in the body frame). Over
 // windows of 1 s the preintegrated rotation must match the Vicon relative rotation.
 TEST(Preintegration, RealEurocRotationsMatchVicon) {

@@ -162,6 +162,9 @@ class Estimator::Impl {
   std::deque<ImuSample> recent_imu_;             ///< the last ~2 s of accepted samples (static start)
   std::optional<ImuSample> last_imu_;            ///< last accepted sample
   std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
+  /// Seconds from the last real IMU sample to the current frame when that is a gap
+  /// (imu_gap_step_s), else 0: the frame is placed by vision across an IMU gap.
+  double frame_imu_gap_s_ = 0.0;
   std::optional<ImuSample> kf_boundary_sample_;  ///< last real sample at the last keyframe
   int64_t kf_boundary_t_ns_ = 0;                 ///< state time of the last keyframe
   std::shared_ptr<Preintegration> preint_kf_;    ///< last keyframe → last frame (real samples)
@@ -218,12 +221,12 @@ std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
   if (!initialized_ && has_continuity_anchor_) {
     // Re-initializing after a loss: dead-reckon the last output state (internal only).
     const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, dead_reckoned_.t_ns));
-    if (dt > 0.0 && dt <= options_.imu_max_gap_s) propagateMidpoint(prev, s, g, &dead_reckoned_);
+    if (dt > 0.0 && dt <= options_.imu_gap_step_s) propagateMidpoint(prev, s, g, &dead_reckoned_);
   }
   if (!has_latest_ || !initialized_) return std::nullopt;
   // IMU-rate output: one mid-point step of the latest state with its biases.
   const double dt = 1e-9 * static_cast<double>(s.t_ns - std::max(prev.t_ns, imu_state_.t_ns));
-  if (dt <= 0.0 || dt > options_.imu_max_gap_s) return std::nullopt;
+  if (dt <= 0.0 || dt > options_.imu_gap_step_s) return std::nullopt;  // no straight line across a gap
   propagateMidpoint(prev, s, g, &imu_state_);
   NavState out = imu_state_;
   out.p_w_b = world_from_session_ * out.p_w_b;
@@ -240,6 +243,9 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
   if (!preint_kf_) {
     PreintegrationOptions po;
     po.max_gap_s = options_.imu_max_gap_s;
+    po.gap_step_s = options_.imu_gap_step_s;
+    po.gap_accel_std = options_.imu_gap_accel_std;
+    po.gap_gyro_std = options_.imu_gap_gyro_std;
     const NavState bias_src = window_.empty() ? NavState{} : window_.back()->state();
     preint_kf_ = std::make_shared<Preintegration>(bias_src.accel_bias, bias_src.gyro_bias, options_.imu_noise, po);
     if (kf_boundary_sample_) {
@@ -279,6 +285,15 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
                std::to_string(t_state) + " (imu_max_gap_s " + std::to_string(options_.imu_max_gap_s) + ")";
     return nullptr;
   }
+  // Before initialization nothing else places the frames: the alignment needs every interval
+  // measured, so a gap restarts the initialization.
+  if (!initialized_ && (since_real_s > options_.imu_gap_step_s || preint_kf_->gapTime() > 0.0)) {
+    *problem = "IMU gap before initialization (no sample for " +
+               std::to_string(std::max(since_real_s, preint_kf_->gapTime())) + " s before the frame at t_ns=" +
+               std::to_string(t_state) + ")";
+    return nullptr;
+  }
+  frame_imu_gap_s_ = since_real_s > options_.imu_gap_step_s ? since_real_s : 0.0;
   auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
   if (frame_preint->endTimeNs() < t_state) {
     // Cannot be a gap: the last sample is no older than the last real one, checked above.
@@ -332,7 +347,9 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
     return result;
   }
 
-  // Gyro prediction of the camera rotation since the previous frame, and since the keyframe.
+  // Gyro prediction of the camera rotation since the previous frame, and since the keyframe
+  // (none in an IMU gap, where the held sample says nothing about the rotation).
+  const bool in_imu_gap = frame_imu_gap_s_ > 0.0;
   const Eigen::Vector3d bg = window_.empty() ? Eigen::Vector3d::Zero() : window_.back()->state().gyro_bias;
   const Eigen::Quaterniond dq_kf = frame_preint->correctedDeltaQ(bg);
   const Eigen::Matrix3d R_bc = T_b_c_.rotationMatrix();
@@ -357,7 +374,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         f.depth = cv::Mat();
         pending_message_ += "depth of the wrong size ignored; ";
       }
-      features = tracker_.track(f, &R_cprev_ccur);
+      features = tracker_.track(f, in_imu_gap ? nullptr : &R_cprev_ccur);
     } catch (const Error& e) {
       ++stats_.frames_rejected;
       pending_message_ += std::string(e.what()) + "; ";
@@ -368,7 +385,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   result.num_features = static_cast<int>(features.features.size());
   result.num_features_with_depth = features.num_with_depth;
 
-  const KeyframeDecision decision = selector_.decide(features, &R_ckf_ccur);
+  const KeyframeDecision decision = selector_.decide(features, in_imu_gap ? nullptr : &R_ckf_ccur);
 
   std::string static_why;
   if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok &&
@@ -440,6 +457,13 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         usable >= options_.min_tracked_landmarks ||
         (image_ok && decision.is_keyframe && features.num_with_depth >= options_.min_tracked_landmarks);
     if (vision_ok) last_vision_t_ns_ = t_state;
+    if (in_imu_gap && !vision_ok) {
+      return resetAndReport("IMU gap of " + std::to_string(frame_imu_gap_s_) + " s without usable vision", t0, &result);
+    }
+    if (in_imu_gap) {
+      ++stats_.frames_in_imu_gap;
+      result.message += "IMU gap of " + std::to_string(frame_imu_gap_s_) + " s bridged by vision; ";
+    }
     if (!vision_ok) {
       result.status = EstimatorStatus::imu_only;
       latest_ = predicted;

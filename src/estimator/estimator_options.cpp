@@ -56,7 +56,10 @@ void EstimatorOptions::validate() const {
   if (!(near_depth_m > 0.0)) fail("near_depth_m", "positive");
   if (!(robust_loss_scale > 0.0)) fail("robust_loss_scale", "positive");
   if (!(g_norm > 0.0)) fail("g_norm", "positive");
-  if (!(imu_max_gap_s > 0.0)) fail("imu_max_gap_s", "positive");
+  if (!(imu_max_gap_s > 0.0) || !std::isfinite(imu_max_gap_s)) fail("imu_max_gap_s", "positive");
+  if (!(imu_gap_step_s > 0.0) || !(imu_gap_step_s < imu_max_gap_s)) fail("imu_gap_step_s", "within (0, imu_max_gap_s)");
+  if (!(imu_gap_accel_std > 0.0) || !std::isfinite(imu_gap_accel_std)) fail("imu_gap_accel_std", "positive");
+  if (!(imu_gap_gyro_std > 0.0) || !std::isfinite(imu_gap_gyro_std)) fail("imu_gap_gyro_std", "positive");
   if (!std::isfinite(td_s) || std::abs(td_s) > 0.5) fail("td_s", "finite and within ±0.5 s");
   if (max_iterations < 1) fail("max_iterations", "at least 1");
   if (!(max_solver_time_s > 0.0)) fail("max_solver_time_s", "positive");

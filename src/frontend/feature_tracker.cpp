@@ -47,6 +47,8 @@ void FeatureTrackerOptions::validate() const {
           "odd and >= 5, got " + std::to_string(klt_window_px));
   require(klt_pyramid_levels >= 0 && klt_pyramid_levels <= 8, "klt_pyramid_levels",
           "0..8, got " + std::to_string(klt_pyramid_levels));
+  require(klt_backward_levels >= -1 && klt_backward_levels <= klt_pyramid_levels, "klt_backward_levels",
+          "-1..klt_pyramid_levels, got " + std::to_string(klt_backward_levels));
   require(klt_max_iterations > 0, "klt_max_iterations", "> 0, got " + std::to_string(klt_max_iterations));
   require(klt_epsilon > 0.0 && std::isfinite(klt_epsilon), "klt_epsilon", "> 0, got " + std::to_string(klt_epsilon));
   require(forward_backward_max_px > 0.0 && std::isfinite(forward_backward_max_px), "forward_backward_max_px",
@@ -144,8 +146,9 @@ void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFea
   const size_t m = cur_pts_.size();
   if (m == 0) return;
   back_pts_.assign(prev_pts_.begin(), prev_pts_.end());
+  const int back_levels = options_.klt_backward_levels < 0 ? options_.klt_pyramid_levels : options_.klt_backward_levels;
   cv::calcOpticalFlowPyrLK(cur_pyramid_, prev_pyramid_, cur_pts_, back_pts_, back_status_, err_, klt_window_,
-                           options_.klt_pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+                           back_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
   keep_.assign(m, 1);
   const double fb2 = options_.forward_backward_max_px * options_.forward_backward_max_px;
   for (size_t i = 0; i < m; ++i) {

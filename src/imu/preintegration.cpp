@@ -16,6 +16,13 @@ void PreintegrationOptions::validate() const {
   if (!std::isfinite(max_gap_s) || max_gap_s <= 0.0) {
     throw ConfigError("PreintegrationOptions: max_gap_s must be positive, got " + std::to_string(max_gap_s));
   }
+  if (!std::isfinite(gap_step_s) || gap_step_s < 0.0) {
+    throw ConfigError("PreintegrationOptions: gap_step_s must be >= 0, got " + std::to_string(gap_step_s));
+  }
+  if (!std::isfinite(gap_accel_std) || gap_accel_std <= 0.0 || !std::isfinite(gap_gyro_std) || gap_gyro_std <= 0.0) {
+    throw ConfigError("PreintegrationOptions: gap_accel_std and gap_gyro_std must be positive, got " +
+                      std::to_string(gap_accel_std) + " and " + std::to_string(gap_gyro_std));
+  }
 }
 
 Preintegration::Preintegration(const Vector3d& accel_bias, const Vector3d& gyro_bias, const ImuNoise& noise,
@@ -30,6 +37,7 @@ void Preintegration::reset(const Vector3d& accel_bias, const Vector3d& gyro_bias
   ba_lin_ = accel_bias;
   bg_lin_ = gyro_bias;
   sum_dt_ = 0.0;
+  gap_dt_ = 0.0;
   delta_p_.setZero();
   delta_v_.setZero();
   delta_q_.setIdentity();
@@ -117,7 +125,22 @@ void Preintegration::integrateStep(const ImuSample& s0, const ImuSample& s1) {
       Vector3d::Constant(noise_.accel_random_walk * noise_.accel_random_walk * dt),
       Vector3d::Constant(noise_.gyro_random_walk * noise_.gyro_random_walk * dt);
 
+  const bool gap = options_.gap_step_s > 0.0 && dt > options_.gap_step_s;
+  if (gap) {
+    // A gap: the mean acceleration and rate over the step are unknown to about gap_*_std
+    // (an error of the whole step, not white sensor noise, so not divided by dt).
+    q_diag.head<3>().array() += options_.gap_accel_std * options_.gap_accel_std;
+    q_diag.segment<3>(3).array() += options_.gap_gyro_std * options_.gap_gyro_std;
+    gap_dt_ += dt;
+  }
   covariance_ = F_cov * covariance_ * F_cov.transpose() + G * q_diag.asDiagonal() * G.transpose();
+  if (gap) {
+    // One mean-acceleration error moves p and v in lockstep (σ²T⁴/4, σ²T³/2, σ²T²); the
+    // acceleration varies within the gap, so p also errs on its own: this adds the σ²T⁴/12
+    // that makes the pair that of an acceleration random within the step (σ²T⁴/3 for p).
+    const double pos_var = options_.gap_accel_std * options_.gap_accel_std * dt * dt * dt * dt / 12.0;
+    covariance_.block<3, 3>(kP, kP) += pos_var * I;
+  }
   jacobian_ = F * jacobian_;
 
   delta_p_ += delta_v_ * dt + hdt2 * acc_mid;

@@ -61,6 +61,7 @@ struct EstimatorStats {
   int64_t imu_rejected = 0;      ///< samples refused (NaN, duplicate, out of order)
   int64_t imu_late = 0;          ///< samples before the last frame's state time (t_d > 0)
   int64_t frames_rejected = 0;   ///< frames refused (empty, out of order, wrong size)
+  int64_t frames_in_imu_gap = 0; ///< frames placed by vision across an IMU gap (imu_max_gap_s)
   int64_t first_pose_t_ns = -1;  ///< time of the first initialized pose
 };
 

@@ -55,7 +55,16 @@ struct EstimatorOptions {
   // ---- IMU ----
   ImuNoise imu_noise;
   double g_norm = 9.81;
-  double imu_max_gap_s = 0.25;  ///< larger gaps reset the estimator
+  /// IMU gaps up to this long are bridged by vision once initialized (a keyframe interval
+  /// over a gap carries the gap's motion uncertainty, below, so the images place the frames);
+  /// longer gaps, a gap without usable vision, and any gap before initialization reset.
+  double imu_max_gap_s = 1.0;
+  /// Steps between IMU samples longer than this are gaps (a 200 Hz IMU steps 5 ms, so a few
+  /// dropped samples are not a gap; raise it for IMUs slower than about 50 Hz). In a gap the
+  /// gyro does not predict the KLT start.
+  double imu_gap_step_s = 0.03;
+  double imu_gap_accel_std = 2.0;  ///< m/s², unknown mean acceleration over a gap (hand-held motion)
+  double imu_gap_gyro_std = 1.0;   ///< rad/s, unknown mean rate over a gap
   /// Repropagate a preintegration when the bias estimate moved more than this from its
   /// linearization point (first-order correction beyond).
   double repropagate_accel_bias = 0.1;

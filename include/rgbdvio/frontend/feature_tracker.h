@@ -39,6 +39,10 @@ struct FeatureTrackerOptions {
   double klt_epsilon = 0.01;    ///< stop when the update is below this, pixels
   /// Track back from the current frame; drop a track whose round trip misses by more than this.
   double forward_backward_max_px = 0.5;
+  /// Pyramid levels of the backward pass; −1: as many as the forward pass. The backward pass
+  /// starts at the previous pixel, where a good track must return, so it needs no coarse
+  /// levels to find a large motion: fewer levels cost less and reject the same bad tracks.
+  int klt_backward_levels = -1;
   int border_px = 2;  ///< features closer to the image border are dropped
   /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
   bool use_gyro_prediction = true;

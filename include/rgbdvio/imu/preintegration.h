@@ -28,9 +28,16 @@ using Matrix15d = Eigen::Matrix<double, 15, 15>;
 using Vector15d = Eigen::Matrix<double, 15, 1>;
 
 struct PreintegrationOptions {
-  /// Samples further apart than this are refused (the mid-point rule would bridge the gap
-  /// with a straight line and the covariance would lie).
+  /// Samples further apart than this are refused.
   double max_gap_s = 0.05;
+  /// A step between samples longer than this (and at most max_gap_s) is a gap: the mid-point
+  /// rule spans it with a straight line between the samples on either side, which says
+  /// nothing about the motion in between, so the step adds the covariance of an unknown mean
+  /// acceleration and rate over it (gap_accel_std, gap_gyro_std) on top of the sensor noise.
+  /// 0: no step is a gap (the sensor noise alone, which is only honest for short steps).
+  double gap_step_s = 0.0;
+  double gap_accel_std = 2.0;  ///< m/s², the unknown mean acceleration over a gap (hand-held)
+  double gap_gyro_std = 1.0;   ///< rad/s, the unknown mean rate over a gap
   void validate() const;
 };
 
@@ -56,6 +63,8 @@ class Preintegration {
   int64_t startTimeNs() const { return samples_.empty() ? 0 : samples_.front().t_ns; }
   int64_t endTimeNs() const { return samples_.empty() ? 0 : samples_.back().t_ns; }
   double deltaTime() const { return sum_dt_; }
+  /// Time spanned by gap steps (PreintegrationOptions::gap_step_s), seconds.
+  double gapTime() const { return gap_dt_; }
 
   const Eigen::Vector3d& deltaP() const { return delta_p_; }
   const Eigen::Vector3d& deltaV() const { return delta_v_; }
@@ -100,6 +109,7 @@ class Preintegration {
   Eigen::Vector3d ba_lin_;
   Eigen::Vector3d bg_lin_;
   double sum_dt_ = 0.0;
+  double gap_dt_ = 0.0;
   Eigen::Vector3d delta_p_;
   Eigen::Vector3d delta_v_;
   Eigen::Quaterniond delta_q_;
