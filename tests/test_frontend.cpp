@@ -203,16 +203,17 @@ TEST(FeatureTracker, TracksAgreeWithTrueProjectionsAndIdsAreStable) {
 }
 
 TEST(FeatureTracker, BackwardPassAtFullResolutionOnlyKeepsTheSameGoodTracks) {
-  // The forward-backward check with a one-level backward pass (klt_backward_levels = 0) must
-  // keep as many tracks as the full-pyramid one and reject the bad ones at the near card's
-  // occlusion edge just as well: the same bounds as the test above.
+  // The forward-backward check with a one-level backward pass (klt_backward_levels = 0, the
+  // default) must keep as many tracks as with the full pyramid (−1) and reject the bad ones at
+  // the near card's occlusion edge just as well: the same bounds as the test above.
   const PlaneScene scene = test::twoPlaneScene();
-  FeatureTrackerOptions single_level;
-  single_level.klt_backward_levels = 0;
-  const SweepStats full = runSweep(scene, 20, 0.0, false);
-  const SweepStats single = runSweep(scene, 20, 0.0, false, single_level);
+  ASSERT_EQ(FeatureTrackerOptions{}.klt_backward_levels, 0);
+  FeatureTrackerOptions full_pyramid;
+  full_pyramid.klt_backward_levels = -1;
+  const SweepStats full = runSweep(scene, 20, 0.0, false, full_pyramid);
+  const SweepStats single = runSweep(scene, 20, 0.0, false);
   std::printf("[ frontend ] backward pass over %d / 1 levels: %d / %d tracked observations, p95 error %.3f / %.3f px\n",
-              FeatureTrackerOptions{}.klt_pyramid_levels + 1, full.num_tracked_obs, single.num_tracked_obs,
+              full_pyramid.klt_pyramid_levels + 1, full.num_tracked_obs, single.num_tracked_obs,
               quantile(full.errors_px, 0.95), quantile(single.errors_px, 0.95));
   EXPECT_GT(single.num_tracked_obs, 0.97 * full.num_tracked_obs);
   EXPECT_LT(median(single.errors_px), 0.2);

@@ -24,9 +24,11 @@ struct FeatureTrackerOptions {
   /// Drop the shorter of two tracks closer than min_distance_px (keeps the spread uniform).
   bool thin_tracks = true;
   /// Detect only when at least this many features are missing (max_features − tracked): the
-  /// corner response over the whole image is the front end's largest cost, and topping up one
-  /// or two features per frame buys the estimator nothing. 1 = detect whenever one is missing.
-  int detect_min_missing = 10;
+  /// corner response over the whole image is the front end's largest cost, and topping up a
+  /// few features per frame buys the estimator nothing. 1 = detect whenever one is missing.
+  /// 15 rather than 10: on the suite's sequences the detector then runs on about half the
+  /// frames instead of two thirds, at the same mean ATE (docs/frontend.md, "Cheaper tracking").
+  int detect_min_missing = 15;
   /// No new corners in a frame whose grey-level standard deviation is below this (a blank wall
   /// or darkness, where corners would be sensor noise); 0 disables the check.
   double min_contrast_stddev = 2.0;
@@ -41,8 +43,9 @@ struct FeatureTrackerOptions {
   double forward_backward_max_px = 0.5;
   /// Pyramid levels of the backward pass; −1: as many as the forward pass. The backward pass
   /// starts at the previous pixel, where a good track must return, so it needs no coarse
-  /// levels to find a large motion: fewer levels cost less and reject the same bad tracks.
-  int klt_backward_levels = -1;
+  /// levels to find a large motion: full resolution alone (0) costs a quarter of the
+  /// forward pass and rejects the same bad tracks (docs/frontend.md, "Cheaper tracking").
+  int klt_backward_levels = 0;
   int border_px = 2;  ///< features closer to the image border are dropped
   /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
   bool use_gyro_prediction = true;
