@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
 """Estimator option variants over many sequences, each sequence read once for all variants
 (rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean, and one of the
-estimator's mean time per frame (the variants of a sequence run interleaved, frame by frame,
-so they share the machine's load alike).
+estimator's mean time per frame. The variants of a sequence run interleaved, frame by frame,
+so they share the machine's load alike, but not the caches: the first variant of a batch
+meets each freshly decoded image first and measured 10-30 % slower than the same options
+later in the batch (three identical variants: 12.1, 10.6, 9.2 ms per frame). Compare times
+only between variants placed alike, or put a throw-away variant first.
 
   /usr/bin/python3 benchmarks/option_sweep.py SEQ_DIR... \\
       --variant base= --variant w12="--set window_size=12" [--jobs 2] [--build build]

@@ -165,6 +165,7 @@ class Estimator::Impl {
   /// Seconds from the last real IMU sample to the current frame when that is a gap
   /// (imu_gap_step_s), else 0: the frame is placed by vision across an IMU gap.
   double frame_imu_gap_s_ = 0.0;
+  bool previous_frame_in_imu_gap_ = false;
   std::optional<ImuSample> kf_boundary_sample_;  ///< last real sample at the last keyframe
   int64_t kf_boundary_t_ns_ = 0;                 ///< state time of the last keyframe
   std::shared_ptr<Preintegration> preint_kf_;    ///< last keyframe → last frame (real samples)
@@ -347,9 +348,12 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
     return result;
   }
 
-  // Gyro prediction of the camera rotation since the previous frame, and since the keyframe
-  // (none in an IMU gap, where the held sample says nothing about the rotation).
+  // Gyro prediction of the camera rotation since the previous frame, and since the keyframe:
+  // none in an IMU gap, where the held sample says nothing about the rotation, nor on the
+  // first frame after one (the previous frame's rotation came from the held sample).
   const bool in_imu_gap = frame_imu_gap_s_ > 0.0;
+  const bool gyro_predicts = !in_imu_gap && !previous_frame_in_imu_gap_;
+  previous_frame_in_imu_gap_ = in_imu_gap;
   const Eigen::Vector3d bg = window_.empty() ? Eigen::Vector3d::Zero() : window_.back()->state().gyro_bias;
   const Eigen::Quaterniond dq_kf = frame_preint->correctedDeltaQ(bg);
   const Eigen::Matrix3d R_bc = T_b_c_.rotationMatrix();
@@ -374,7 +378,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         f.depth = cv::Mat();
         pending_message_ += "depth of the wrong size ignored; ";
       }
-      features = tracker_.track(f, in_imu_gap ? nullptr : &R_cprev_ccur);
+      features = tracker_.track(f, gyro_predicts ? &R_cprev_ccur : nullptr);
     } catch (const Error& e) {
       ++stats_.frames_rejected;
       pending_message_ += std::string(e.what()) + "; ";
@@ -385,7 +389,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   result.num_features = static_cast<int>(features.features.size());
   result.num_features_with_depth = features.num_with_depth;
 
-  const KeyframeDecision decision = selector_.decide(features, in_imu_gap ? nullptr : &R_ckf_ccur);
+  const KeyframeDecision decision = selector_.decide(features, gyro_predicts ? &R_ckf_ccur : nullptr);
 
   std::string static_why;
   if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok &&
