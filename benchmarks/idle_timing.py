@@ -4,9 +4,11 @@ core), for the issue's per-sequence target: mean time per frame (front end + bac
 core. The suite's table 4 runs two jobs at once and so measures contended time; run this on an
 otherwise idle machine, and compare only figures from one run of it (this VM's speed drifts).
 
-  /usr/bin/python3 benchmarks/idle_timing.py SEQ_DIR... [--build build] [--set NAME=VALUE ...]
+  /usr/bin/python3 benchmarks/idle_timing.py [SEQ_DIR...] [--suite-results docs/results.json]
+                                             [--build build] [--set NAME=VALUE ...]
 
-SEQ_DIR: datasets rgbdvio_run reads (e.g. the suite's build/bench_cache/NAME-KEY folders).
+SEQ_DIR: datasets rgbdvio_run reads. --suite-results: the sequences of the last suite run
+(benchmarks/run_suite.py, its cached folders), in its order.
 """
 import argparse
 import json
@@ -19,10 +21,19 @@ import time
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("sequences", nargs="+")
+    ap.add_argument("sequences", nargs="*")
+    ap.add_argument("--suite-results", help="results.json of run_suite.py: time its sequences")
     ap.add_argument("--build", default="build")
     ap.add_argument("--set", action="append", default=[], help="estimator option NAME=VALUE (repeatable)")
     args = ap.parse_args()
+    sequences = list(args.sequences)
+    if args.suite_results:
+        sequences += [s["path"] for s in json.load(open(args.suite_results))["sequences"]]
+    if not sequences:
+        sys.exit("idle_timing: no sequences (give SEQ_DIR... or --suite-results FILE)")
+    missing = [s for s in sequences if not os.path.isdir(s)]
+    if missing:
+        sys.exit(f"idle_timing: not found: {', '.join(missing)} (run benchmarks/run_suite.py to simulate them)")
     run = os.path.join(args.build, "bin", "rgbdvio_run")
     if not os.access(run, os.X_OK):
         sys.exit(f"idle_timing: {run} not found; build first (cmake --build {args.build} -j2)")
@@ -34,7 +45,7 @@ def main():
           "real-time factor | ATE [m] |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     worst = None
-    for seq in args.sequences:
+    for seq in sequences:
         name = os.path.basename(seq.rstrip("/"))
         report = os.path.join(out_dir, name + ".json")
         cmd = [run, seq, "--out", os.path.join(out_dir, name + ".tum"), "--json", report, "--quiet"]

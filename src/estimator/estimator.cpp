@@ -297,7 +297,8 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
   frame_imu_gap_s_ = since_real_s > options_.imu_gap_step_s ? since_real_s : 0.0;
   auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
   if (frame_preint->endTimeNs() < t_state) {
-    // Cannot be a gap: the last sample is no older than the last real one, checked above.
+    // The next sample has not arrived: hold the last one up to the frame. Inside an IMU gap
+    // this step is longer than imu_gap_step_s and carries the gap's covariance.
     (void)frame_preint->add(heldSample(frame_preint->samples().back(), t_state));
   }
   return frame_preint;
