@@ -4,8 +4,11 @@
 estimator's mean time per frame. The variants of a sequence run interleaved, frame by frame,
 so they share the machine's load alike, but not the caches: the first variant of a batch
 meets each freshly decoded image first and measured 10-30 % slower than the same options
-later in the batch (three identical variants: 12.1, 10.6, 9.2 ms per frame). Compare times
-only between variants placed alike, or put a throw-away variant first.
+later in the batch. Over build/bench_cache/lab_motion2-* and lab_simple2-* with `--variant a=
+--variant b= --variant bk0="--set tracker.klt_backward_levels=0" --variant
+bk1="--set tracker.klt_backward_levels=1" --variant c=` (a, b and c identical; run when the
+default was -1) a, b and c measured 12.14, 10.59 and 9.24 ms per frame. Compare times only
+between variants placed alike, or put a throw-away variant first.
 
   /usr/bin/python3 benchmarks/option_sweep.py SEQ_DIR... \\
       --variant base= --variant w12="--set window_size=12" [--jobs 2] [--build build]

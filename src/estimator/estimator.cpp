@@ -110,7 +110,7 @@ class Estimator::Impl {
 
  private:
   // ---- IMU bookkeeping ----
-  std::shared_ptr<Preintegration> integrateUpTo(int64_t t_state, std::string* problem);
+  std::shared_ptr<Preintegration> integrateUpTo(int64_t t_state, std::string* problem, double* imu_gap_s);
   void closeKeyframeInterval(int64_t t_state);
 
   /// Resets, and finishes `result` as the `lost` frame that continues from the last pose.
@@ -162,10 +162,7 @@ class Estimator::Impl {
   std::deque<ImuSample> recent_imu_;             ///< the last ~2 s of accepted samples (static start)
   std::optional<ImuSample> last_imu_;            ///< last accepted sample
   std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
-  /// Seconds from the last real IMU sample to the current frame when that is a gap
-  /// (imu_gap_step_s), else 0: the frame is placed by vision across an IMU gap.
-  double frame_imu_gap_s_ = 0.0;
-  bool previous_frame_in_imu_gap_ = false;
+  bool previous_frame_in_imu_gap_ = false;     ///< the last frame was placed across an IMU gap
   std::optional<ImuSample> kf_boundary_sample_;  ///< last real sample at the last keyframe
   int64_t kf_boundary_t_ns_ = 0;                 ///< state time of the last keyframe
   std::shared_ptr<Preintegration> preint_kf_;    ///< last keyframe → last frame (real samples)
@@ -239,8 +236,10 @@ std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
 // Adds the pending IMU samples up to t_state to the keyframe preintegration (real samples
 // only) and returns a copy that ends exactly at t_state, with a held copy of the last sample
 // there (the next sample has not arrived yet). The next keyframe interval starts with the
-// sample interpolated at the keyframe time once the following sample is known.
-std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, std::string* problem) {
+// sample interpolated at the keyframe time once the following sample is known. imu_gap_s: the
+// seconds since the last real sample when that is a gap (imu_gap_step_s), else 0.
+std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, std::string* problem,
+                                                               double* imu_gap_s) {
   if (!preint_kf_) {
     PreintegrationOptions po;
     po.max_gap_s = options_.imu_max_gap_s;
@@ -294,7 +293,7 @@ std::shared_ptr<Preintegration> Estimator::Impl::integrateUpTo(int64_t t_state, 
                std::to_string(t_state) + ")";
     return nullptr;
   }
-  frame_imu_gap_s_ = since_real_s > options_.imu_gap_step_s ? since_real_s : 0.0;
+  *imu_gap_s = since_real_s > options_.imu_gap_step_s ? since_real_s : 0.0;
   auto frame_preint = std::make_shared<Preintegration>(*preint_kf_);
   if (frame_preint->endTimeNs() < t_state) {
     // The next sample has not arrived: hold the last one up to the frame. Inside an IMU gap
@@ -335,7 +334,8 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   last_state_t_ns_ = t_state;
 
   std::string imu_problem;
-  const std::shared_ptr<Preintegration> frame_preint = integrateUpTo(t_state, &imu_problem);
+  double imu_gap_s = 0.0;
+  const std::shared_ptr<Preintegration> frame_preint = integrateUpTo(t_state, &imu_problem, &imu_gap_s);
   if (!frame_preint) {
     // Once reset, the frames of the same gap only report it.
     if (initialized_ || !window_.empty()) {
@@ -352,7 +352,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   // Gyro prediction of the camera rotation since the previous frame, and since the keyframe:
   // none in an IMU gap, where the held sample says nothing about the rotation, nor on the
   // first frame after one (the previous frame's rotation came from the held sample).
-  const bool in_imu_gap = frame_imu_gap_s_ > 0.0;
+  const bool in_imu_gap = imu_gap_s > 0.0;
   const bool gyro_predicts = !in_imu_gap && !previous_frame_in_imu_gap_;
   previous_frame_in_imu_gap_ = in_imu_gap;
   const Eigen::Vector3d bg = window_.empty() ? Eigen::Vector3d::Zero() : window_.back()->state().gyro_bias;
@@ -463,11 +463,11 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         (image_ok && decision.is_keyframe && features.num_with_depth >= options_.min_tracked_landmarks);
     if (vision_ok) last_vision_t_ns_ = t_state;
     if (in_imu_gap && !vision_ok) {
-      return resetAndReport("IMU gap of " + std::to_string(frame_imu_gap_s_) + " s without usable vision", t0, &result);
+      return resetAndReport("IMU gap of " + std::to_string(imu_gap_s) + " s without usable vision", t0, &result);
     }
     if (in_imu_gap) {
       ++stats_.frames_in_imu_gap;
-      result.message += "IMU gap of " + std::to_string(frame_imu_gap_s_) + " s bridged by vision; ";
+      result.message += "IMU gap of " + std::to_string(imu_gap_s) + " s bridged by vision; ";
     }
     if (!vision_ok) {
       result.status = EstimatorStatus::imu_only;
