@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Estimator option variants over many sequences, each sequence read once for all variants
 (rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean, and one of the
-estimator's mean time per frame. The variants of a sequence run interleaved, frame by frame,
+estimator's mean time per frame, and each variant against the first paired by sequence (the
+geometric mean of the ATE ratios with its 95 % interval). The variants of a sequence run interleaved, frame by frame,
 so they share the machine's load alike, but not the caches: the first variant of a batch
 meets each freshly decoded image first and measured 10-30 % slower than the same options
 later in the batch. Over build/bench_cache/lab_motion2-* and lab_simple2-* with `--variant a=
@@ -19,6 +20,7 @@ A variant is NAME=OPTIONS, OPTIONS being options of one run (docs/estimator.md, 
 import argparse
 import concurrent.futures
 import json
+import math
 import os
 import subprocess
 import sys
@@ -60,14 +62,75 @@ def print_table(title, rows, names, fmt):
     print("| **mean** | " + " | ".join(means) + " |")
 
 
+def t_quantile_975(dof):
+    """Student's t 97.5 % quantile (Cornish-Fisher expansion about the normal's 1.96): 3.06
+    for 3 degrees of freedom (exact 3.18), within 0.2 % of exact from 9 up."""
+    z = 1.959964
+    return z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
+
+
+def print_paired(rows, names):
+    """Each variant against the first, sequence by sequence: the geometric mean of the ATE
+    ratios with its 95 % interval, and on how many sequences it is better. Per-sequence ATEs
+    move by tens of percent with any change (one draw of the drift each), so a mean alone
+    says little; the interval says whether a difference is more than that scatter."""
+    ref = names[0]
+    print(f"\nATE against {ref}, paired by sequence\n")
+    print("| variant | geometric mean ratio | 95 % interval | better on |")
+    print("|---|---:|---:|---:|")
+    for n in names[1:]:
+        logs = [math.log(v[n] / v[ref]) for _, v in rows if v[n] and v[ref]]
+        if len(logs) < 3:
+            print(f"| {n} | – | – | – |")
+            continue
+        m = sum(logs) / len(logs)
+        sd = math.sqrt(sum((x - m) ** 2 for x in logs) / (len(logs) - 1))
+        half = t_quantile_975(len(logs) - 1) * sd / math.sqrt(len(logs))
+        better = sum(1 for x in logs if x < 0)
+        print(f"| {n} | {math.exp(m):.3f} | {math.exp(m - half):.3f}–{math.exp(m + half):.3f} | "
+              f"{better} of {len(logs)} |")
+
+
+def tabulate(out_dirs, order):
+    """Tables from the SEQ.VARIANT.json files earlier sweeps left in out_dirs (one row per
+    sequence; sequences of several sweeps are merged by name, as are their variants)."""
+    results = {}
+    for d in out_dirs:
+        batches = [f for f in sorted(os.listdir(d)) if f.endswith(".batch.txt")]
+        for b in batches:
+            seq = b[: -len(".batch.txt")]
+            for f in sorted(os.listdir(d)):
+                if f.startswith(seq + ".") and f.endswith(".json"):
+                    vname = f[len(seq) + 1: -len(".json")]
+                    report = json.load(open(os.path.join(d, f)))
+                    results.setdefault(seq, {})[vname] = (report.get("ate_rmse_m"), report.get("mean_ms_per_frame"))
+    names = list(order)
+    for per_seq in results.values():
+        for v in per_seq:
+            if v not in names:
+                names.append(v)
+    rows = [(seq, {n: results[seq].get(n, (None, None))[0] for n in names}) for seq in results]
+    print_table("ATE RMSE [m]", rows, names, "{:.4f}")
+    if len(names) > 1:
+        print_paired(rows, names)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sequences", nargs="+")
-    ap.add_argument("--variant", action="append", required=True, help="NAME=OPTIONS (repeatable)")
+    ap.add_argument("--variant", action="append", help="NAME=OPTIONS (repeatable)")
     ap.add_argument("--build", default="build")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out-dir", default=None, help="where the trajectories go (default: a temporary folder)")
+    ap.add_argument("--tabulate", action="store_true",
+                    help="the arguments are earlier --out-dir folders: tabulate their results, run nothing "
+                         "(--variant NAME= orders the columns; all variants found otherwise)")
     args = ap.parse_args()
+    if args.tabulate:
+        tabulate(args.sequences, [v.split("=", 1)[0] for v in args.variant or []])
+        return
+    if not args.variant:
+        sys.exit("option_sweep: at least one --variant NAME=OPTIONS")
     variants = []
     for v in args.variant:
         if "=" not in v:
@@ -81,6 +144,8 @@ def main():
         rows = list(pool.map(lambda s: sweep_one(run, s, variants, out_dir), args.sequences))
     names = [n for n, _ in variants]
     print_table("ATE RMSE [m]", [(seq, ates) for seq, ates, _ in rows], names, "{:.4f}")
+    if len(names) > 1:
+        print_paired([(seq, ates) for seq, ates, _ in rows], names)
     print_table("estimator time per frame, mean [ms]", [(seq, ms) for seq, _, ms in rows], names, "{:.2f}")
     print(f"option_sweep: trajectories in {out_dir}", file=sys.stderr)
 

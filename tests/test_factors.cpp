@@ -226,6 +226,36 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
   expectJacobiansMatch(factor, blocks);
 }
 
+TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
+  const Transform& T_b_c = structureCoreExtrinsic();
+  const Transform T_w_bi(expQuaternion({0.0, 0.1, 0.2}), Eigen::Vector3d(0.0, 0.0, 1.0));
+  const Transform T_w_bj(expQuaternion({0.05, 0.15, 0.18}), Eigen::Vector3d(0.1, 0.05, 1.02));
+  const Eigen::Vector3d P_ci(-0.2, 0.1, 1.8);
+  const Eigen::Vector3d P_cj = (T_w_bj * T_b_c).inverse() * ((T_w_bi * T_b_c) * P_ci);
+  AnchoredObservation obs;
+  obs.xy_i = P_ci.head<2>() / P_ci.z();
+  obs.xy_j = P_cj.head<2>() / P_cj.z();
+  obs.velocity_i = {0.1, 0.2};
+  obs.velocity_j = {0.3, -0.2};
+  const DepthNoiseModel noise;
+  const double measured_z = P_cj.z() - 0.02;
+  const InverseDepthEdgeFactor factor(obs, measured_z, T_b_c, noise);
+  const DepthEdgeFactor edge(obs, measured_z, T_b_c, 1.5 / 460.0, noise);
+  Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
+                   poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
+                   {0.7},
+                   {0.006}};
+  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  double r = 0.0;
+  Eigen::Vector3d r_edge;
+  ASSERT_TRUE(factor.Evaluate(ptrs.data(), &r, nullptr));
+  ASSERT_TRUE(edge.Evaluate(ptrs.data(), r_edge.data(), nullptr));
+  // Away from the optimum (λ = 0.7, not 1/1.8, and t_d = 6 ms): the value of dr_kj's third row.
+  EXPECT_GT(std::abs(r), 1.0);
+  EXPECT_NEAR(r, r_edge.z(), 1e-9 * std::abs(r));
+  expectJacobiansMatch(factor, blocks);
+}
+
 TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {
   DepthNoiseModel m;
   EXPECT_DOUBLE_EQ(m.sigmaDepth(0.5), 0.0007);

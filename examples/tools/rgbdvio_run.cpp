@@ -412,6 +412,10 @@ class EstimatorRun {
             << " s with I/O), peak memory " << fmt(peak_mb_, 1) << " MB\n";
     summary << "IMU samples refused " << st.imu_rejected << ", late " << st.imu_late << "; frames refused "
             << st.frames_rejected << "\n";
+    summary << "window solves " << st.window_solves << ", stopped before convergence " << st.window_solves_unconverged
+            << "\n";
+    summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau in use "
+            << fmt(st.pixel_sigma_px, 2) << " px)\n";
     std::cout << summary.str();
 
     std::string eval_json;
@@ -448,7 +452,11 @@ class EstimatorRun {
          << ",\n  \"mean_marginalization_ms\": " << pm.mean << ",\n  \"mean_refinement_ms\": " << pr.mean
          << ",\n  \"estimator_s\": " << 1e-3 * sum_frame_ms << ",\n  \"wall_s\": " << wall_s_
          << ",\n  \"lost_s\": " << lost_s_ << ",\n  \"final_status\": \"" << last_status_ << "\""
-         << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs;
+         << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs
+         << ",\n  \"window_solves\": " << st.window_solves
+         << ",\n  \"window_solves_unconverged\": " << st.window_solves_unconverged
+         << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
+         << ",\n  \"pixel_sigma_px\": " << st.pixel_sigma_px;
       if (faulty_ != nullptr) {
         const rgbdvio::FaultCounts& fc = faulty_->counts();
         js << ",\n  \"faults\": \"" << faulty_->plan().describe()

@@ -25,6 +25,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace rgbdvio {
 namespace {
@@ -98,7 +99,10 @@ class Estimator::Impl {
         selector_(camera.focalLength(), options.keyframes) {
     options_.validate();
     td_[0] = options_.td_s;
-    sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
+    pixel_sigma_px_ = options_.pixel_sigma_px;
+    sigma_normalized_ = pixel_sigma_px_ / camera_.focalLength();
+    stats_.pixel_sigma_px = pixel_sigma_px_;
+    depth_loss_ = std::make_unique<ceres::CauchyLoss>(options_.depth_edge_loss_scale);
   }
 
   std::optional<NavState> addImu(const ImuSample& s);
@@ -131,12 +135,21 @@ class Estimator::Impl {
   // ---- optimization ----
   void addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
                           Marginalizer* marginalizer, std::vector<std::unique_ptr<ceres::CostFunction>>* keep);
+  /// dr_kj for an observation with depth: the paper's one 3-d factor under `loss`, or (option
+  /// split_depth_edges) a reprojection under `loss` beside the depth row under depth_loss_.
+  std::vector<std::pair<ceres::CostFunction*, ceres::LossFunction*>> depthEdge(const AnchoredObservation& ao,
+                                                                               double depth_m,
+                                                                               ceres::LossFunction* loss) const;
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
            (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
   }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
   void rejectOutliers();
+  void updatePixelSigma();
+  /// The Cauchy scale on whitened visual residuals: robust_loss_scale at σ_τ = pixel_sigma_px,
+  /// and the same knee in pixels when σ_τ adapts (only the weight of vision changes then).
+  double visualLossScale() const { return options_.robust_loss_scale * options_.pixel_sigma_px / pixel_sigma_px_; }
   void marginalizeOldest();
   std::string detectFailure() const;
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
@@ -154,7 +167,9 @@ class Estimator::Impl {
   FeatureTracker tracker_;
   KeyframeSelector selector_;
   PoseManifold pose_manifold_;
+  std::unique_ptr<ceres::LossFunction> depth_loss_;  ///< the depth rows' Cauchy (split_depth_edges)
   double sigma_normalized_ = 0.0;
+  double pixel_sigma_px_ = 0.0;  ///< σ_τ in use (adapt_pixel_sigma moves it)
   double td_[1] = {0.0};
 
   // IMU stream
@@ -483,6 +498,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       initializeLandmarks();
       optimizeWindow(options_.max_iterations, &result.timing);
       rejectOutliers();
+      updatePixelSigma();
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -723,12 +739,20 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
-      add(new DepthEdgeFactor(ao, o.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss,
-          {pose_i, pose_j, lambda, td_});
+      for (const auto& [cost, l] : depthEdge(ao, o.depth_m, loss)) add(cost, l, {pose_i, pose_j, lambda, td_});
     } else {
       add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_});
     }
   }
+}
+
+std::vector<std::pair<ceres::CostFunction*, ceres::LossFunction*>> Estimator::Impl::depthEdge(
+    const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss) const {
+  if (!options_.split_depth_edges) {
+    return {{new DepthEdgeFactor(ao, depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss}};
+  }
+  return {{new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss},
+          {new InverseDepthEdgeFactor(ao, depth_m, T_b_c_, options_.depth_noise), depth_loss_.get()}};
 }
 
 void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing) {
@@ -737,7 +761,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  ceres::CauchyLoss loss(visualLossScale());
   const Eigen::Vector3d g = gravityVector(options_.g_norm);
 
   for (auto& kf : window_) {
@@ -782,6 +806,8 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
+  ++stats_.window_solves;
+  if (summary.termination_type == ceres::NO_CONVERGENCE) ++stats_.window_solves_unconverged;
 
   // Gauge: position and yaw of the oldest keyframe are unobservable; undo their drift so the
   // window does not wander along the prior's null space.
@@ -835,12 +861,52 @@ void Estimator::Impl::rejectOutliers() {
   for (uint64_t id : bad) map_.erase(id);
 }
 
+// The image noise the window's tracks show: the robust spread (1.4826 · median |e|) of the
+// reprojection errors at the solution, per axis, corrected for the degrees of freedom the
+// solution absorbed (free inverse depths, poses), smoothed over keyframes (pixel_sigma_gain). Synthetic
+// images track to a tenth of a pixel, real ones to about a pixel; a fixed σ_τ weighs one of
+// them wrongly against the IMU and the depth.
+void Estimator::Impl::updatePixelSigma() {
+  std::vector<double> errors;
+  int free_lambdas = 0;
+  const double f = camera_.focalLength();
+  for (const auto& [id, lm] : map_.landmarks()) {
+    if (lm.state == LambdaState::unknown || lm.observations.size() < 2) continue;
+    const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
+    if (anchor == nullptr) continue;
+    if (lm.state == LambdaState::free) ++free_lambdas;
+    const Eigen::Vector3d P_w =
+        T_w_c(*anchor) * (Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0) / lm.inverse_depth);
+    for (size_t k = 1; k < lm.observations.size(); ++k) {
+      const Keyframe* kf = keyframeById(lm.observations[k].keyframe_id);
+      if (kf == nullptr) continue;
+      const Eigen::Vector3d P_c = T_w_c(*kf).inverse() * P_w;
+      if (P_c.z() <= 0.0) continue;
+      const Eigen::Vector2d e = f * (P_c.head<2>() / P_c.z() - lm.observations[k].xy);
+      errors.push_back(std::abs(e.x()));
+      errors.push_back(std::abs(e.y()));
+    }
+  }
+  const double absorbed = free_lambdas + 6.0 * (static_cast<double>(window_.size()) - 1.0);
+  if (errors.size() < 100 || absorbed >= 0.5 * static_cast<double>(errors.size())) return;
+  auto mid = errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2);
+  std::nth_element(errors.begin(), mid, errors.end());
+  const double measured =
+      1.4826 * *mid * std::sqrt(static_cast<double>(errors.size()) / (static_cast<double>(errors.size()) - absorbed));
+  double& smoothed = stats_.measured_pixel_sigma_px;
+  smoothed = smoothed > 0.0 ? smoothed + options_.pixel_sigma_gain * (measured - smoothed) : measured;
+  if (!options_.adapt_pixel_sigma) return;
+  pixel_sigma_px_ = std::clamp(smoothed, options_.min_pixel_sigma_px, options_.pixel_sigma_px);
+  sigma_normalized_ = pixel_sigma_px_ / f;
+  stats_.pixel_sigma_px = pixel_sigma_px_;
+}
+
 void Estimator::Impl::marginalizeOldest() {
   Keyframe& k0 = *window_.front();
   Keyframe& k1 = *window_[1];
   Marginalizer marginalizer;
   std::vector<std::unique_ptr<ceres::CostFunction>> keep;
-  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  ceres::CauchyLoss loss(visualLossScale());
   std::set<const double*> marg = {k0.pose, k0.speed_bias};
   std::set<const double*> constant;
   if (!options_.estimate_td) constant.insert(td_);
@@ -918,7 +984,7 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  ceres::CauchyLoss loss(options_.robust_loss_scale);
+  ceres::CauchyLoss loss(visualLossScale());
   problem.AddParameterBlock(pose, kPoseSize, &pose_manifold_);
   problem.AddParameterBlock(sb, kSpeedBiasSize);
   problem.AddParameterBlock(last.pose, kPoseSize, &pose_manifold_);
@@ -944,8 +1010,9 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     problem.SetParameterBlockConstant(&lm->inverse_depth);
     const bool depth = useDepthEdges() && depthInRange(f.depth_m, options_);
     if (depth) {
-      problem.AddResidualBlock(new DepthEdgeFactor(ao, f.depth_m, T_b_c_, sigma_normalized_, options_.depth_noise),
-                               &loss, pose_i, pose, &lm->inverse_depth, td_);
+      for (const auto& [cost, l] : depthEdge(ao, f.depth_m, &loss)) {
+        problem.AddResidualBlock(cost, l, pose_i, pose, &lm->inverse_depth, td_);
+      }
     } else {
       problem.AddResidualBlock(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), &loss, pose_i, pose,
                                &lm->inverse_depth, td_);

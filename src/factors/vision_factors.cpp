@@ -110,4 +110,22 @@ bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
+InverseDepthEdgeFactor::InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
+                                               const Transform& T_b_c, const DepthNoiseModel& noise)
+    : obs_(obs),
+      inverse_depth_j_(1.0 / depth_j_m),
+      T_b_c_(T_b_c),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+
+bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const bool need_j = anyJacobian(jacobians, 4);
+  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
+  const double z = ap.p_cj.z();
+  residuals[0] = inv_sigma_lambda_ * (inverse_depth_j_ - 1.0 / z);
+  if (!need_j) return true;
+  const Eigen::Matrix<double, 1, 3> dr_dP(0.0, 0.0, inv_sigma_lambda_ / (z * z));
+  writeJacobians<1>(dr_dP, ap, Eigen::Matrix<double, 1, 1>::Zero(), jacobians);
+  return true;
+}
+
 }  // namespace rgbdvio

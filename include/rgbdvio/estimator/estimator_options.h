@@ -39,7 +39,14 @@ struct EstimatorOptions {
   KeyframeSelectorOptions keyframes;
 
   // ---- visual measurement model ----
-  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels
+  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels (the upper bound when it adapts)
+  /// Set σ_τ to the image noise the window's reprojection errors show
+  /// (EstimatorStats::measured_pixel_sigma_px, smoothed over keyframes with pixel_sigma_gain),
+  /// within [min_pixel_sigma_px, pixel_sigma_px]. The Cauchy knee stays at robust_loss_scale ·
+  /// pixel_sigma_px pixels, so only the weight of vision against the IMU and depth changes.
+  bool adapt_pixel_sigma = false;
+  double min_pixel_sigma_px = 0.5;
+  double pixel_sigma_gain = 0.2;
   DepthNoiseModel depth_noise;
   double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
   double max_depth_m = 5.0;
@@ -50,6 +57,11 @@ struct EstimatorOptions {
   DepthUse far_depth_use = DepthUse::prior;
   /// Depth edges dr_kj for observations with depth in non-anchor keyframes (mode rgbdvio).
   bool use_depth_edges = true;
+  /// dr_kj as two factors, a reprojection and the inverse-depth row, each under its own Cauchy
+  /// loss (the depth row's scale depth_edge_loss_scale), instead of the paper's one 3-d factor
+  /// under one loss: a depth outlier then no longer discounts the observation's bearing.
+  bool split_depth_edges = false;
+  double depth_edge_loss_scale = 1.0;
   double robust_loss_scale = 1.0;  ///< Cauchy scale on whitened visual residuals
 
   // ---- IMU ----

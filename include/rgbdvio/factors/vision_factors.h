@@ -3,6 +3,8 @@
 //   pr_kj  ReprojectionFactor   reprojection into keyframe j of a feature without depth there
 //   dr_k   InverseDepthPrior    (1/Z_k − λ_k)/σ_λ from the anchor's depth measurement
 //   dr_kj  DepthEdgeFactor      Σ^(-1/2)[X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] in keyframe j
+//          InverseDepthEdgeFactor  (1/Z_j − 1/Ẑ_j)/σ_λ alone: with a ReprojectionFactor beside it,
+//                               dr_kj split so that each part has its own robust loss
 // Parameter blocks: pose_i (7), pose_j (7), λ (1), t_d (1) (hold t_d constant when the time
 // offset is not estimated). Jacobians in the tangent convention of state_blocks.h.
 #pragma once
@@ -49,6 +51,23 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1> {
   double depth_j_;
   Transform T_b_c_;
   double inv_sigma_xy_;
+  double inv_sigma_lambda_;
+};
+
+/// The depth row of dr_kj on its own, (1/Z_j − 1/Ẑ_j)/σ_λ(Z_j): paired with a
+/// ReprojectionFactor for the same observation, a depth reading that is an outlier (a track
+/// that slid onto another surface, a mixed pixel) is down-weighted without losing the
+/// observation's bearing, which a single robust loss over the 3-vector would also discount.
+class InverseDepthEdgeFactor final : public ceres::SizedCostFunction<1, 7, 7, 1, 1> {
+ public:
+  InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Transform& T_b_c,
+                         const DepthNoiseModel& noise);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  AnchoredObservation obs_;
+  double inverse_depth_j_;
+  Transform T_b_c_;
   double inv_sigma_lambda_;
 };
 
