@@ -414,8 +414,8 @@ class EstimatorRun {
             << st.frames_rejected << "\n";
     summary << "window solves " << st.window_solves << ", stopped before convergence " << st.window_solves_unconverged
             << "\n";
-    summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau in use "
-            << fmt(st.pixel_sigma_px, 2) << " px)\n";
+    summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau "
+            << fmt(estimator_->options().pixel_sigma_px, 2) << " px)\n";
     std::cout << summary.str();
 
     std::string eval_json;
@@ -455,8 +455,7 @@ class EstimatorRun {
          << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs
          << ",\n  \"window_solves\": " << st.window_solves
          << ",\n  \"window_solves_unconverged\": " << st.window_solves_unconverged
-         << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
-         << ",\n  \"pixel_sigma_px\": " << st.pixel_sigma_px;
+         << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px;
       if (faulty_ != nullptr) {
         const rgbdvio::FaultCounts& fc = faulty_->counts();
         js << ",\n  \"faults\": \"" << faulty_->plan().describe()

@@ -99,9 +99,7 @@ class Estimator::Impl {
         selector_(camera.focalLength(), options.keyframes) {
     options_.validate();
     td_[0] = options_.td_s;
-    pixel_sigma_px_ = options_.pixel_sigma_px;
-    sigma_normalized_ = pixel_sigma_px_ / camera_.focalLength();
-    stats_.pixel_sigma_px = pixel_sigma_px_;
+    sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
     depth_loss_ = std::make_unique<ceres::CauchyLoss>(options_.depth_edge_loss_scale);
   }
 
@@ -146,10 +144,7 @@ class Estimator::Impl {
   }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
   void rejectOutliers();
-  void updatePixelSigma();
-  /// The Cauchy scale on whitened visual residuals: robust_loss_scale at σ_τ = pixel_sigma_px,
-  /// and the same knee in pixels when σ_τ adapts (only the weight of vision changes then).
-  double visualLossScale() const { return options_.robust_loss_scale * options_.pixel_sigma_px / pixel_sigma_px_; }
+  void measureImageNoise();
   void marginalizeOldest();
   std::string detectFailure() const;
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
@@ -169,7 +164,6 @@ class Estimator::Impl {
   PoseManifold pose_manifold_;
   std::unique_ptr<ceres::LossFunction> depth_loss_;  ///< the depth rows' Cauchy (split_depth_edges)
   double sigma_normalized_ = 0.0;
-  double pixel_sigma_px_ = 0.0;  ///< σ_τ in use (adapt_pixel_sigma moves it)
   double td_[1] = {0.0};
 
   // IMU stream
@@ -498,7 +492,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       initializeLandmarks();
       optimizeWindow(options_.max_iterations, &result.timing);
       rejectOutliers();
-      updatePixelSigma();
+      measureImageNoise();
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -761,7 +755,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  ceres::CauchyLoss loss(visualLossScale());
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
   const Eigen::Vector3d g = gravityVector(options_.g_norm);
 
   for (auto& kf : window_) {
@@ -863,10 +857,10 @@ void Estimator::Impl::rejectOutliers() {
 
 // The image noise the window's tracks show: the robust spread (1.4826 · median |e|) of the
 // reprojection errors at the solution, per axis, corrected for the degrees of freedom the
-// solution absorbed (free inverse depths, poses), smoothed over keyframes (pixel_sigma_gain). Synthetic
-// images track to a tenth of a pixel, real ones to about a pixel; a fixed σ_τ weighs one of
-// them wrongly against the IMU and the depth.
-void Estimator::Impl::updatePixelSigma() {
+// solution absorbed (free inverse depths, poses), smoothed over keyframes. A diagnostic of the
+// measurement model: rendered images track to a few tenths of a pixel, against the σ_τ of
+// 1.5 px the paper (and pixel_sigma_px) assumes for real ones.
+void Estimator::Impl::measureImageNoise() {
   std::vector<double> errors;
   int free_lambdas = 0;
   const double f = camera_.focalLength();
@@ -887,18 +881,14 @@ void Estimator::Impl::updatePixelSigma() {
       errors.push_back(std::abs(e.y()));
     }
   }
+  const double n = static_cast<double>(errors.size());
   const double absorbed = free_lambdas + 6.0 * (static_cast<double>(window_.size()) - 1.0);
-  if (errors.size() < 100 || absorbed >= 0.5 * static_cast<double>(errors.size())) return;
+  if (errors.size() < 100 || absorbed >= 0.5 * n) return;
   auto mid = errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2);
   std::nth_element(errors.begin(), mid, errors.end());
-  const double measured =
-      1.4826 * *mid * std::sqrt(static_cast<double>(errors.size()) / (static_cast<double>(errors.size()) - absorbed));
+  const double measured = 1.4826 * *mid * std::sqrt(n / (n - absorbed));
   double& smoothed = stats_.measured_pixel_sigma_px;
-  smoothed = smoothed > 0.0 ? smoothed + options_.pixel_sigma_gain * (measured - smoothed) : measured;
-  if (!options_.adapt_pixel_sigma) return;
-  pixel_sigma_px_ = std::clamp(smoothed, options_.min_pixel_sigma_px, options_.pixel_sigma_px);
-  sigma_normalized_ = pixel_sigma_px_ / f;
-  stats_.pixel_sigma_px = pixel_sigma_px_;
+  smoothed = smoothed > 0.0 ? smoothed + 0.2 * (measured - smoothed) : measured;
 }
 
 void Estimator::Impl::marginalizeOldest() {
@@ -906,7 +896,7 @@ void Estimator::Impl::marginalizeOldest() {
   Keyframe& k1 = *window_[1];
   Marginalizer marginalizer;
   std::vector<std::unique_ptr<ceres::CostFunction>> keep;
-  ceres::CauchyLoss loss(visualLossScale());
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
   std::set<const double*> marg = {k0.pose, k0.speed_bias};
   std::set<const double*> constant;
   if (!options_.estimate_td) constant.insert(td_);
@@ -984,7 +974,7 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
-  ceres::CauchyLoss loss(visualLossScale());
+  ceres::CauchyLoss loss(options_.robust_loss_scale);
   problem.AddParameterBlock(pose, kPoseSize, &pose_manifold_);
   problem.AddParameterBlock(sb, kSpeedBiasSize);
   problem.AddParameterBlock(last.pose, kPoseSize, &pose_manifold_);

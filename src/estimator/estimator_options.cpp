@@ -56,10 +56,6 @@ void EstimatorOptions::validate() const {
   if (!(near_depth_m > 0.0)) fail("near_depth_m", "positive");
   if (!(robust_loss_scale > 0.0)) fail("robust_loss_scale", "positive");
   if (!(depth_edge_loss_scale > 0.0)) fail("depth_edge_loss_scale", "positive");
-  if (!(min_pixel_sigma_px > 0.0) || min_pixel_sigma_px > pixel_sigma_px) {
-    fail("min_pixel_sigma_px", "positive and at most pixel_sigma_px");
-  }
-  if (!(pixel_sigma_gain > 0.0) || pixel_sigma_gain > 1.0) fail("pixel_sigma_gain", "in (0, 1]");
   if (!(g_norm > 0.0)) fail("g_norm", "positive");
   if (!(imu_max_gap_s > 0.0) || !std::isfinite(imu_max_gap_s)) fail("imu_max_gap_s", "positive");
   if (!(imu_gap_step_s > 0.0) || !(imu_gap_step_s < imu_max_gap_s)) fail("imu_gap_step_s", "within (0, imu_max_gap_s)");

@@ -63,13 +63,12 @@ struct EstimatorStats {
   int64_t frames_rejected = 0;   ///< frames refused (empty, out of order, wrong size)
   int64_t frames_in_imu_gap = 0; ///< frames placed by vision across an IMU gap (imu_max_gap_s)
   int64_t first_pose_t_ns = -1;  ///< time of the first initialized pose
-  /// Image noise σ_τ the window shows (robust spread of its reprojection errors after each
-  /// keyframe, smoothed over keyframes), px; 0 before the first. pixel_sigma_px: the σ_τ in use
-  /// (this, within bounds, with adapt_pixel_sigma).
   int64_t window_solves = 0;              ///< sliding-window optimizations
   int64_t window_solves_unconverged = 0;  ///< of which stopped by max_iterations or max_solver_time_s
+  /// Image noise σ_τ the window shows (robust spread of its reprojection errors after each
+  /// keyframe, smoothed over keyframes), px; 0 before the first. A diagnostic: the factors use
+  /// EstimatorOptions::pixel_sigma_px.
   double measured_pixel_sigma_px = 0.0;
-  double pixel_sigma_px = 0.0;
 };
 
 class Estimator {

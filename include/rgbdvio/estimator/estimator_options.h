@@ -39,14 +39,7 @@ struct EstimatorOptions {
   KeyframeSelectorOptions keyframes;
 
   // ---- visual measurement model ----
-  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels (the upper bound when it adapts)
-  /// Set σ_τ to the image noise the window's reprojection errors show
-  /// (EstimatorStats::measured_pixel_sigma_px, smoothed over keyframes with pixel_sigma_gain),
-  /// within [min_pixel_sigma_px, pixel_sigma_px]. The Cauchy knee stays at robust_loss_scale ·
-  /// pixel_sigma_px pixels, so only the weight of vision against the IMU and depth changes.
-  bool adapt_pixel_sigma = false;
-  double min_pixel_sigma_px = 0.5;
-  double pixel_sigma_gain = 0.2;
+  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels
   DepthNoiseModel depth_noise;
   double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
   double max_depth_m = 5.0;
