@@ -910,6 +910,9 @@ void Estimator::Impl::marginalizeOldest() {
   }
   for (auto& [id, lm] : map_.landmarks()) {
     if (lm.state == LambdaState::unknown || lm.anchorKeyframe() != k0.id || lm.observations.size() < 2) continue;
+    // A landmark that stays usable after re-anchoring (two observations or more left) brings
+    // its later observations back into the window; in the prior as well, they count twice.
+    if (!options_.marginalize_continuing_landmarks && lm.observations.size() >= 3) continue;
     addVisualResiduals(lm, nullptr, &loss, &marginalizer, &keep);
     if (lm.state == LambdaState::fixed) {
       constant.insert(&lm.inverse_depth);

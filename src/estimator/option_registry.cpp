@@ -127,6 +127,7 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, repropagate_gyro_bias),
       RGBDVIO_FIELD(double, td_s),
       RGBDVIO_FIELD(bool, estimate_td),
+      RGBDVIO_FIELD(bool, marginalize_continuing_landmarks),
       RGBDVIO_FIELD(int, max_iterations),
       RGBDVIO_FIELD(double, max_solver_time_s),
       RGBDVIO_FIELD(int, num_threads),

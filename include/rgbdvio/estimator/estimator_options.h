@@ -79,6 +79,13 @@ struct EstimatorOptions {
   double td_s = 0.0;         ///< initial (or fixed) t_d
   bool estimate_td = false;  ///< estimate t_d online
 
+  /// Marginalizing the oldest keyframe: true (VINS-Mono's way) puts every landmark anchored
+  /// there into the prior, though those still tracked are then re-anchored and their later
+  /// observations used again, so the prior counts them a second time (and more, the longer
+  /// they live). false leaves landmarks with two or more later observations out of the prior:
+  /// only the oldest keyframe's observation of them is lost.
+  bool marginalize_continuing_landmarks = true;
+
   // ---- solver ----
   int max_iterations = 8;
   /// Wall-clock cap of one window solve: a safety net, not the budget (max_iterations is).
