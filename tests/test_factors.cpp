@@ -193,33 +193,46 @@ TEST(InverseDepthPrior, ResidualAndJacobian) {
   expectJacobiansMatch(prior, blocks);
 }
 
+// Keyframes i and j of a hand-held motion and a landmark 1.8 m before i, seen in both: the
+// scene of both depth-edge tests.
+namespace {
+struct DepthEdgeScene {
+  Transform T_w_bi{expQuaternion({0.0, 0.1, 0.2}), Eigen::Vector3d(0.0, 0.0, 1.0)};
+  Transform T_w_bj{expQuaternion({0.05, 0.15, 0.18}), Eigen::Vector3d(0.1, 0.05, 1.02)};
+  Eigen::Vector3d P_ci{-0.2, 0.1, 1.8};
+  Eigen::Vector3d P_cj = (T_w_bj * structureCoreExtrinsic()).inverse() * ((T_w_bi * structureCoreExtrinsic()) * P_ci);
+  AnchoredObservation obs = [this] {
+    AnchoredObservation o;
+    o.xy_i = P_ci.head<2>() / P_ci.z();
+    o.xy_j = P_cj.head<2>() / P_cj.z();
+    o.velocity_i = {0.1, 0.2};
+    o.velocity_j = {0.3, -0.2};
+    return o;
+  }();
+  Blocks blocks(double lambda, double td) const {
+    return {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
+            poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
+            {lambda},
+            {td}};
+  }
+};
+}  // namespace
+
 TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
-  const Transform& T_b_c = structureCoreExtrinsic();
-  const Transform T_w_bi(expQuaternion({0.0, 0.1, 0.2}), Eigen::Vector3d(0.0, 0.0, 1.0));
-  const Transform T_w_bj(expQuaternion({0.05, 0.15, 0.18}), Eigen::Vector3d(0.1, 0.05, 1.02));
-  const Eigen::Vector3d P_ci(-0.2, 0.1, 1.8);
-  const Eigen::Vector3d P_cj = (T_w_bj * T_b_c).inverse() * ((T_w_bi * T_b_c) * P_ci);
-  AnchoredObservation obs;
-  obs.xy_i = P_ci.head<2>() / P_ci.z();
-  obs.xy_j = P_cj.head<2>() / P_cj.z();
-  obs.velocity_i = {0.1, 0.2};
-  obs.velocity_j = {0.3, -0.2};
+  const DepthEdgeScene sc;
   const DepthNoiseModel noise;
   const double sigma = 1.5 / 460.0;
-  const double measured_z = P_cj.z() + 0.01;  // a 1 cm depth error in keyframe j
-  const DepthEdgeFactor factor(obs, measured_z, T_b_c, sigma, noise);
-  Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
-                   poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
-                   {1.0 / P_ci.z()},
-                   {0.0}};
+  const double measured_z = sc.P_cj.z() + 0.01;  // a 1 cm depth error in keyframe j
+  const DepthEdgeFactor factor(sc.obs, measured_z, structureCoreExtrinsic(), sigma, noise);
+  Blocks blocks = sc.blocks(1.0 / sc.P_ci.z(), 0.0);
   std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
   Eigen::Vector3d r;
   ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
   // dr_kj = Σ^(-1/2) [X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] with X_j = Z_j x_j.
   const double sx = measured_z * sigma;
-  const Eigen::Vector3d expected((measured_z * obs.xy_j.x() - P_cj.x()) / sx,
-                                 (measured_z * obs.xy_j.y() - P_cj.y()) / sx,
-                                 (1.0 / measured_z - 1.0 / P_cj.z()) / noise.sigmaInverseDepth(measured_z));
+  const Eigen::Vector3d expected((measured_z * sc.obs.xy_j.x() - sc.P_cj.x()) / sx,
+                                 (measured_z * sc.obs.xy_j.y() - sc.P_cj.y()) / sx,
+                                 (1.0 / measured_z - 1.0 / sc.P_cj.z()) / noise.sigmaInverseDepth(measured_z));
   EXPECT_LT((r - expected).norm(), 1e-8);
   blocks[2][0] = 0.6;
   blocks[3][0] = -0.008;
@@ -227,24 +240,12 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
 }
 
 TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
-  const Transform& T_b_c = structureCoreExtrinsic();
-  const Transform T_w_bi(expQuaternion({0.0, 0.1, 0.2}), Eigen::Vector3d(0.0, 0.0, 1.0));
-  const Transform T_w_bj(expQuaternion({0.05, 0.15, 0.18}), Eigen::Vector3d(0.1, 0.05, 1.02));
-  const Eigen::Vector3d P_ci(-0.2, 0.1, 1.8);
-  const Eigen::Vector3d P_cj = (T_w_bj * T_b_c).inverse() * ((T_w_bi * T_b_c) * P_ci);
-  AnchoredObservation obs;
-  obs.xy_i = P_ci.head<2>() / P_ci.z();
-  obs.xy_j = P_cj.head<2>() / P_cj.z();
-  obs.velocity_i = {0.1, 0.2};
-  obs.velocity_j = {0.3, -0.2};
+  const DepthEdgeScene sc;
   const DepthNoiseModel noise;
-  const double measured_z = P_cj.z() - 0.02;
-  const InverseDepthEdgeFactor factor(obs, measured_z, T_b_c, noise);
-  const DepthEdgeFactor edge(obs, measured_z, T_b_c, 1.5 / 460.0, noise);
-  Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
-                   poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
-                   {0.7},
-                   {0.006}};
+  const double measured_z = sc.P_cj.z() - 0.02;
+  const InverseDepthEdgeFactor factor(sc.obs, measured_z, structureCoreExtrinsic(), noise);
+  const DepthEdgeFactor edge(sc.obs, measured_z, structureCoreExtrinsic(), 1.5 / 460.0, noise);
+  const Blocks blocks = sc.blocks(0.7, 0.006);
   std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
   double r = 0.0;
   Eigen::Vector3d r_edge;
