@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Estimator option variants over many sequences, each sequence read once for all variants
-(rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean, and one of the
-estimator's mean time per frame, and each variant against the first paired by sequence (the
-geometric mean of the ATE ratios with its 95 % interval). The variants of a sequence run interleaved, frame by frame,
-so they share the machine's load alike, but not the caches: the first variant of a batch
-meets each freshly decoded image first and measured 10-30 % slower than the same options
-later in the batch. Over build/bench_cache/lab_motion2-* and lab_simple2-* with `--variant a=
+(rgbdvio_run --batch): a table of ATE per sequence and variant, with the mean; each variant
+against the first, paired by sequence (the geometric mean of the ATE ratios with its 95 %
+interval); and the estimator's mean time per frame. The variants of a sequence run
+interleaved, frame by frame, so they share the machine's load alike, but not the caches: the
+first variant of a batch meets each freshly decoded image first and measured 10-30 % slower
+than the same options later in the batch. Over build/bench_cache/lab_motion2-* and lab_simple2-* with `--variant a=
 --variant b= --variant bk0="--set tracker.klt_backward_levels=0" --variant
 bk1="--set tracker.klt_backward_levels=1" --variant c=` (a, b and c identical; run when the
 default was -1) a, b and c measured 12.14, 10.59 and 9.24 ms per frame. Compare times only
@@ -96,10 +96,10 @@ def tabulate(out_dirs, order):
     sequence; sequences of several sweeps are merged by name, as are their variants)."""
     results = {}
     for d in out_dirs:
-        batches = [f for f in sorted(os.listdir(d)) if f.endswith(".batch.txt")]
-        for b in batches:
+        files = sorted(os.listdir(d))
+        for b in [f for f in files if f.endswith(".batch.txt")]:
             seq = b[: -len(".batch.txt")]
-            for f in sorted(os.listdir(d)):
+            for f in files:
                 if f.startswith(seq + ".") and f.endswith(".json"):
                     vname = f[len(seq) + 1: -len(".json")]
                     report = json.load(open(os.path.join(d, f)))

@@ -321,13 +321,13 @@ TEST(Estimator, MeasuresTheImageNoiseOfItsTracks) {
   const EstimatorRun noisy = runSequence(EstimatorMode::rgbdvio, grain);
   std::cout << "image noise measured: " << clean.stats.measured_pixel_sigma_px << " px clean, "
             << noisy.stats.measured_pixel_sigma_px << " px with grain; ATE " << ate(clean) << " / " << ate(noisy)
-            << " m\n";
+            << " m; " << clean.stats.window_solves << " window solves for " << clean.stats.keyframes << " keyframes\n";
   EXPECT_GT(clean.stats.measured_pixel_sigma_px, 0.02);
   EXPECT_LT(clean.stats.measured_pixel_sigma_px, 0.6);  // rendered images track to a few tenths of a pixel
   EXPECT_GT(noisy.stats.measured_pixel_sigma_px, 1.3 * clean.stats.measured_pixel_sigma_px);
   EXPECT_EQ(noisy.stats.resets, 0);
   EXPECT_LT(ate(noisy), 0.08);
-  // Every keyframe after initialization is optimized, and the solve counted (56 of 60 here).
+  // Every keyframe after initialization is optimized, and the solve counted (printed above).
   EXPECT_GE(clean.stats.window_solves, clean.stats.keyframes / 2);
   EXPECT_LE(clean.stats.window_solves_unconverged, clean.stats.window_solves);
 }

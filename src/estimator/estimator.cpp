@@ -25,7 +25,6 @@
 #include <memory>
 #include <set>
 #include <sstream>
-#include <utility>
 
 namespace rgbdvio {
 namespace {
@@ -133,18 +132,31 @@ class Estimator::Impl {
   // ---- optimization ----
   void addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
                           Marginalizer* marginalizer, std::vector<std::unique_ptr<ceres::CostFunction>>* keep);
-  /// dr_kj for an observation with depth: the paper's one 3-d factor under `loss`, or (option
-  /// split_depth_edges) a reprojection under `loss` beside the depth row under depth_loss_.
-  std::vector<std::pair<ceres::CostFunction*, ceres::LossFunction*>> depthEdge(const AnchoredObservation& ao,
-                                                                               double depth_m,
-                                                                               ceres::LossFunction* loss) const;
+  /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
+  /// under `loss`, or (option split_depth_edges) a reprojection under `loss` beside the depth
+  /// row under depth_loss_.
+  template <typename Add>
+  void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, Add&& add) const {
+    if (!options_.split_depth_edges) {
+      add(new DepthEdgeFactor(ao, depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss);
+      return;
+    }
+    add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss);
+    add(new InverseDepthEdgeFactor(ao, depth_m, T_b_c_, options_.depth_noise), depth_loss_.get());
+  }
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
            (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
   }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
-  void rejectOutliers();
-  void measureImageNoise();
+  /// Per-axis reprojection errors (px) of the landmarks rejectOutliers keeps, and how many of
+  /// those have a free λ: what measureImageNoise reads, gathered in the outlier test's pass.
+  struct KeptReprojections {
+    std::vector<double> abs_errors_px;
+    int free_lambdas = 0;
+  };
+  void rejectOutliers(KeptReprojections* kept = nullptr);
+  void measureImageNoise(KeptReprojections& kept);
   void marginalizeOldest();
   std::string detectFailure() const;
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
@@ -491,8 +503,9 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       result.is_keyframe = true;
       initializeLandmarks();
       optimizeWindow(options_.max_iterations, &result.timing);
-      rejectOutliers();
-      measureImageNoise();
+      KeptReprojections kept;
+      rejectOutliers(&kept);
+      measureImageNoise(kept);
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -733,20 +746,13 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
-      for (const auto& [cost, l] : depthEdge(ao, o.depth_m, loss)) add(cost, l, {pose_i, pose_j, lambda, td_});
+      addDepthEdge(ao, o.depth_m, loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
+        add(cost, l, {pose_i, pose_j, lambda, td_});
+      });
     } else {
       add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_});
     }
   }
-}
-
-std::vector<std::pair<ceres::CostFunction*, ceres::LossFunction*>> Estimator::Impl::depthEdge(
-    const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss) const {
-  if (!options_.split_depth_edges) {
-    return {{new DepthEdgeFactor(ao, depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss}};
-  }
-  return {{new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss},
-          {new InverseDepthEdgeFactor(ao, depth_m, T_b_c_, options_.depth_noise), depth_loss_.get()}};
 }
 
 void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing) {
@@ -823,9 +829,11 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   timing->optimization_ms += msSince(t0);
 }
 
-void Estimator::Impl::rejectOutliers() {
+void Estimator::Impl::rejectOutliers(KeptReprojections* kept) {
   std::vector<uint64_t> bad;
-  const double max_err = 3.0 * options_.pixel_sigma_px / camera_.focalLength() * 1.5;  // ≈ 4.5σ
+  const double f = camera_.focalLength();
+  const double max_err = 3.0 * options_.pixel_sigma_px / f * 1.5;  // ≈ 4.5σ
+  std::vector<double> errors_px;  // this landmark's, for `kept`
   for (auto& [id, lm] : map_.landmarks()) {
     if (lm.state == LambdaState::unknown) continue;
     if (!(lm.inverse_depth > 1.0 / 100.0) || lm.inverse_depth > 1.0 / 0.05) {
@@ -839,6 +847,7 @@ void Estimator::Impl::rejectOutliers() {
         T_w_ci * (Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0) / lm.inverse_depth);
     double sum = 0.0;
     int n = 0;
+    errors_px.clear();
     for (size_t k = 1; k < lm.observations.size(); ++k) {
       const Keyframe* kf = keyframeById(lm.observations[k].keyframe_id);
       if (kf == nullptr) continue;
@@ -846,43 +855,32 @@ void Estimator::Impl::rejectOutliers() {
       if (P_c.z() <= 0.0) {
         sum += 1e3;
       } else {
-        sum += (P_c.head<2>() / P_c.z() - lm.observations[k].xy).norm();
+        const Eigen::Vector2d e = P_c.head<2>() / P_c.z() - lm.observations[k].xy;
+        sum += e.norm();
+        errors_px.push_back(f * std::abs(e.x()));
+        errors_px.push_back(f * std::abs(e.y()));
       }
       ++n;
     }
-    if (n > 0 && sum / n > max_err) bad.push_back(id);
+    if (n > 0 && sum / n > max_err) {
+      bad.push_back(id);
+    } else if (kept != nullptr && lm.observations.size() >= 2) {
+      kept->abs_errors_px.insert(kept->abs_errors_px.end(), errors_px.begin(), errors_px.end());
+      if (lm.state == LambdaState::free) ++kept->free_lambdas;
+    }
   }
   for (uint64_t id : bad) map_.erase(id);
 }
 
 // The image noise the window's tracks show: the robust spread (1.4826 · median |e|) of the
-// reprojection errors at the solution, per axis, corrected for the degrees of freedom the
+// reprojection errors at the solution (those of the landmarks rejectOutliers kept), per axis, corrected for the degrees of freedom the
 // solution absorbed (free inverse depths, poses), smoothed over keyframes. A diagnostic of the
 // measurement model: rendered images track to a few tenths of a pixel, against the σ_τ of
 // 1.5 px the paper (and pixel_sigma_px) assumes for real ones.
-void Estimator::Impl::measureImageNoise() {
-  std::vector<double> errors;
-  int free_lambdas = 0;
-  const double f = camera_.focalLength();
-  for (const auto& [id, lm] : map_.landmarks()) {
-    if (lm.state == LambdaState::unknown || lm.observations.size() < 2) continue;
-    const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
-    if (anchor == nullptr) continue;
-    if (lm.state == LambdaState::free) ++free_lambdas;
-    const Eigen::Vector3d P_w =
-        T_w_c(*anchor) * (Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0) / lm.inverse_depth);
-    for (size_t k = 1; k < lm.observations.size(); ++k) {
-      const Keyframe* kf = keyframeById(lm.observations[k].keyframe_id);
-      if (kf == nullptr) continue;
-      const Eigen::Vector3d P_c = T_w_c(*kf).inverse() * P_w;
-      if (P_c.z() <= 0.0) continue;
-      const Eigen::Vector2d e = f * (P_c.head<2>() / P_c.z() - lm.observations[k].xy);
-      errors.push_back(std::abs(e.x()));
-      errors.push_back(std::abs(e.y()));
-    }
-  }
+void Estimator::Impl::measureImageNoise(KeptReprojections& kept) {
+  std::vector<double>& errors = kept.abs_errors_px;
   const double n = static_cast<double>(errors.size());
-  const double absorbed = free_lambdas + 6.0 * (static_cast<double>(window_.size()) - 1.0);
+  const double absorbed = kept.free_lambdas + 6.0 * (static_cast<double>(window_.size()) - 1.0);
   if (errors.size() < 100 || absorbed >= 0.5 * n) return;
   auto mid = errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2);
   std::nth_element(errors.begin(), mid, errors.end());
@@ -1003,9 +1001,9 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     problem.SetParameterBlockConstant(&lm->inverse_depth);
     const bool depth = useDepthEdges() && depthInRange(f.depth_m, options_);
     if (depth) {
-      for (const auto& [cost, l] : depthEdge(ao, f.depth_m, &loss)) {
+      addDepthEdge(ao, f.depth_m, &loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
         problem.AddResidualBlock(cost, l, pose_i, pose, &lm->inverse_depth, td_);
-      }
+      });
     } else {
       problem.AddResidualBlock(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), &loss, pose_i, pose,
                                &lm->inverse_depth, td_);
