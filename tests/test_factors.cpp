@@ -257,6 +257,35 @@ TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
   expectJacobiansMatch(factor, blocks);
 }
 
+TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
+  const DepthEdgeScene sc;
+  const Transform& T_b_c = structureCoreExtrinsic();
+  const double sigma = 1.5 / 460.0;
+  const Eigen::Vector3d P_w = (sc.T_w_bi * T_b_c) * sc.P_ci;
+  const MapPointFactor factor(P_w, sc.obs.xy_j, T_b_c, sigma);
+  const ReprojectionFactor reprojection(sc.obs, T_b_c, sigma);
+  // At the true pose the point reprojects onto its observation.
+  Blocks blocks = sc.blocks(1.0 / sc.P_ci.z(), 0.0);
+  const double* pose_j[] = {blocks[1].data()};
+  Eigen::Vector2d r;
+  ASSERT_TRUE(factor.Evaluate(pose_j, r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-9);
+  // Moved off it: the value of the reprojection factor of the same point with λ held at the truth.
+  std::vector<double> moved(7);
+  const Eigen::Matrix<double, 6, 1> delta = (Eigen::Matrix<double, 6, 1>() << 0.03, -0.02, 0.01, 0.01, -0.02, 0.015).finished();
+  PoseManifold().Plus(blocks[1].data(), delta.data(), moved.data());
+  blocks[1] = moved;
+  const double* pose_moved[] = {blocks[1].data()};
+  std::vector<const double*> all = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  Eigen::Vector2d r_map;
+  Eigen::Vector2d r_reprojection;
+  ASSERT_TRUE(factor.Evaluate(pose_moved, r_map.data(), nullptr));
+  ASSERT_TRUE(reprojection.Evaluate(all.data(), r_reprojection.data(), nullptr));
+  EXPECT_GT(r_map.norm(), 1.0);
+  EXPECT_LT((r_map - r_reprojection).norm(), 1e-9 * r_map.norm());
+  expectJacobiansMatch(factor, {blocks[1]});
+}
+
 TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {
   DepthNoiseModel m;
   EXPECT_DOUBLE_EQ(m.sigmaDepth(0.5), 0.0007);

@@ -355,7 +355,7 @@ class EstimatorRun {
       timing_log_.open(args_.timing_csv);
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
       timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
-                     "features,features_with_depth,resident_mb,td_ms\n";
+                     "features,features_with_depth,resident_mb,td_ms,map_ms\n";
     }
     wall0_ = std::chrono::steady_clock::now();
   }
@@ -389,7 +389,7 @@ class EstimatorRun {
     for (double x : frame_ms_) sum_frame_ms += x;
     const double rtf = sum_frame_ms > 0.0 ? seq_s / (1e-3 * sum_frame_ms) : 0.0;
     const Percentiles pf = percentiles(frame_ms_), pfe = percentiles(frontend_ms_), pko = percentiles(kf_opt_ms_),
-                      pm = percentiles(marg_ms_), pr = percentiles(refine_ms_);
+                      pm = percentiles(marg_ms_), pr = percentiles(refine_ms_), pmap = percentiles(map_ms_);
     const double init_s =
         st.first_pose_t_ns >= 0 ? 1e-9 * static_cast<double>(st.first_pose_t_ns - first_frame_t_) : -1.0;
 
@@ -416,6 +416,12 @@ class EstimatorRun {
             << "\n";
     summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau "
             << fmt(estimator_->options().pixel_sigma_px, 2) << " px)\n";
+    if (estimator_->options().reuse_map) {
+      summary << "map reuse: " << st.map_recognitions << " keyframes tied to the map (" << st.map_matches
+              << " map points observed) of " << st.map_queries << " searched; the map holds " << st.map_keyframes
+              << " keyframes, " << st.map_points << " points; mean " << fmt(pmap.mean, 2) << " ms, p99 "
+              << fmt(pmap.p99, 2) << " ms per keyframe\n";
+    }
     std::cout << summary.str();
 
     std::string eval_json;
@@ -455,7 +461,10 @@ class EstimatorRun {
          << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs
          << ",\n  \"window_solves\": " << st.window_solves
          << ",\n  \"window_solves_unconverged\": " << st.window_solves_unconverged
-         << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px;
+         << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
+         << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
+         << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
+         << ",\n  \"map_points\": " << st.map_points << ",\n  \"mean_map_ms\": " << pmap.mean;
       if (faulty_ != nullptr) {
         const rgbdvio::FaultCounts& fc = faulty_->counts();
         js << ",\n  \"faults\": \"" << faulty_->plan().describe()
@@ -504,13 +513,14 @@ class EstimatorRun {
                   << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
                   << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
-                  << fmt(1e3 * r.td_s) << "\n";
+                  << fmt(1e3 * r.td_s) << "," << fmt(r.timing.map_ms) << "\n";
     }
     frame_ms_.push_back(r.timing.total_ms);
     frontend_ms_.push_back(r.timing.frontend_ms);
     if (r.is_keyframe && r.has_pose) kf_opt_ms_.push_back(r.timing.optimization_ms);
     if (r.timing.marginalization_ms > 0.0) marg_ms_.push_back(r.timing.marginalization_ms);
     if (r.timing.refinement_ms > 0.0) refine_ms_.push_back(r.timing.refinement_ms);
+    if (r.timing.map_ms > 0.0) map_ms_.push_back(r.timing.map_ms);
     if (r.has_pose) {
       rgbdvio::StampedPose p;
       p.t_ns = r.state.t_ns;
@@ -543,7 +553,7 @@ class EstimatorRun {
   double peak_mb_ = 0.0;
   rgbdvio::Trajectory trajectory_;
   std::map<std::string, long> status_counts_;
-  std::vector<double> frame_ms_, frontend_ms_, kf_opt_ms_, marg_ms_, refine_ms_;
+  std::vector<double> frame_ms_, frontend_ms_, kf_opt_ms_, marg_ms_, refine_ms_, map_ms_;
   int64_t first_frame_t_ = -1;
   int64_t last_frame_t_ = -1;
   int64_t prev_frame_t_ = -1;

@@ -1,11 +1,13 @@
 #include <rgbdvio/estimator/estimator.h>
 
 #include <rgbdvio/estimator/feature_map.h>
+#include <rgbdvio/estimator/keyframe_map.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
+#include <rgbdvio/frontend/binary_descriptor.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/imu/preintegration.h>
 #include <rgbdvio/init/epnp_ransac.h>
@@ -25,6 +27,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <unordered_set>
 
 namespace rgbdvio {
 namespace {
@@ -49,6 +52,14 @@ struct Keyframe {
   /// While re-initializing after a loss: the last output state dead-reckoned with the IMU to
   /// this keyframe's time, output frame. Ties the new session to the old one at the same time.
   std::optional<NavState> dead_reckoned;
+  /// Map reuse: this keyframe's features with their descriptors (stored in the map when the
+  /// keyframe leaves the window), and the stored landmarks it was matched to.
+  std::vector<MapQueryFeature> described;
+  struct MapObservation {
+    Eigen::Vector3d p_w;
+    Eigen::Vector2d xy;
+  };
+  std::vector<MapObservation> map_observations;
 
   NavState state() const { return unpackState(pose, speed_bias, t_ns); }
   void setState(const NavState& s) { packState(s, pose, speed_bias); }
@@ -95,7 +106,8 @@ class Estimator::Impl {
         camera_(camera),
         T_b_c_(T_b_c),
         tracker_(camera, options.tracker),
-        selector_(camera.focalLength(), options.keyframes) {
+        selector_(camera.focalLength(), options.keyframes),
+        keyframe_map_(camera, options.map) {
     options_.validate();
     td_[0] = options_.td_s;
     sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
@@ -158,6 +170,10 @@ class Estimator::Impl {
   void rejectOutliers(KeptReprojections* kept = nullptr);
   void measureImageNoise(KeptReprojections& kept);
   void marginalizeOldest();
+  // ---- map reuse ----
+  void describeKeyframe(Keyframe& kf, const FrameFeatures& features);
+  void matchToMap(Keyframe& kf);
+  StoredKeyframe storedKeyframe(const Keyframe& kf) const;
   std::string detectFailure() const;
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
                        const std::shared_ptr<Preintegration>& preint, int* num_used);
@@ -194,6 +210,10 @@ class Estimator::Impl {
   std::deque<std::unique_ptr<Keyframe>> window_;
   FeatureMap map_;
   std::shared_ptr<LinearizedPrior> prior_;
+  /// The prior holds marginalized map observations: position and heading are observed, and
+  /// the gauge fix after a solve must not undo them.
+  bool prior_anchored_to_map_ = false;
+  KeyframeMap keyframe_map_;
   uint64_t next_kf_id_ = 0;
   bool initialized_ = false;
   int64_t last_frame_t_ns_ = -1;
@@ -501,11 +521,23 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       addKeyframe(features, t_state, predicted, preint);
       closeKeyframeInterval(t_state);
       result.is_keyframe = true;
+      if (options_.reuse_map) {
+        const auto tm = Clock::now();
+        describeKeyframe(*window_.back(), features);
+        result.timing.map_ms += msSince(tm);
+      }
       initializeLandmarks();
       optimizeWindow(options_.max_iterations, &result.timing);
       KeptReprojections kept;
       rejectOutliers(&kept);
       measureImageNoise(kept);
+      if (options_.reuse_map) {
+        // The matches act from the next solve on: a second solve now would double the cost
+        // of this keyframe for a correction a few frames earlier.
+        const auto tm = Clock::now();
+        matchToMap(*window_.back());
+        result.timing.map_ms += msSince(tm);
+      }
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -563,6 +595,11 @@ void Estimator::Impl::reset(const std::string& why) {
   window_.clear();
   map_.clear();
   prior_.reset();
+  prior_anchored_to_map_ = false;
+  // The map is in this session's world frame; the next session starts another.
+  keyframe_map_.clear();
+  stats_.map_keyframes = 0;
+  stats_.map_points = 0;
   preint_kf_.reset();
   kf_boundary_sample_.reset();
   dq_kf_prev_frame_.setIdentity();
@@ -790,6 +827,13 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
     addVisualResiduals(lm, &problem, &loss, nullptr, nullptr);
     if (lm.state == LambdaState::fixed) problem.SetParameterBlockConstant(&lm.inverse_depth);
   }
+  bool anchored_to_map = prior_anchored_to_map_;
+  for (auto& kf : window_) {
+    for (const Keyframe::MapObservation& m : kf->map_observations) {
+      problem.AddResidualBlock(new MapPointFactor(m.p_w, m.xy, T_b_c_, sigma_normalized_), &loss, kf->pose);
+      anchored_to_map = true;
+    }
+  }
 
   const Eigen::Vector3d p0_before(posePosition(window_.front()->pose));
   const Eigen::Quaterniond q0_before(poseRotation(window_.front()->pose));
@@ -810,8 +854,8 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   if (summary.termination_type == ceres::NO_CONVERGENCE) ++stats_.window_solves_unconverged;
 
   // Gauge: position and yaw of the oldest keyframe are unobservable; undo their drift so the
-  // window does not wander along the prior's null space.
-  if (prior_) {
+  // window does not wander along the prior's null space. Unless the map observes them.
+  if (prior_ && !anchored_to_map) {
     const Eigen::Vector3d p0_after(posePosition(window_.front()->pose));
     const Eigen::Quaterniond q0_after(poseRotation(window_.front()->pose));
     const double psi = headingChange(q0_before, q0_after);
@@ -918,7 +962,16 @@ void Estimator::Impl::marginalizeOldest() {
       marg.insert(&lm.inverse_depth);
     }
   }
+  for (const Keyframe::MapObservation& m : k0.map_observations) {
+    keep.emplace_back(new MapPointFactor(m.p_w, m.xy, T_b_c_, sigma_normalized_));
+    marginalizer.addResidualBlock(keep.back().get(), &loss, {k0.pose});
+    prior_anchored_to_map_ = true;
+  }
   prior_ = marginalizer.marginalize(marg, constant);
+  if (options_.reuse_map && keyframe_map_.add(storedKeyframe(k0))) {
+    stats_.map_keyframes = static_cast<int64_t>(keyframe_map_.size());
+    stats_.map_points = static_cast<int64_t>(keyframe_map_.numPoints());
+  }
 
   // Re-anchor the landmarks of k0 at their next keyframe, carrying the current estimate.
   const Transform T_w_c0 = T_w_c(k0);
@@ -946,6 +999,69 @@ void Estimator::Impl::marginalizeOldest() {
     if (lm.anchorKeyframe() != window_.front()->id) continue;
     if (lm.anchor().depth_m > 0.0) applyDepthPolicy(lm);
   }
+}
+
+// ---- map reuse ----------------------------------------------------------------------------
+
+// Describes the keyframe's features in the image just tracked, every patch turned to the
+// direction of gravity in the image (estimated attitude), so that a return to the place under
+// another roll matches.
+void Estimator::Impl::describeKeyframe(Keyframe& kf, const FrameFeatures& features) {
+  const cv::Mat& grey = tracker_.lastGreyImage();
+  if (grey.empty()) return;
+  const Eigen::Quaterniond q_c_w = (kf.T_w_b() * T_b_c_).rotation().conjugate();
+  const Eigen::Vector3d down_c = q_c_w * Eigen::Vector3d(0.0, 0.0, -1.0);
+  const double angle_deg = std::atan2(down_c.y(), down_c.x()) * 180.0 / M_PI;
+  std::vector<Eigen::Vector2d> uv;
+  uv.reserve(features.features.size());
+  for (const TrackedFeature& f : features.features) uv.push_back(f.uv);
+  const std::vector<DescribedPixel> described = describePixels(grey, uv, angle_deg);
+  kf.described.clear();
+  kf.described.reserve(described.size());
+  for (const DescribedPixel& d : described) {
+    const TrackedFeature& f = features.features[d.index];
+    kf.described.push_back({f.id, f.uv, f.xy, d.descriptor});
+  }
+}
+
+// Matches a keyframe, at its estimated pose, to the stored keyframes; the landmarks the match
+// confirms are observed by this keyframe from the next window solve on, and go into the prior
+// with it.
+void Estimator::Impl::matchToMap(Keyframe& kf) {
+  if (kf.described.empty() || keyframe_map_.size() == 0) return;
+  std::unordered_set<uint64_t> live;
+  live.reserve(map_.landmarks().size());
+  for (const auto& [id, lm] : map_.landmarks()) live.insert(id);
+  const MapQueryResult r = keyframe_map_.query(T_w_c(kf), kf.t_ns, kf.described, live);
+  if (r.candidates > 0) ++stats_.map_queries;
+  if (r.inliers.empty()) return;
+  ++stats_.map_recognitions;
+  stats_.map_matches += static_cast<int64_t>(r.inliers.size());
+  kf.map_observations.clear();
+  for (const MapMatch& m : r.inliers) kf.map_observations.push_back({m.p_w, kf.described[m.feature].xy});
+}
+
+// The keyframe as the map keeps it: the world points of its landmarks that the window
+// estimated well (depth fixed, a depth prior, or three observations or more), with the
+// descriptors of its features.
+StoredKeyframe Estimator::Impl::storedKeyframe(const Keyframe& kf) const {
+  StoredKeyframe s;
+  s.t_ns = kf.t_ns;
+  s.T_w_c = T_w_c(kf);
+  s.points.reserve(kf.described.size());
+  for (const MapQueryFeature& f : kf.described) {
+    const Landmark* lm = map_.find(f.track_id);
+    if (lm == nullptr || lm->state == LambdaState::unknown || lm->anchorKeyframe() != kf.id) continue;
+    if (lm->state != LambdaState::fixed && !lm->has_depth_prior && lm->observations.size() < 3) continue;
+    const double z = 1.0 / lm->inverse_depth;
+    if (!(z >= options_.min_depth_m && z <= options_.max_depth_m)) continue;
+    MapPoint p;
+    p.p_w = s.T_w_c * (Eigen::Vector3d(lm->anchor().xy.x(), lm->anchor().xy.y(), 1.0) * z);
+    p.descriptor = f.descriptor;
+    p.track_id = f.track_id;
+    s.points.push_back(p);
+  }
+  return s;
 }
 
 std::string Estimator::Impl::detectFailure() const {
@@ -1059,6 +1175,7 @@ bool Estimator::Impl::tryStaticInitialize(const FrameFeatures& features, int64_t
   window_.clear();
   map_.clear();
   prior_.reset();
+  prior_anchored_to_map_ = false;
   NavState x = r.state;
   x.t_ns = t_state;
   addKeyframe(features, t_state, x, preint);

@@ -51,6 +51,7 @@ void EstimatorOptions::validate() const {
     throw ConfigError("EstimatorOptions: " + field + " must be " + expected);
   };
   if (window_size < 4 || window_size > 50) fail("window_size", "within [4, 50]");
+  map.validate();
   if (!(pixel_sigma_px > 0.0)) fail("pixel_sigma_px", "positive");
   if (!(min_depth_m >= 0.0) || !(max_depth_m > min_depth_m)) fail("min_depth_m/max_depth_m", "0 <= min < max");
   if (!(near_depth_m > 0.0)) fail("near_depth_m", "positive");

@@ -1,6 +1,7 @@
 #include <rgbdvio/factors/vision_factors.h>
 
 #include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/geometry/so3.h>
 
 #include <Eigen/Core>
 
@@ -125,6 +126,32 @@ bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* r
   if (!need_j) return true;
   const Eigen::Matrix<double, 1, 3> dr_dP(0.0, 0.0, inv_sigma_lambda_ / (z * z));
   writeJacobians<1>(dr_dP, ap, Eigen::Matrix<double, 1, 1>::Zero(), jacobians);
+  return true;
+}
+
+MapPointFactor::MapPointFactor(const Eigen::Vector3d& p_w, const Eigen::Vector2d& xy_j, const Transform& T_b_c,
+                               double sigma_normalized)
+    : p_w_(p_w), xy_j_(xy_j), T_c_b_(T_b_c.inverse()), sqrt_info_(1.0 / sigma_normalized) {}
+
+bool MapPointFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const Eigen::Vector3d p_w_b(posePosition(parameters[0]));
+  const Eigen::Matrix3d R_w_b = Eigen::Quaterniond(poseRotation(parameters[0])).normalized().toRotationMatrix();
+  const Eigen::Vector3d P_b = R_w_b.transpose() * (p_w_ - p_w_b);
+  const Eigen::Vector3d P = T_c_b_ * P_b;
+  const double inv_z = 1.0 / P.z();
+  Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_info_ * (P.head<2>() * inv_z - xy_j_);
+  if (jacobians == nullptr || jacobians[0] == nullptr) return true;
+  Eigen::Matrix<double, 2, 3> dr_dP;
+  dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z;
+  dr_dP *= sqrt_info_;
+  // P_b = Rᵀ(P_w − p): d/dδp = −Rᵀ; R ← R Exp(δθ) turns P_b into Exp(−δθ) P_b: d/dδθ = [P_b]×.
+  Eigen::Matrix<double, 3, 6> dPb;
+  dPb.leftCols<3>() = -R_w_b.transpose();
+  dPb.rightCols<3>() = skew(P_b);
+  Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[0]);
+  J.leftCols<6>() = dr_dP * T_c_b_.rotationMatrix() * dPb;
+  J.col(6).setZero();
   return true;
 }
 

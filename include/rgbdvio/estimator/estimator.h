@@ -34,6 +34,7 @@ struct EstimatorTiming {
   double optimization_ms = 0.0;  ///< keyframe window optimization
   double marginalization_ms = 0.0;
   double refinement_ms = 0.0;  ///< non-keyframe motion-only refinement
+  double map_ms = 0.0;         ///< map reuse: describing the keyframe and matching it to the map
   double total_ms = 0.0;
 };
 
@@ -69,6 +70,12 @@ struct EstimatorStats {
   /// keyframe, smoothed over keyframes), px; 0 before the first. A diagnostic: the factors use
   /// EstimatorOptions::pixel_sigma_px.
   double measured_pixel_sigma_px = 0.0;
+  // Map reuse (EstimatorOptions::reuse_map).
+  int64_t map_keyframes = 0;              ///< keyframes the map holds now
+  int64_t map_points = 0;                 ///< their landmarks
+  int64_t map_queries = 0;                ///< keyframes with stored keyframes near enough to search
+  int64_t map_recognitions = 0;           ///< keyframes tied to the map
+  int64_t map_matches = 0;                ///< map points observed by them, in all
 };
 
 class Estimator {

@@ -2,6 +2,7 @@
 // the window, the depth policy, the solver budget and the failure thresholds.
 #pragma once
 
+#include <rgbdvio/estimator/keyframe_map.h>
 #include <rgbdvio/factors/depth_noise_model.h>
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/frontend/keyframe_selector.h>
@@ -85,6 +86,13 @@ struct EstimatorOptions {
   /// they live). false leaves landmarks with two or more later observations out of the prior:
   /// only the oldest keyframe's observation of them is lost.
   bool marginalize_continuing_landmarks = true;
+
+  // ---- map reuse ----
+  /// Keep the keyframes that leave the window, with their landmarks described (ORB), and tie
+  /// a keyframe that returns to a stored place to the landmarks of the first visit
+  /// (MapPointFactor): drift of position and heading stays bounded where the camera revisits.
+  bool reuse_map = false;
+  KeyframeMapOptions map;
 
   // ---- solver ----
   int max_iterations = 8;

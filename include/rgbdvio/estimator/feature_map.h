@@ -74,6 +74,10 @@ class FeatureMap {
     const auto it = landmarks_.find(id);
     return it == landmarks_.end() ? nullptr : &it->second;
   }
+  const Landmark* find(uint64_t id) const {
+    const auto it = landmarks_.find(id);
+    return it == landmarks_.end() ? nullptr : &it->second;
+  }
   std::map<uint64_t, Landmark>& landmarks() { return landmarks_; }
   const std::map<uint64_t, Landmark>& landmarks() const { return landmarks_; }
   size_t size() const { return landmarks_.size(); }

@@ -5,6 +5,8 @@
 //   dr_kj  DepthEdgeFactor      Σ^(-1/2)[X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] in keyframe j
 //          InverseDepthEdgeFactor  (1/Z_j − 1/Ẑ_j)/σ_λ alone: with a ReprojectionFactor beside it,
 //                               dr_kj split so that each part has its own robust loss
+//          MapPointFactor       reprojection of a fixed world point of the reused map (map
+//                               reuse, estimator/keyframe_map.h) into keyframe j: pose_j only
 // Parameter blocks: pose_i (7), pose_j (7), λ (1), t_d (1) (hold t_d constant when the time
 // offset is not estimated). Jacobians in the tangent convention of state_blocks.h.
 #pragma once
@@ -69,6 +71,21 @@ class InverseDepthEdgeFactor final : public ceres::SizedCostFunction<1, 7, 7, 1,
   double inverse_depth_j_;
   Transform T_b_c_;
   double inv_sigma_lambda_;
+};
+
+/// Σ^(-1/2)(π(T_c_b T_bj_w P_w) − x_j) for a landmark of an earlier visit, held fixed at the
+/// world point the map stored: it ties keyframe j to the map. One block, pose_j (7).
+class MapPointFactor final : public ceres::SizedCostFunction<2, 7> {
+ public:
+  MapPointFactor(const Eigen::Vector3d& p_w, const Eigen::Vector2d& xy_j, const Transform& T_b_c,
+                 double sigma_normalized);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d p_w_;
+  Eigen::Vector2d xy_j_;
+  Transform T_c_b_;
+  double sqrt_info_;
 };
 
 }  // namespace rgbdvio

@@ -116,6 +116,8 @@ class FeatureTracker {
 
   const PinholeCamera& camera() const { return camera_; }
   const FeatureTrackerOptions& options() const { return options_; }
+  /// The grey image of the last frame tracked (empty before the first), until the next track().
+  const cv::Mat& lastGreyImage() const { return grey_; }
 
  private:
   void trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out);
