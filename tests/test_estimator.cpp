@@ -33,41 +33,50 @@ namespace {
 
 constexpr double kDuration = 14.0;
 
-// The dataset is rendered once per test session and shared: ctest runs each TEST as its own
+// A dataset is rendered once per test session and shared: ctest runs each TEST as its own
 // process, several at a time, all children of one ctest process. The first to take the lock
 // renders into a folder named after that parent; the others wait, then reuse it. Folders of
-// finished sessions are removed.
+// finished sessions are removed. `stem` names the sequence (its folders and its lock).
+std::string renderShared(const std::string& stem, const std::string& builtin, double duration_s) {
+  const std::filesystem::path root(RGBDVIO_TEST_TMP_DIR);
+  std::filesystem::create_directories(root);
+  const int lock_fd = ::open((root / (stem + ".lock")).c_str(), O_CREAT | O_RDWR, 0644);
+  if (lock_fd >= 0) ::flock(lock_fd, LOCK_EX);
+  const std::string session = std::to_string(::getppid());
+  const std::string prefix = stem + "_";
+  const std::filesystem::path d = root / (prefix + session);
+  for (const auto& entry : std::filesystem::directory_iterator(root)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0 || entry.path() == d || entry.path().extension() == ".lock") continue;
+    const pid_t owner = static_cast<pid_t>(std::atoll(name.c_str() + prefix.size()));
+    if (owner > 0 && ::kill(owner, 0) != 0) std::filesystem::remove_all(entry.path());
+  }
+  if (!std::filesystem::exists(d / "COMPLETE")) {
+    std::filesystem::remove_all(d);
+    sim::SimConfig cfg;
+    cfg.seed = 11;
+    cfg.builtin = builtin;
+    cfg.sequence.duration_s = duration_s;
+    cfg.sequence.show_progress = false;
+    sim::simulateSequence(cfg, d.string());
+    std::ofstream(d / "COMPLETE") << "ok\n";
+  }
+  if (lock_fd >= 0) {
+    ::flock(lock_fd, LOCK_UN);
+    ::close(lock_fd);
+  }
+  return d.string();
+}
+
+// The walk most tests share.
 const std::string& sequenceDir() {
-  static const std::string dir = [] {
-    const std::filesystem::path root(RGBDVIO_TEST_TMP_DIR);
-    std::filesystem::create_directories(root);
-    const int lock_fd = ::open((root / "estimator_sequence.lock").c_str(), O_CREAT | O_RDWR, 0644);
-    if (lock_fd >= 0) ::flock(lock_fd, LOCK_EX);
-    const std::string session = std::to_string(::getppid());
-    const std::filesystem::path d = root / ("estimator_sequence_" + session);
-    for (const auto& entry : std::filesystem::directory_iterator(root)) {
-      const std::string name = entry.path().filename().string();
-      const std::string prefix = "estimator_sequence_";
-      if (name.rfind(prefix, 0) != 0 || entry.path() == d) continue;
-      const pid_t owner = static_cast<pid_t>(std::atoll(name.c_str() + prefix.size()));
-      if (owner > 0 && ::kill(owner, 0) != 0) std::filesystem::remove_all(entry.path());
-    }
-    if (!std::filesystem::exists(d / "COMPLETE")) {
-      std::filesystem::remove_all(d);
-      sim::SimConfig cfg;
-      cfg.seed = 11;
-      cfg.builtin = "handheld_loop";
-      cfg.sequence.duration_s = kDuration;
-      cfg.sequence.show_progress = false;
-      sim::simulateSequence(cfg, d.string());
-      std::ofstream(d / "COMPLETE") << "ok\n";
-    }
-    if (lock_fd >= 0) {
-      ::flock(lock_fd, LOCK_UN);
-      ::close(lock_fd);
-    }
-    return d.string();
-  }();
+  static const std::string dir = renderShared("estimator_sequence", "handheld_loop", kDuration);
+  return dir;
+}
+
+// Back and forth along a wall, every view revisited (map reuse).
+const std::string& revisitingSequenceDir() {
+  static const std::string dir = renderShared("estimator_revisits", "back_and_forth", 30.0);
   return dir;
 }
 
@@ -85,8 +94,9 @@ struct EstimatorRun {
 // Runs the estimator over the shared sequence; `edit` may change (or drop) each event,
 // `configure` the options.
 template <typename Edit, typename Configure>
-EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure) {
-  std::unique_ptr<DatasetReader> reader = openDataset(sequenceDir());
+EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
+                         const std::string& dir = sequenceDir()) {
+  std::unique_ptr<DatasetReader> reader = openDataset(dir);
   const SensorCalibration& cal = *reader->calibration();
   EstimatorOptions options;
   options.mode = mode;
@@ -132,8 +142,8 @@ EstimatorRun runSequence(EstimatorMode mode) {
   return runSequence(mode, [](SensorEvent*) { return true; });
 }
 
-double ate(const EstimatorRun& run) {
-  const std::optional<Trajectory> gt = openDataset(sequenceDir())->groundTruth();
+double ate(const EstimatorRun& run, const std::string& dir = sequenceDir()) {
+  const std::optional<Trajectory> gt = openDataset(dir)->groundTruth();
   EXPECT_TRUE(gt.has_value());
   return evaluateTrajectory(*gt, run.trajectory).ate.position_m.rmse;
 }
@@ -330,6 +340,60 @@ TEST(Estimator, MeasuresTheImageNoiseOfItsTracks) {
   // Every keyframe after initialization is optimized, and the solve counted (printed above).
   EXPECT_GE(clean.stats.window_solves, clean.stats.keyframes / 2);
   EXPECT_LE(clean.stats.window_solves_unconverged, clean.stats.window_solves);
+}
+
+// Map reuse (on by default) on a walk back and forth along a wall (30 s, every view revisited
+// every 10 s). Monocular VIO drifts there by a centimetre (0.0117 m ATE when this was written); tied to the
+// map of its first pass it stays within a few millimetres (0.0040 m). The full mode, at 2 mm
+// without the map, must stay where it is with it (0.0033 m: the map's own error of a few
+// millimetres sets the floor). The map keeps the first visit of each place, so it stops
+// growing where the camera only returns.
+TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
+  const std::string dir = revisitingSequenceDir();
+  const auto withMap = [](EstimatorOptions* o) { o->reuse_map = true; };
+  const auto keep = [](SensorEvent*) { return true; };
+  const EstimatorRun mono =
+      runSequence(EstimatorMode::no_depth, keep, [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
+  const EstimatorRun mono_map = runSequence(EstimatorMode::no_depth, keep, withMap, dir);
+  const EstimatorRun full_map = runSequence(EstimatorMode::rgbdvio, keep, withMap, dir);
+  const EstimatorStats& st = full_map.stats;
+  std::cout << "ATE no_depth " << ate(mono, dir) << " m, with the map " << ate(mono_map, dir) << " m; full mode with the map "
+            << ate(full_map, dir) << " m; " << st.map_recognitions << " of " << st.keyframes
+            << " keyframes tied to the map (" << st.map_matches << " points), the map holds " << st.map_keyframes
+            << " keyframes\n";
+  EXPECT_EQ(mono.stats.map_recognitions, 0);
+  EXPECT_GT(mono_map.stats.map_recognitions, 50);
+  EXPECT_LT(ate(mono_map, dir), 0.6 * ate(mono, dir));
+  EXPECT_GT(st.map_recognitions, st.keyframes / 3);
+  EXPECT_GT(st.map_matches, 20 * st.map_recognitions);
+  EXPECT_LT(ate(full_map, dir), 0.006);
+  EXPECT_EQ(st.resets, 0);
+  EXPECT_GT(st.map_keyframes, 5);
+  EXPECT_LT(st.map_keyframes, st.keyframes / 4);
+
+  // Blind for 3 s from 12 s: the estimator loses track and re-initializes, and the new session
+  // continues from IMU dead reckoning. The map outlives the reset, so the new session is tied
+  // back to it (0.0083 m against 0.0176 m without the map when this was written).
+  int64_t t0 = -1;
+  const auto blind = [&t0](SensorEvent* ev) {
+    if (ev->kind != SensorEvent::Kind::frame) return true;
+    if (t0 < 0) t0 = ev->frame.t_ns;
+    const double t = seconds(ev->frame.t_ns, t0);
+    if (t > 12.0 && t < 15.0) {
+      ev->frame.image.setTo(cv::Scalar::all(0));
+      ev->frame.depth = cv::Mat();
+    }
+    return true;
+  };
+  const EstimatorRun lost = runSequence(
+      EstimatorMode::rgbdvio, blind, [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
+  t0 = -1;
+  const EstimatorRun relocalized = runSequence(EstimatorMode::rgbdvio, blind, withMap, dir);
+  std::cout << "blind 12-15 s: ATE " << ate(lost, dir) << " m without the map, " << ate(relocalized, dir)
+            << " m with it; resets " << lost.stats.resets << " / " << relocalized.stats.resets << "\n";
+  EXPECT_GE(lost.stats.resets, 1);
+  EXPECT_GE(relocalized.stats.resets, 1);
+  EXPECT_LT(ate(relocalized, dir), 0.6 * ate(lost, dir));
 }
 
 TEST(Estimator, RejectsInvalidOptions) {

@@ -2,6 +2,7 @@
 // shared helper; residual values against their definitions.
 #include "jacobian_check.h"
 
+#include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/state_blocks.h>
@@ -284,6 +285,33 @@ TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
   EXPECT_GT(r_map.norm(), 1.0);
   EXPECT_LT((r_map - r_reprojection).norm(), 1e-9 * r_map.norm());
   expectJacobiansMatch(factor, {blocks[1]});
+}
+
+TEST(HeadingPositionPrior, PenalisesPositionAndHeadingButNotTiltAndJacobiansMatch) {
+  // An upright Structure Core attitude (body x up), where the heading of one body axis is
+  // undefined: the prior's closest-yaw heading is not.
+  const Eigen::Quaterniond q0 = expQuaternion({0.0, -M_PI / 2.0, 0.0}) * expQuaternion({0.05, 0.1, -0.02});
+  const Transform T0(q0, Eigen::Vector3d(1.0, -2.0, 1.4));
+  const HeadingPositionPrior prior(T0, 0.01, 0.002);
+  const auto residual = [&](const Eigen::Quaterniond& q, const Eigen::Vector3d& p) {
+    const std::vector<double> block = poseBlock(p, q);
+    const double* b[] = {block.data()};
+    Eigen::Vector4d r;
+    EXPECT_TRUE(prior.Evaluate(b, r.data(), nullptr));
+    return r;
+  };
+  EXPECT_LT(residual(q0, T0.translation()).norm(), 1e-12);
+  const Eigen::Vector4d moved = residual(q0, T0.translation() + Eigen::Vector3d(0.02, 0.0, -0.01));
+  EXPECT_NEAR(moved(0), 2.0, 1e-9);
+  EXPECT_NEAR(moved(2), -1.0, 1e-9);
+  // A turn of 0.004 rad about the vertical is two sigmas of heading; a tilt is no heading at all.
+  const Eigen::Quaterniond turned = expQuaternion({0.0, 0.0, 0.004}) * q0;
+  EXPECT_NEAR(residual(turned, T0.translation())(3), 2.0, 1e-6);
+  const Eigen::Quaterniond tilted = expQuaternion({0.03, 0.0, 0.0}) * q0;
+  EXPECT_NEAR(residual(tilted, T0.translation())(3), 0.0, 1e-9);
+  // Jacobians away from the prior's value, where they are not the identity's.
+  const Eigen::Quaterniond q = expQuaternion({0.1, -0.05, 0.3}) * q0;
+  expectJacobiansMatch(prior, {poseBlock(T0.translation() + Eigen::Vector3d(0.1, 0.2, 0.0), q)});
 }
 
 TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {

@@ -3,6 +3,7 @@
 #include <rgbdvio/estimator/feature_map.h>
 #include <rgbdvio/estimator/keyframe_map.h>
 #include <rgbdvio/factors/imu_factor.h>
+#include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/state_blocks.h>
@@ -213,6 +214,7 @@ class Estimator::Impl {
   /// The prior holds marginalized map observations: position and heading are observed, and
   /// the gauge fix after a solve must not undo them.
   bool prior_anchored_to_map_ = false;
+  int64_t session_start_t_ns_ = 0;  ///< state time of the last initialization
   KeyframeMap keyframe_map_;
   uint64_t next_kf_id_ = 0;
   bool initialized_ = false;
@@ -439,6 +441,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
     const auto ti = Clock::now();
     if (tryStaticInitialize(features, t_state, frame_preint, &static_why)) {
       initialized_ = true;
+      session_start_t_ns_ = t_state;
       recent_imu_.clear();
       optimizeWindow(options_.max_iterations, &result.timing);
       if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
@@ -476,6 +479,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         ++stats_.init_attempts;
         if (tryInitialize(&why)) {
           initialized_ = true;
+          session_start_t_ns_ = t_state;
           optimizeWindow(options_.max_iterations * 2, &result.timing);
           rejectOutliers();
           if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
@@ -596,10 +600,7 @@ void Estimator::Impl::reset(const std::string& why) {
   map_.clear();
   prior_.reset();
   prior_anchored_to_map_ = false;
-  // The map is in this session's world frame; the next session starts another.
-  keyframe_map_.clear();
-  stats_.map_keyframes = 0;
-  stats_.map_points = 0;
+  // The map stays: it is kept in the output frame, which continues across sessions.
   preint_kf_.reset();
   kf_boundary_sample_.reset();
   dq_kf_prev_frame_.setIdentity();
@@ -837,6 +838,11 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 
   const Eigen::Vector3d p0_before(posePosition(window_.front()->pose));
   const Eigen::Quaterniond q0_before(poseRotation(window_.front()->pose));
+  if (prior_ && anchored_to_map) {
+    problem.AddResidualBlock(new HeadingPositionPrior(window_.front()->T_w_b(), options_.map_gauge_sigma_m,
+                                                      options_.map_gauge_sigma_deg * M_PI / 180.0),
+                             nullptr, window_.front()->pose);
+  }
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
@@ -968,7 +974,8 @@ void Estimator::Impl::marginalizeOldest() {
     prior_anchored_to_map_ = true;
   }
   prior_ = marginalizer.marginalize(marg, constant);
-  if (options_.reuse_map && keyframe_map_.add(storedKeyframe(k0))) {
+  const bool settled = 1e-9 * static_cast<double>(k0.t_ns - session_start_t_ns_) >= options_.map_settle_s;
+  if (options_.reuse_map && settled && keyframe_map_.add(storedKeyframe(k0))) {
     stats_.map_keyframes = static_cast<int64_t>(keyframe_map_.size());
     stats_.map_points = static_cast<int64_t>(keyframe_map_.numPoints());
   }
@@ -1032,13 +1039,18 @@ void Estimator::Impl::matchToMap(Keyframe& kf) {
   std::unordered_set<uint64_t> live;
   live.reserve(map_.landmarks().size());
   for (const auto& [id, lm] : map_.landmarks()) live.insert(id);
-  const MapQueryResult r = keyframe_map_.query(T_w_c(kf), kf.t_ns, kf.described, live);
+  // The map is in the output frame (world_from_session_ · session frame), so that it outlives
+  // a reset: a re-initialized session is tied back to it.
+  const MapQueryResult r = keyframe_map_.query(world_from_session_ * T_w_c(kf), kf.t_ns, kf.described, live);
   if (r.candidates > 0) ++stats_.map_queries;
   if (r.inliers.empty()) return;
   ++stats_.map_recognitions;
   stats_.map_matches += static_cast<int64_t>(r.inliers.size());
   kf.map_observations.clear();
-  for (const MapMatch& m : r.inliers) kf.map_observations.push_back({m.p_w, kf.described[m.feature].xy});
+  const Transform session_from_world = world_from_session_.inverse();
+  for (const MapMatch& m : r.inliers) {
+    kf.map_observations.push_back({session_from_world * m.p_w, kf.described[m.feature].xy});
+  }
 }
 
 // The keyframe as the map keeps it: the world points of its landmarks that the window
@@ -1047,7 +1059,7 @@ void Estimator::Impl::matchToMap(Keyframe& kf) {
 StoredKeyframe Estimator::Impl::storedKeyframe(const Keyframe& kf) const {
   StoredKeyframe s;
   s.t_ns = kf.t_ns;
-  s.T_w_c = T_w_c(kf);
+  s.T_w_c = world_from_session_ * T_w_c(kf);  // output frame
   s.points.reserve(kf.described.size());
   for (const MapQueryFeature& f : kf.described) {
     const Landmark* lm = map_.find(f.track_id);

@@ -52,6 +52,8 @@ void EstimatorOptions::validate() const {
   };
   if (window_size < 4 || window_size > 50) fail("window_size", "within [4, 50]");
   map.validate();
+  if (!(map_settle_s >= 0.0)) fail("map_settle_s", ">= 0");
+  if (!(map_gauge_sigma_m > 0.0) || !(map_gauge_sigma_deg > 0.0)) fail("map_gauge_sigma_m/_deg", "positive");
   if (!(pixel_sigma_px > 0.0)) fail("pixel_sigma_px", "positive");
   if (!(min_depth_m >= 0.0) || !(max_depth_m > min_depth_m)) fail("min_depth_m/max_depth_m", "0 <= min < max");
   if (!(near_depth_m > 0.0)) fail("near_depth_m", "positive");

@@ -93,10 +93,28 @@ Transform figureEight(double t) {
   return bodyPose(p, yaw, pitch, roll);
 }
 
+// Stepping sideways along a wall and back, facing it: the same views recur every half period,
+// from nearly the same poses (what map reuse is tested on).
+Transform backAndForth(double t) {
+  const double ramp_s = 2.0;
+  const double period_s = 10.0;  // there and back; 3 m each way, up to 0.94 m/s
+  const double amplitude = 1.5;
+  const double sigma = speedFactor(t, ramp_s);
+  const double phi = kTwoPi / period_s * progress(t, ramp_s);
+  Vector3d p(amplitude * (1.0 - std::cos(phi)), 0.0, 1.4);
+  p.z() += sigma * 0.012 * std::sin(kTwoPi * 1.8 * t);
+  double yaw = 0.5 * M_PI + sigma * 0.15 * std::sin(kTwoPi * 0.13 * t);
+  double pitch = 0.1 + 0.05 * std::sin(kTwoPi * 0.09 * t);
+  double roll = 0.04 * std::sin(kTwoPi * 0.17 * t + 0.3);
+  addTremor(t, &yaw, &pitch, &roll);
+  return bodyPose(p, yaw, pitch, roll);
+}
+
 std::function<Transform(double)> poseFunction(const std::string& name) {
   if (name == "handheld_loop") return [](double t) { return handheldLoop(t, 0.0); };
   if (name == "figure_eight") return figureEight;
   if (name == "static_start") return [](double t) { return handheldLoop(t, 4.0); };
+  if (name == "back_and_forth") return backAndForth;
   std::string known;
   for (const auto& n : builtinTrajectoryNames()) known += (known.empty() ? "" : ", ") + n;
   throw InputError("unknown built-in trajectory '" + name + "' (known: " + known + ")");
@@ -105,13 +123,14 @@ std::function<Transform(double)> poseFunction(const std::string& name) {
 }  // namespace
 
 std::vector<std::string> builtinTrajectoryNames() {
-  return {"handheld_loop", "figure_eight", "static_start"};
+  return {"handheld_loop", "figure_eight", "static_start", "back_and_forth"};
 }
 
 std::string builtinTrajectoryDescription(const std::string& name) {
   if (name == "handheld_loop") return "walking an 8 m x 6 m elliptical loop (22 m/lap, 0.7-0.9 m/s), look-around";
   if (name == "figure_eight") return "a 7 m x 4 m figure eight at up to 1 m/s with strong hand rotation";
   if (name == "static_start") return "4 s held still, then handheld_loop";
+  if (name == "back_and_forth") return "stepping 3 m sideways along a wall and back every 10 s, facing it";
   poseFunction(name);  // throws with the list of names
   return {};
 }

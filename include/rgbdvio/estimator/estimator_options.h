@@ -91,8 +91,19 @@ struct EstimatorOptions {
   /// Keep the keyframes that leave the window, with their landmarks described (ORB), and tie
   /// a keyframe that returns to a stored place to the landmarks of the first visit
   /// (MapPointFactor): drift of position and heading stays bounded where the camera revisits.
-  bool reuse_map = false;
+  /// The map is kept in the output frame and outlives resets. false: a pure sliding window.
+  bool reuse_map = true;
   KeyframeMapOptions map;
+  /// While the map observes the window, the oldest keyframe's position and heading keep a soft
+  /// prior at their value before each solve (HeadingPositionPrior) instead of being held: one
+  /// view of the map pins those directions loosely (a plane seen at 2 m leaves a translation
+  /// and a turn that nearly cancel), so a tie moves the window by what the map shows beyond
+  /// this, and the map's noise averages out over the ties of successive keyframes.
+  /// Keyframes of the first seconds after an initialization are not stored: the map keeps the
+  /// first visit of each place for good, and the estimate (biases, scale) is still settling.
+  double map_settle_s = 3.0;
+  double map_gauge_sigma_m = 0.005;
+  double map_gauge_sigma_deg = 0.1;
 
   // ---- solver ----
   int max_iterations = 8;

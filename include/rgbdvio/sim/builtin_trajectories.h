@@ -16,6 +16,8 @@ namespace rgbdvio::sim {
 /// "figure_eight": a figure eight of 7 m × 4 m at up to 1 m/s with the view along the path and
 ///   stronger hand rotation (up to ~1.5 rad/s).
 /// "static_start": 4 s held still (a little tremor only), then handheld_loop.
+/// "back_and_forth": stepping 3 m sideways along a wall and back every 10 s, facing it (up to
+///   0.94 m/s, a slow ±0.15 rad look-around): every view recurs, for map reuse.
 std::vector<std::string> builtinTrajectoryNames();
 
 /// One-line description for --help.
