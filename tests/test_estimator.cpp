@@ -152,6 +152,21 @@ double seconds(int64_t t_ns, int64_t t0_ns) {
   return 1e-9 * static_cast<double>(t_ns - t0_ns);
 }
 
+// An event edit that blacks out the frames (image black, no depth) between from_s and to_s
+// after the first frame, whose stamp it records in *t0 (set *t0 = -1 before each run).
+auto blindBetween(double from_s, double to_s, int64_t* t0) {
+  return [=](SensorEvent* ev) {
+    if (ev->kind != SensorEvent::Kind::frame) return true;
+    if (*t0 < 0) *t0 = ev->frame.t_ns;
+    const double t = seconds(ev->frame.t_ns, *t0);
+    if (t > from_s && t < to_s) {
+      ev->frame.image.setTo(cv::Scalar::all(0));
+      ev->frame.depth = cv::Mat();
+    }
+    return true;
+  };
+}
+
 }  // namespace
 
 TEST(Estimator, InitializesQuicklyAndTracksTheSimulatedWalk) {
@@ -204,16 +219,7 @@ TEST(Estimator, DegradesToVioWithoutDepthAndRecovers) {
 TEST(Estimator, FallsBackToImuOnlyWithoutVisionAndRecovers) {
   // Black frames (no features) for 1 s from 7 s.
   int64_t t0 = -1;
-  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
-    if (ev->kind != SensorEvent::Kind::frame) return true;
-    if (t0 < 0) t0 = ev->frame.t_ns;
-    const double t = seconds(ev->frame.t_ns, t0);
-    if (t > 7.0 && t < 8.0) {
-      ev->frame.image.setTo(cv::Scalar::all(0));
-      ev->frame.depth = cv::Mat();
-    }
-    return true;
-  });
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, blindBetween(7.0, 8.0, &t0));
   int imu_only = 0;
   int tracking_after = 0;
   for (const auto& [t_ns, st] : run.statuses) {
@@ -375,20 +381,10 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
   // continues from IMU dead reckoning. The map outlives the reset, so the new session is tied
   // back to it (0.0083 m against 0.0176 m without the map when this was written).
   int64_t t0 = -1;
-  const auto blind = [&t0](SensorEvent* ev) {
-    if (ev->kind != SensorEvent::Kind::frame) return true;
-    if (t0 < 0) t0 = ev->frame.t_ns;
-    const double t = seconds(ev->frame.t_ns, t0);
-    if (t > 12.0 && t < 15.0) {
-      ev->frame.image.setTo(cv::Scalar::all(0));
-      ev->frame.depth = cv::Mat();
-    }
-    return true;
-  };
   const EstimatorRun lost = runSequence(
-      EstimatorMode::rgbdvio, blind, [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
+      EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
   t0 = -1;
-  const EstimatorRun relocalized = runSequence(EstimatorMode::rgbdvio, blind, withMap, dir);
+  const EstimatorRun relocalized = runSequence(EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), withMap, dir);
   std::cout << "blind 12-15 s: ATE " << ate(lost, dir) << " m without the map, " << ate(relocalized, dir)
             << " m with it; resets " << lost.stats.resets << " / " << relocalized.stats.resets << "\n";
   EXPECT_GE(lost.stats.resets, 1);

@@ -211,8 +211,8 @@ class Estimator::Impl {
   std::deque<std::unique_ptr<Keyframe>> window_;
   FeatureMap map_;
   std::shared_ptr<LinearizedPrior> prior_;
-  /// The prior holds marginalized map observations: position and heading are observed, and
-  /// the gauge fix after a solve must not undo them.
+  /// The prior holds marginalized map observations: position and heading are observed, so
+  /// the gauge is held softly (HeadingPositionPrior), not reset after each solve.
   bool prior_anchored_to_map_ = false;
   int64_t session_start_t_ns_ = 0;  ///< state time of the last initialization
   KeyframeMap keyframe_map_;
