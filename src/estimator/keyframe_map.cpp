@@ -74,7 +74,7 @@ MapQueryResult KeyframeMap::query(const Transform& T_w_c, int64_t t_ns, const st
     const double d = (s.T_w_c.translation() - T_w_c.translation()).norm();
     const double angle = viewAngleDeg(s.T_w_c, T_w_c);
     if (d > options_.max_center_distance_m || angle > options_.max_view_angle_deg) continue;
-    // Nearest first, a metre of distance weighed like the whole angle limit.
+    // Nearest first: the whole distance limit weighs as much as the whole angle limit.
     candidates.emplace_back(d / options_.max_center_distance_m + angle / options_.max_view_angle_deg, &s);
   }
   if (candidates.empty() || features.size() < static_cast<size_t>(options_.min_inliers)) return result;
