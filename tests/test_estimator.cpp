@@ -4,6 +4,7 @@
 #include "shared_data.h"
 
 #include <rgbdvio/estimator/estimator.h>
+#include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/sim/simulate.h>
@@ -87,22 +88,30 @@ struct EstimatorRun {
   std::vector<std::string> messages;
   std::vector<int64_t> message_t_ns;  ///< frame time of each message
   std::vector<double> td_s;           ///< the time offset in force at each frame
+  Transform T_b_c;                    ///< the extrinsic in force at the last frame
   EstimatorStats stats;
   int64_t first_t_ns = 0;
 };
 
+// The calibration's extrinsic with R_b_c turned by `deg` about (1,1,1)/√3, as the fault
+// injector's extrinsic_deg turns it.
+Transform turnedExtrinsic(const Transform& T_b_c, double deg) {
+  const Eigen::AngleAxisd err(deg * M_PI / 180.0, Eigen::Vector3d::Ones().normalized());
+  return Transform(T_b_c.rotation() * Eigen::Quaterniond(err), T_b_c.translation());
+}
+
 // Runs the estimator over the shared sequence; `edit` may change (or drop) each event,
-// `configure` the options.
+// `configure` the options; the estimator believes an extrinsic `extrinsic_error_deg` off.
 template <typename Edit, typename Configure>
 EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
-                         const std::string& dir = sequenceDir()) {
+                         const std::string& dir = sequenceDir(), double extrinsic_error_deg = 0.0) {
   std::unique_ptr<DatasetReader> reader = openDataset(dir);
   const SensorCalibration& cal = *reader->calibration();
   EstimatorOptions options;
   options.mode = mode;
   options.imu_noise = cal.imu_noise;
   configure(&options);
-  Estimator estimator(cal.camera, cal.T_b_c, options);
+  Estimator estimator(cal.camera, turnedExtrinsic(cal.T_b_c, extrinsic_error_deg), options);
   EstimatorRun run;
   SensorEvent ev;
   bool first = true;
@@ -118,6 +127,7 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
     ++run.status_count[r.status];
     run.statuses.emplace_back(r.t_ns, r.status);
     run.td_s.push_back(r.td_s);
+    run.T_b_c = r.T_b_c;
     if (!r.message.empty()) {
       run.messages.push_back(r.message);
       run.message_t_ns.push_back(r.t_ns);
@@ -425,6 +435,34 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
   EXPECT_LT(ate_estimated, 0.8 * ate_fixed) << "estimated " << ate_estimated << " m, ignored " << ate_fixed << " m";
   EXPECT_LT(ate_estimated, 0.05);
   EXPECT_DOUBLE_EQ(fixed.td_s.back(), 0.0);
+}
+
+TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {
+  // The estimator is told an R_b_c 2° off the truth, the error of a careless calibration.
+  constexpr double kErrorDeg = 2.0;
+  const Transform truth = openDataset(sequenceDir())->calibration()->T_b_c;
+  const auto keep = [](SensorEvent*) { return true; };
+  const auto estimate = [](EstimatorOptions* o) { o->estimate_extrinsic = true; };
+  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, [](EstimatorOptions*) {}, sequenceDir(), kErrorDeg);
+  const EstimatorRun calibrated = runSequence(EstimatorMode::rgbdvio, keep, estimate, sequenceDir(), kErrorDeg);
+  // On the right extrinsic, calibrating must not walk away from it.
+  const EstimatorRun right = runSequence(EstimatorMode::rgbdvio, keep, estimate);
+  const auto deg = [](const Transform& a, const Transform& b) {
+    return rotationAngle(a.rotation(), b.rotation()) * 180.0 / M_PI;
+  };
+  std::cout << "told 2 deg off: ATE " << ate(wrong) << " m kept, " << ate(calibrated) << " m calibrated online (left "
+            << deg(calibrated.T_b_c, truth) << " deg, " << 1e3 * (calibrated.T_b_c.translation() - truth.translation()).norm()
+            << " mm off); told the truth: left " << deg(right.T_b_c, truth) << " deg, ATE " << ate(right) << " m\n";
+  EXPECT_NEAR(deg(wrong.T_b_c, truth), kErrorDeg, 1e-9);  // held fixed without the option
+  EXPECT_LT(deg(calibrated.T_b_c, truth), 0.25 * kErrorDeg);
+  // The lever arm is observed only weakly by a hand-held walk: it may move within its prior's
+  // σ (2 cm), not beyond (7 mm when this was written).
+  EXPECT_LT((calibrated.T_b_c.translation() - truth.translation()).norm(), 0.015);
+  // 0.0152 m kept, 0.0081 m calibrated when this was written; the walk without the error
+  // scores about 0.009 m, so calibrating cannot gain more than about 40 %.
+  EXPECT_LT(ate(calibrated), 0.7 * ate(wrong));
+  EXPECT_LT(deg(right.T_b_c, truth), 0.2);
+  EXPECT_EQ(calibrated.stats.resets, 0);
 }
 
 TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {

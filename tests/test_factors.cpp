@@ -5,6 +5,7 @@
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
+#include <rgbdvio/factors/pose_prior.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/geometry/so3.h>
@@ -79,6 +80,24 @@ const Transform& structureCoreExtrinsic() {
                                    .finished(),
                                Eigen::Vector3d(-0.00817048, 0.015075, -0.0110795));
   return T_b_c;
+}
+
+std::vector<double> extrinsicBlock() {
+  return poseBlock(structureCoreExtrinsic().translation(), structureCoreExtrinsic().rotation());
+}
+
+// The extrinsic 3 cm and 3° away from the calibration: where online calibration evaluates it.
+std::vector<double> movedExtrinsicBlock() {
+  std::vector<double> moved(7);
+  const Eigen::Matrix<double, 6, 1> d = (Eigen::Matrix<double, 6, 1>() << 0.02, -0.01, 0.02, 0.03, 0.02, -0.04).finished();
+  PoseManifold().Plus(extrinsicBlock().data(), d.data(), moved.data());
+  return moved;
+}
+
+std::vector<const double*> blockPointers(const Blocks& blocks) {
+  std::vector<const double*> ptrs;
+  for (const auto& b : blocks) ptrs.push_back(b.data());
+  return ptrs;
 }
 
 std::vector<ImuSample> wiggly(int n) {
@@ -161,12 +180,13 @@ TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
   // Both states placed with t_d = 4 ms: at t_d = 4 ms nothing moves.
   obs.td_reference_i_s = 0.004;
   obs.td_reference_j_s = 0.004;
-  const ReprojectionFactor factor(obs, T_b_c, 1.5 / 460.0);
+  const ReprojectionFactor factor(obs, 1.5 / 460.0);
   Blocks blocks = {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
                    poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
                    {1.0 / P_ci.z()},
-                   {0.004}};
-  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+                   {0.004},
+                   extrinsicBlock()};
+  std::vector<const double*> ptrs = blockPointers(blocks);
   Eigen::Vector2d r;
   ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
   EXPECT_LT(r.norm(), 1e-9);
@@ -174,7 +194,7 @@ TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
   // moving x_j by the difference gives.
   AnchoredObservation later = obs;
   later.td_reference_j_s = 0.010;
-  const ReprojectionFactor shifted(later, T_b_c, 1.5 / 460.0);
+  const ReprojectionFactor shifted(later, 1.5 / 460.0);
   ASSERT_TRUE(shifted.Evaluate(ptrs.data(), r.data(), nullptr));
   EXPECT_NEAR(r.norm(), (0.006 * obs.velocity_j).norm() / (1.5 / 460.0), 1e-3 * r.norm());
   // Away from the optimum, with a time offset in play.
@@ -182,6 +202,8 @@ TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
   blocks[3][0] = 0.012;
   expectJacobiansMatch(factor, blocks);
   expectJacobiansMatch(shifted, blocks);
+  blocks[4] = movedExtrinsicBlock();
+  expectJacobiansMatch(factor, blocks);
 }
 
 TEST(InverseDepthPrior, ResidualAndJacobian) {
@@ -214,7 +236,8 @@ struct DepthEdgeScene {
     return {poseBlock(T_w_bi.translation(), T_w_bi.rotation()),
             poseBlock(T_w_bj.translation(), T_w_bj.rotation()),
             {lambda},
-            {td}};
+            {td},
+            extrinsicBlock()};
   }
 };
 }  // namespace
@@ -224,9 +247,9 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
   const DepthNoiseModel noise;
   const double sigma = 1.5 / 460.0;
   const double measured_z = sc.P_cj.z() + 0.01;  // a 1 cm depth error in keyframe j
-  const DepthEdgeFactor factor(sc.obs, measured_z, structureCoreExtrinsic(), sigma, noise);
+  const DepthEdgeFactor factor(sc.obs, measured_z, sigma, noise);
   Blocks blocks = sc.blocks(1.0 / sc.P_ci.z(), 0.0);
-  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  std::vector<const double*> ptrs = blockPointers(blocks);
   Eigen::Vector3d r;
   ASSERT_TRUE(factor.Evaluate(ptrs.data(), r.data(), nullptr));
   // dr_kj = Σ^(-1/2) [X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] with X_j = Z_j x_j.
@@ -238,16 +261,18 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
   blocks[2][0] = 0.6;
   blocks[3][0] = -0.008;
   expectJacobiansMatch(factor, blocks);
+  blocks[4] = movedExtrinsicBlock();
+  expectJacobiansMatch(factor, blocks);
 }
 
 TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
   const DepthEdgeScene sc;
   const DepthNoiseModel noise;
   const double measured_z = sc.P_cj.z() - 0.02;
-  const InverseDepthEdgeFactor factor(sc.obs, measured_z, structureCoreExtrinsic(), noise);
-  const DepthEdgeFactor edge(sc.obs, measured_z, structureCoreExtrinsic(), 1.5 / 460.0, noise);
+  const InverseDepthEdgeFactor factor(sc.obs, measured_z, noise);
+  const DepthEdgeFactor edge(sc.obs, measured_z, 1.5 / 460.0, noise);
   const Blocks blocks = sc.blocks(0.7, 0.006);
-  std::vector<const double*> ptrs = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  std::vector<const double*> ptrs = blockPointers(blocks);
   double r = 0.0;
   Eigen::Vector3d r_edge;
   ASSERT_TRUE(factor.Evaluate(ptrs.data(), &r, nullptr));
@@ -263,11 +288,11 @@ TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
   const Transform& T_b_c = structureCoreExtrinsic();
   const double sigma = 1.5 / 460.0;
   const Eigen::Vector3d P_w = (sc.T_w_bi * T_b_c) * sc.P_ci;
-  const MapPointFactor factor(P_w, sc.obs.xy_j, T_b_c, sigma);
-  const ReprojectionFactor reprojection(sc.obs, T_b_c, sigma);
+  const MapPointFactor factor(P_w, sc.obs.xy_j, sigma);
+  const ReprojectionFactor reprojection(sc.obs, sigma);
   // At the true pose the point reprojects onto its observation.
   Blocks blocks = sc.blocks(1.0 / sc.P_ci.z(), 0.0);
-  const double* pose_j[] = {blocks[1].data()};
+  const double* pose_j[] = {blocks[1].data(), blocks[4].data()};
   Eigen::Vector2d r;
   ASSERT_TRUE(factor.Evaluate(pose_j, r.data(), nullptr));
   EXPECT_LT(r.norm(), 1e-9);
@@ -276,15 +301,17 @@ TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
   const Eigen::Matrix<double, 6, 1> delta = (Eigen::Matrix<double, 6, 1>() << 0.03, -0.02, 0.01, 0.01, -0.02, 0.015).finished();
   PoseManifold().Plus(blocks[1].data(), delta.data(), moved.data());
   blocks[1] = moved;
-  const double* pose_moved[] = {blocks[1].data()};
-  std::vector<const double*> all = {blocks[0].data(), blocks[1].data(), blocks[2].data(), blocks[3].data()};
+  const double* pose_moved[] = {blocks[1].data(), blocks[4].data()};
+  const std::vector<const double*> all = blockPointers(blocks);
   Eigen::Vector2d r_map;
   Eigen::Vector2d r_reprojection;
   ASSERT_TRUE(factor.Evaluate(pose_moved, r_map.data(), nullptr));
   ASSERT_TRUE(reprojection.Evaluate(all.data(), r_reprojection.data(), nullptr));
   EXPECT_GT(r_map.norm(), 1.0);
   EXPECT_LT((r_map - r_reprojection).norm(), 1e-9 * r_map.norm());
-  expectJacobiansMatch(factor, {blocks[1]});
+  expectJacobiansMatch(factor, {blocks[1], blocks[4]});
+  // Away from the calibration, where the extrinsic's Jacobian is not that of the identity.
+  expectJacobiansMatch(factor, {blocks[1], movedExtrinsicBlock()});
 }
 
 TEST(HeadingPositionPrior, PenalisesPositionAndHeadingButNotTiltAndJacobiansMatch) {
@@ -312,6 +339,26 @@ TEST(HeadingPositionPrior, PenalisesPositionAndHeadingButNotTiltAndJacobiansMatc
   // Jacobians away from the prior's value, where they are not the identity's.
   const Eigen::Quaterniond q = expQuaternion({0.1, -0.05, 0.3}) * q0;
   expectJacobiansMatch(prior, {poseBlock(T0.translation() + Eigen::Vector3d(0.1, 0.2, 0.0), q)});
+}
+
+TEST(PosePrior, IsTheWhitenedPoseErrorAndJacobiansMatch) {
+  const Transform& T0 = structureCoreExtrinsic();
+  const PosePrior prior(T0, 0.02, 0.05);
+  const std::vector<double> at = extrinsicBlock();
+  const double* b0[] = {at.data()};
+  Eigen::Matrix<double, 6, 1> r;
+  ASSERT_TRUE(prior.Evaluate(b0, r.data(), nullptr));
+  EXPECT_LT(r.norm(), 1e-12);
+  // Moved by δ on the manifold: the residual is δ over its sigmas, to first order.
+  const Eigen::Matrix<double, 6, 1> d = (Eigen::Matrix<double, 6, 1>() << 0.002, -0.001, 0.0, 0.001, 0.0, -0.002).finished();
+  std::vector<double> moved(7);
+  PoseManifold().Plus(at.data(), d.data(), moved.data());
+  const double* b1[] = {moved.data()};
+  ASSERT_TRUE(prior.Evaluate(b1, r.data(), nullptr));
+  Eigen::Matrix<double, 6, 1> expected;
+  expected << d.head<3>() / 0.02, d.tail<3>() / 0.05;
+  EXPECT_LT((r - expected).norm(), 1e-3 * expected.norm());
+  expectJacobiansMatch(prior, {movedExtrinsicBlock()});
 }
 
 TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {
@@ -503,9 +550,9 @@ TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {
   AnchoredObservation obs;
   obs.xy_i = {0.1, -0.1};
   obs.xy_j = {0.12, -0.05};
-  ReprojectionFactor f1(obs, T_b_c, 1.5 / 460.0);
+  ReprojectionFactor f1(obs, 1.5 / 460.0);
   obs.xy_j = {0.08, -0.12};
-  ReprojectionFactor f2(obs, T_b_c, 1.5 / 460.0);
+  ReprojectionFactor f2(obs, 1.5 / 460.0);
   std::vector<double> pi = poseBlock(T_w_bi.translation(), T_w_bi.rotation());
   std::vector<double> pj = poseBlock(T_w_bj.translation(), T_w_bj.rotation());
   std::vector<double> lambda = {0.4};
@@ -513,12 +560,13 @@ TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {
   std::vector<double> td = {0.0};
   InverseDepthPrior p1(2.4, 0.01);
   Marginalizer m;
-  m.addResidualBlock(&f1, nullptr, {pi.data(), pj.data(), lambda.data(), td.data()});
-  m.addResidualBlock(&f2, nullptr, {pi.data(), pj.data(), lambda2.data(), td.data()});
+  std::vector<double> extrinsic = poseBlock(T_b_c.translation(), T_b_c.rotation());
+  m.addResidualBlock(&f1, nullptr, {pi.data(), pj.data(), lambda.data(), td.data(), extrinsic.data()});
+  m.addResidualBlock(&f2, nullptr, {pi.data(), pj.data(), lambda2.data(), td.data(), extrinsic.data()});
   m.addResidualBlock(&p1, nullptr, {lambda.data()});
-  const auto prior = m.marginalize({lambda.data()}, {td.data()});
+  const auto prior = m.marginalize({lambda.data()}, {td.data(), extrinsic.data()});
   ASSERT_NE(prior, nullptr);
-  // f2 does not touch λ and stays out: the prior covers pose_i and pose_j only (td constant).
+  // f2 does not touch λ and stays out: the prior covers pose_i and pose_j only (t_d, T_b_c constant).
   EXPECT_EQ(prior->tangentSize(), 6 + 6);
   EXPECT_EQ(prior->J.rows(), 2);  // one 2-d reprojection linearized: rank 2
   MarginalizationFactor factor(prior);

@@ -6,6 +6,7 @@
 #include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/eval/report.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
+#include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/event_fanout.h>
@@ -61,6 +62,7 @@ const char* kUsage =
     "  --no-gt          do not evaluate even if the dataset has a ground truth\n"
     "  --json FILE      write the run's summary (and the evaluation) as JSON\n"
     "  --estimate-td    estimate the camera-IMU time offset online\n"
+    "  --estimate-extrinsic  calibrate the camera-IMU extrinsic online (near the given one)\n"
     "  --threads N      solver threads (default 1)\n"
     "  --options FILE   estimator options from YAML (name: value, dotted or nested names)\n"
     "  --set NAME=VALUE one estimator option, after --options (repeatable), e.g.\n"
@@ -79,7 +81,7 @@ const char* kUsage =
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
     "                   options, from --out, --csv, --json, --timing-csv, --mode, --estimate-td,\n"
-    "                   --threads, --options, --set, --faults; --out is then needed per line, not\n"
+    "                   --estimate-extrinsic, --threads, --options, --set, --faults; --out is then needed per line, not\n"
     "                   on the command line. The runs take turns on one thread (timings are each\n"
     "                   estimator's own; peak memory is the process's)\n"
     "  --quiet          no progress lines\n"
@@ -98,6 +100,7 @@ struct Arguments {
   bool no_gt = false;
   bool quiet = false;
   bool estimate_td = false;
+  bool estimate_extrinsic = false;
   bool print_options = false;
   std::string options_file;
   std::string faults;
@@ -147,6 +150,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->json = value();
     } else if (s == "--estimate-td") {
       a->estimate_td = true;
+    } else if (s == "--estimate-extrinsic") {
+      a->estimate_extrinsic = true;
     } else if (s == "--threads") {
       a->threads = static_cast<int>(parseInt(s, value()));
     } else if (s == "--options") {
@@ -266,7 +271,8 @@ std::string fmt(double v, int digits = 3) {
 // The options one line of a --batch file may set; the rest belong to the whole program.
 bool isPerRunOption(const std::string& flag) {
   static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--mode",
-                                        "--estimate-td", "--threads", "--options", "--set", "--faults"};
+                                        "--estimate-td", "--estimate-extrinsic", "--threads", "--options", "--set",
+                                        "--faults"};
   for (const char* f : kPerRun) {
     if (flag == f) return true;
   }
@@ -309,6 +315,7 @@ std::vector<Arguments> readBatch(const Arguments& global) {
     merged.timing_csv = run.timing_csv;
     merged.mode = run.mode;
     merged.estimate_td = run.estimate_td;
+    merged.estimate_extrinsic = run.estimate_extrinsic;
     merged.threads = run.threads;
     merged.options_file = run.options_file;
     merged.option_assignments = run.option_assignments;
@@ -326,6 +333,7 @@ rgbdvio::EstimatorOptions estimatorOptionsFor(const Arguments& args, const rgbdv
   options.g_norm = cal.g_norm;
   options.td_s = cal.td_s;
   options.estimate_td = args.estimate_td;
+  options.estimate_extrinsic = args.estimate_extrinsic;
   options.min_depth_m = cal.depth.min_depth_m;
   options.max_depth_m = cal.depth.max_depth_m;
   options.near_depth_m = cal.depth.near_depth_m;
@@ -351,6 +359,8 @@ class EstimatorRun {
       throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
     }
     estimator_ = std::make_unique<rgbdvio::Estimator>(cal->camera, cal->T_b_c, estimatorOptionsFor(args, *cal));
+    T_b_c_given_ = cal->T_b_c;
+    T_b_c_last_ = cal->T_b_c;
     if (!args_.timing_csv.empty()) {
       timing_log_.open(args_.timing_csv);
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
@@ -422,6 +432,16 @@ class EstimatorRun {
               << " keyframes, " << st.map_points << " points; mean " << fmt(pmap.mean, 2) << " ms, p99 "
               << fmt(pmap.p99, 2) << " ms per keyframe\n";
     }
+    const double extrinsic_moved_mm = 1e3 * (T_b_c_last_.translation() - T_b_c_given_.translation()).norm();
+    const double extrinsic_turned_deg =
+        rgbdvio::rotationAngle(T_b_c_last_.rotation(), T_b_c_given_.rotation()) * 180.0 / M_PI;
+    if (estimator_->options().estimate_extrinsic) {
+      const Eigen::Vector3d rpy = rgbdvio::logQuaternion(T_b_c_given_.rotation().conjugate() * T_b_c_last_.rotation());
+      summary << "extrinsic calibrated online: " << fmt(extrinsic_moved_mm, 1) << " mm and "
+              << fmt(extrinsic_turned_deg, 2) << " deg from the given one (rotation vector in the camera frame "
+              << fmt(rpy.x() * 180.0 / M_PI, 2) << ", " << fmt(rpy.y() * 180.0 / M_PI, 2) << ", "
+              << fmt(rpy.z() * 180.0 / M_PI, 2) << " deg)\n";
+    }
     std::cout << summary.str();
 
     std::string eval_json;
@@ -464,7 +484,10 @@ class EstimatorRun {
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
          << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
          << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
-         << ",\n  \"map_points\": " << st.map_points << ",\n  \"mean_map_ms\": " << pmap.mean;
+         << ",\n  \"map_points\": " << st.map_points << ",\n  \"mean_map_ms\": " << pmap.mean
+         << ",\n  \"extrinsic_estimated\": " << (estimator_->options().estimate_extrinsic ? "true" : "false")
+         << ",\n  \"extrinsic_change_mm\": " << extrinsic_moved_mm
+         << ",\n  \"extrinsic_change_deg\": " << extrinsic_turned_deg;
       if (faulty_ != nullptr) {
         const rgbdvio::FaultCounts& fc = faulty_->counts();
         js << ",\n  \"faults\": \"" << faulty_->plan().describe()
@@ -534,6 +557,7 @@ class EstimatorRun {
     }
     last_message_ = r.message;
     last_status_ = rgbdvio::toString(r.status);
+    T_b_c_last_ = r.T_b_c;
     if (show_progress_ && frames_ % 300 == 0) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
       std::cerr << "rgbdvio_run: frame " << frames_ << "/" << reader_->frameCount() << "  "
@@ -562,6 +586,8 @@ class EstimatorRun {
   bool was_initialized_ = false;
   std::string last_message_;
   std::string last_status_ = "none";
+  rgbdvio::Transform T_b_c_given_;  ///< the calibration the estimator was given
+  rgbdvio::Transform T_b_c_last_;   ///< the extrinsic in force at the last frame
 };
 
 // The run's stream with its faults, if any, on top of `reader`.

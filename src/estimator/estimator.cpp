@@ -6,6 +6,7 @@
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
+#include <rgbdvio/factors/pose_prior.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/frontend/binary_descriptor.h>
@@ -105,12 +106,14 @@ class Estimator::Impl {
   Impl(const PinholeCamera& camera, const Transform& T_b_c, const EstimatorOptions& options)
       : options_(options),
         camera_(camera),
+        T_b_c_calibration_(T_b_c),
         T_b_c_(T_b_c),
         tracker_(camera, options.tracker),
         selector_(camera.focalLength(), options.keyframes),
         keyframe_map_(camera, options.map) {
     options_.validate();
     td_[0] = options_.td_s;
+    packExtrinsic();
     sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
     depth_loss_ = std::make_unique<ceres::CauchyLoss>(options_.depth_edge_loss_scale);
   }
@@ -141,6 +144,11 @@ class Estimator::Impl {
   bool triangulate(Landmark& lm) const;
   const Keyframe* keyframeById(uint64_t id) const;
   Transform T_w_c(const Keyframe& kf) const { return kf.T_w_b() * T_b_c_; }
+  /// extrinsic_ ← T_b_c_, coefficient for coefficient (no renormalization).
+  void packExtrinsic() {
+    Eigen::Map<Eigen::Vector3d>{extrinsic_} = T_b_c_.translation();
+    Eigen::Map<Eigen::Quaterniond>{extrinsic_ + 3} = T_b_c_.rotation();
+  }
 
   // ---- optimization ----
   void addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
@@ -151,11 +159,11 @@ class Estimator::Impl {
   template <typename Add>
   void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, Add&& add) const {
     if (!options_.split_depth_edges) {
-      add(new DepthEdgeFactor(ao, depth_m, T_b_c_, sigma_normalized_, options_.depth_noise), loss);
+      add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise), loss);
       return;
     }
-    add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss);
-    add(new InverseDepthEdgeFactor(ao, depth_m, T_b_c_, options_.depth_noise), depth_loss_.get());
+    add(new ReprojectionFactor(ao, sigma_normalized_), loss);
+    add(new InverseDepthEdgeFactor(ao, depth_m, options_.depth_noise), depth_loss_.get());
   }
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
@@ -187,7 +195,10 @@ class Estimator::Impl {
   void tieToPreviousSession();
 
   PinholeCamera camera_;
-  Transform T_b_c_;
+  Transform T_b_c_calibration_;  ///< as given; the prior of online calibration (estimate_extrinsic)
+  Transform T_b_c_;              ///< in force: the calibration, or its online estimate
+  /// T_b_c_ as the optimizer's parameter block (pose layout); constant unless estimate_extrinsic.
+  double extrinsic_[kPoseSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0};
   FeatureTracker tracker_;
   KeyframeSelector selector_;
   PoseManifold pose_manifold_;
@@ -579,6 +590,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   }
   for (const auto& [id, lm] : map_.landmarks()) result.num_landmarks += lm.state != LambdaState::unknown ? 1 : 0;
   result.td_s = td_[0];
+  result.T_b_c = T_b_c_;
   result.message += pending_message_;
   pending_message_.clear();
   result.timing.total_ms = msSince(t0);
@@ -609,6 +621,10 @@ void Estimator::Impl::reset(const std::string& why) {
   tracker_.reset();
   selector_.reset();
   td_[0] = options_.td_s;
+  // A new session starts from the calibration again: an online extrinsic learned by the old
+  // one may be what failed.
+  T_b_c_ = T_b_c_calibration_;
+  packExtrinsic();
 }
 
 EstimatorResult Estimator::Impl::resetAndReport(const std::string& why, Clock::time_point t0, EstimatorResult* result) {
@@ -785,10 +801,10 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
       addDepthEdge(ao, o.depth_m, loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
-        add(cost, l, {pose_i, pose_j, lambda, td_});
+        add(cost, l, {pose_i, pose_j, lambda, td_, extrinsic_});
       });
     } else {
-      add(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_});
+      add(new ReprojectionFactor(ao, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_, extrinsic_});
     }
   }
 }
@@ -808,6 +824,16 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   }
   problem.AddParameterBlock(td_, 1);
   if (!options_.estimate_td) problem.SetParameterBlockConstant(td_);
+  problem.AddParameterBlock(extrinsic_, kPoseSize, &pose_manifold_);
+  if (options_.estimate_extrinsic) {
+    // The calibration's prior, in every solve and never marginalized: what the prior_ carries
+    // of the extrinsic is only what the marginalized measurements said.
+    problem.AddResidualBlock(new PosePrior(T_b_c_calibration_, options_.extrinsic_sigma_m,
+                                           options_.extrinsic_sigma_deg * M_PI / 180.0),
+                             nullptr, extrinsic_);
+  } else {
+    problem.SetParameterBlockConstant(extrinsic_);
+  }
   if (!prior_) problem.SetParameterBlockConstant(window_.front()->pose);  // gauge
 
   if (prior_) problem.AddResidualBlock(new MarginalizationFactor(prior_), nullptr, prior_->blocks);
@@ -831,7 +857,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   bool anchored_to_map = prior_anchored_to_map_;
   for (auto& kf : window_) {
     for (const Keyframe::MapObservation& m : kf->map_observations) {
-      problem.AddResidualBlock(new MapPointFactor(m.p_w, m.xy, T_b_c_, sigma_normalized_), &loss, kf->pose);
+      problem.AddResidualBlock(new MapPointFactor(m.p_w, m.xy, sigma_normalized_), &loss, kf->pose, extrinsic_);
       anchored_to_map = true;
     }
   }
@@ -857,6 +883,9 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   ++stats_.window_solves;
+  if (options_.estimate_extrinsic) {
+    T_b_c_ = Transform(Eigen::Quaterniond(poseRotation(extrinsic_)), Eigen::Vector3d(posePosition(extrinsic_)));
+  }
   if (summary.termination_type == ceres::NO_CONVERGENCE) ++stats_.window_solves_unconverged;
 
   // Gauge: position and yaw of the oldest keyframe are unobservable; undo their drift so the
@@ -948,6 +977,7 @@ void Estimator::Impl::marginalizeOldest() {
   std::set<const double*> marg = {k0.pose, k0.speed_bias};
   std::set<const double*> constant;
   if (!options_.estimate_td) constant.insert(td_);
+  if (!options_.estimate_extrinsic) constant.insert(extrinsic_);
   if (prior_) {
     keep.emplace_back(new MarginalizationFactor(prior_));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior_->blocks);
@@ -969,8 +999,8 @@ void Estimator::Impl::marginalizeOldest() {
     }
   }
   for (const Keyframe::MapObservation& m : k0.map_observations) {
-    keep.emplace_back(new MapPointFactor(m.p_w, m.xy, T_b_c_, sigma_normalized_));
-    marginalizer.addResidualBlock(keep.back().get(), &loss, {k0.pose});
+    keep.emplace_back(new MapPointFactor(m.p_w, m.xy, sigma_normalized_));
+    marginalizer.addResidualBlock(keep.back().get(), &loss, {k0.pose, extrinsic_});
     prior_anchored_to_map_ = true;
   }
   prior_ = marginalizer.marginalize(marg, constant);
@@ -1090,6 +1120,14 @@ std::string Estimator::Impl::detectFailure() const {
     if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
   }
   if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
+  if (options_.estimate_extrinsic) {
+    // Five sigmas of the calibration's prior: the online extrinsic has run away.
+    const double moved_m = (T_b_c_.translation() - T_b_c_calibration_.translation()).norm();
+    const double turned_deg = rotationAngle(T_b_c_.rotation(), T_b_c_calibration_.rotation()) * 180.0 / M_PI;
+    if (moved_m > 5.0 * options_.extrinsic_sigma_m || turned_deg > 5.0 * options_.extrinsic_sigma_deg) {
+      os << "extrinsic estimate " << 1e3 * moved_m << " mm and " << turned_deg << " deg from the calibration";
+    }
+  }
   return os.str();
 }
 
@@ -1114,6 +1152,8 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
                            pose, sb);
   problem.AddParameterBlock(td_, 1);
   problem.SetParameterBlockConstant(td_);
+  problem.AddParameterBlock(extrinsic_, kPoseSize, &pose_manifold_);
+  problem.SetParameterBlockConstant(extrinsic_);
   int used = 0;
   for (const TrackedFeature& f : features.features) {
     Landmark* lm = map_.find(f.id);
@@ -1130,11 +1170,11 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     const bool depth = useDepthEdges() && depthInRange(f.depth_m, options_);
     if (depth) {
       addDepthEdge(ao, f.depth_m, &loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
-        problem.AddResidualBlock(cost, l, pose_i, pose, &lm->inverse_depth, td_);
+        problem.AddResidualBlock(cost, l, pose_i, pose, &lm->inverse_depth, td_, extrinsic_);
       });
     } else {
-      problem.AddResidualBlock(new ReprojectionFactor(ao, T_b_c_, sigma_normalized_), &loss, pose_i, pose,
-                               &lm->inverse_depth, td_);
+      problem.AddResidualBlock(new ReprojectionFactor(ao, sigma_normalized_), &loss, pose_i, pose,
+                               &lm->inverse_depth, td_, extrinsic_);
     }
     ++used;
   }

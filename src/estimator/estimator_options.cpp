@@ -65,6 +65,8 @@ void EstimatorOptions::validate() const {
   if (!(imu_gap_accel_std > 0.0) || !std::isfinite(imu_gap_accel_std)) fail("imu_gap_accel_std", "positive");
   if (!(imu_gap_gyro_std > 0.0) || !std::isfinite(imu_gap_gyro_std)) fail("imu_gap_gyro_std", "positive");
   if (!std::isfinite(td_s) || std::abs(td_s) > 0.5) fail("td_s", "finite and within ±0.5 s");
+  if (!(extrinsic_sigma_m > 0.0) || !std::isfinite(extrinsic_sigma_m)) fail("extrinsic_sigma_m", "positive");
+  if (!(extrinsic_sigma_deg > 0.0) || !(extrinsic_sigma_deg <= 30.0)) fail("extrinsic_sigma_deg", "within (0, 30]");
   if (max_iterations < 1) fail("max_iterations", "at least 1");
   if (!(max_solver_time_s > 0.0)) fail("max_solver_time_s", "positive");
   if (num_threads < 1) fail("num_threads", "at least 1");

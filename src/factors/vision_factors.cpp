@@ -20,43 +20,47 @@ bool anyJacobian(double** jacobians, int n) {
   return false;
 }
 
-// Writes d r / d {pose_i, pose_j, λ, t_d} = dr_dP · dP/d(·) (+ the direct t_d term).
+void writePoseJacobian(const Eigen::Matrix<double, Eigen::Dynamic, 6>& J6, double* out) {
+  using RowMajorX7 = Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>;
+  Eigen::Map<RowMajorX7> J(out, J6.rows(), 7);
+  J.leftCols<6>() = J6;
+  J.col(6).setZero();
+}
+
+// Writes d r / d {pose_i, pose_j, λ, t_d, T_b_c} = dr_dP · dP/d(·) (+ the direct t_d term).
 template <int R>
 void writeJacobians(const Eigen::Matrix<double, R, 3>& dr_dP, const AnchoredPoint& ap,
                     const Eigen::Matrix<double, R, 1>& dr_dtd_direct, double** jacobians) {
-  using RowMajorRx7 = Eigen::Matrix<double, R, 7, Eigen::RowMajor>;
-  if (jacobians[0] != nullptr) {
-    Eigen::Map<RowMajorRx7> J(jacobians[0]);
-    J.template leftCols<6>() = dr_dP * ap.J_pose_i;
-    J.col(6).setZero();
-  }
-  if (jacobians[1] != nullptr) {
-    Eigen::Map<RowMajorRx7> J(jacobians[1]);
-    J.template leftCols<6>() = dr_dP * ap.J_pose_j;
-    J.col(6).setZero();
-  }
+  if (jacobians[0] != nullptr) writePoseJacobian(dr_dP * ap.J_pose_i, jacobians[0]);
+  if (jacobians[1] != nullptr) writePoseJacobian(dr_dP * ap.J_pose_j, jacobians[1]);
   if (jacobians[2] != nullptr) Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[2]} = dr_dP * ap.J_lambda;
   if (jacobians[3] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[3]} = dr_dP * ap.J_td + dr_dtd_direct;
   }
+  if (jacobians[4] != nullptr) writePoseJacobian(dr_dP * ap.J_extrinsic, jacobians[4]);
 }
 
-// The anchored point for the blocks [pose_i, pose_j, λ, t_d] that both vision factors take.
-AnchoredPoint transferFromBlocks(double const* const* parameters, const Transform& T_b_c,
-                                 const AnchoredObservation& obs, bool with_jacobians) {
-  return transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]), T_b_c, parameters[2][0], obs,
-                               parameters[3][0], with_jacobians);
+// The anchored point for the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors
+// take, with the Jacobians `jacobians` asks for.
+AnchoredPoint transferFromBlocks(double const* const* parameters, const AnchoredObservation& obs,
+                                 double** jacobians) {
+  AnchoredJacobians which = AnchoredJacobians::none;
+  if (anyJacobian(jacobians, 5)) {
+    which = jacobians[4] != nullptr ? AnchoredJacobians::states_and_extrinsic : AnchoredJacobians::states;
+  }
+  return transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]),
+                               poseFromBlock(parameters[4]), parameters[2][0], obs, parameters[3][0], which);
 }
 
 }  // namespace
 
-ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, const Transform& T_b_c, double sigma)
-    : obs_(obs), T_b_c_(T_b_c), sqrt_info_(1.0 / sigma) {}
+ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, double sigma)
+    : obs_(obs), sqrt_info_(1.0 / sigma) {}
 
 bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
-  const bool need_j = anyJacobian(jacobians, 4);
-  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
+  const bool need_j = anyJacobian(jacobians, 5);
+  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
   const Eigen::Vector3d& P = ap.p_cj;
   const Eigen::Vector3d ray_j = obs_.rayJ(td);
   const double inv_z = 1.0 / P.z();
@@ -81,18 +85,17 @@ bool InverseDepthPrior::Evaluate(double const* const* parameters, double* residu
   return true;
 }
 
-DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Transform& T_b_c,
-                                 double sigma_normalized, const DepthNoiseModel& noise)
+DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
+                                 const DepthNoiseModel& noise)
     : obs_(obs),
       depth_j_(depth_j_m),
-      T_b_c_(T_b_c),
       inv_sigma_xy_(1.0 / (depth_j_m * sigma_normalized)),
       inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
 
 bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
-  const bool need_j = anyJacobian(jacobians, 4);
-  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
+  const bool need_j = anyJacobian(jacobians, 5);
+  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
   const Eigen::Vector3d& P = ap.p_cj;
   const Eigen::Vector3d measured = depth_j_ * obs_.rayJ(td);
   Eigen::Map<Eigen::Vector3d> r(residuals);
@@ -112,15 +115,14 @@ bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residual
 }
 
 InverseDepthEdgeFactor::InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
-                                               const Transform& T_b_c, const DepthNoiseModel& noise)
+                                               const DepthNoiseModel& noise)
     : obs_(obs),
       inverse_depth_j_(1.0 / depth_j_m),
-      T_b_c_(T_b_c),
       inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
 
 bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const bool need_j = anyJacobian(jacobians, 4);
-  const AnchoredPoint ap = transferFromBlocks(parameters, T_b_c_, obs_, need_j);
+  const bool need_j = anyJacobian(jacobians, 5);
+  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
   const double z = ap.p_cj.z();
   residuals[0] = inv_sigma_lambda_ * (inverse_depth_j_ - 1.0 / z);
   if (!need_j) return true;
@@ -129,29 +131,37 @@ bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* r
   return true;
 }
 
-MapPointFactor::MapPointFactor(const Eigen::Vector3d& p_w, const Eigen::Vector2d& xy_j, const Transform& T_b_c,
-                               double sigma_normalized)
-    : p_w_(p_w), xy_j_(xy_j), T_c_b_(T_b_c.inverse()), sqrt_info_(1.0 / sigma_normalized) {}
+MapPointFactor::MapPointFactor(const Eigen::Vector3d& p_w, const Eigen::Vector2d& xy_j, double sigma_normalized)
+    : p_w_(p_w), xy_j_(xy_j), sqrt_info_(1.0 / sigma_normalized) {}
 
 bool MapPointFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const Eigen::Vector3d p_w_b(posePosition(parameters[0]));
   const Eigen::Matrix3d R_w_b = Eigen::Quaterniond(poseRotation(parameters[0])).normalized().toRotationMatrix();
+  const Transform T_c_b = poseFromBlock(parameters[1]).inverse();
   const Eigen::Vector3d P_b = R_w_b.transpose() * (p_w_ - p_w_b);
-  const Eigen::Vector3d P = T_c_b_ * P_b;
+  const Eigen::Vector3d P = T_c_b * P_b;
   const double inv_z = 1.0 / P.z();
   Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_info_ * (P.head<2>() * inv_z - xy_j_);
-  if (jacobians == nullptr || jacobians[0] == nullptr) return true;
+  if (!anyJacobian(jacobians, 2)) return true;
   Eigen::Matrix<double, 2, 3> dr_dP;
   dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
       0.0, inv_z, -P.y() * inv_z * inv_z;
   dr_dP *= sqrt_info_;
-  // P_b = Rᵀ(P_w − p): d/dδp = −Rᵀ; R ← R Exp(δθ) turns P_b into Exp(−δθ) P_b: d/dδθ = [P_b]×.
-  Eigen::Matrix<double, 3, 6> dPb;
-  dPb.leftCols<3>() = -R_w_b.transpose();
-  dPb.rightCols<3>() = skew(P_b);
-  Eigen::Map<Eigen::Matrix<double, 2, 7, Eigen::RowMajor>> J(jacobians[0]);
-  J.leftCols<6>() = dr_dP * T_c_b_.rotationMatrix() * dPb;
-  J.col(6).setZero();
+  const Eigen::Matrix3d R_c_b = T_c_b.rotationMatrix();
+  if (jacobians[0] != nullptr) {
+    // P_b = Rᵀ(P_w − p): d/dδp = −Rᵀ; R ← R Exp(δθ) turns P_b into Exp(−δθ) P_b: d/dδθ = [P_b]×.
+    Eigen::Matrix<double, 3, 6> dPb;
+    dPb.leftCols<3>() = -R_w_b.transpose();
+    dPb.rightCols<3>() = skew(P_b);
+    writePoseJacobian(dr_dP * R_c_b * dPb, jacobians[0]);
+  }
+  if (jacobians[1] != nullptr) {
+    // P = R_c_b (P_b − p_b_c): d/dδp = −R_c_b; R_b_c ← R_b_c Exp(δθ): d/dδθ = [P]×.
+    Eigen::Matrix<double, 3, 6> dP;
+    dP.leftCols<3>() = -R_c_b;
+    dP.rightCols<3>() = skew(P);
+    writePoseJacobian(dr_dP * dP, jacobians[1]);
+  }
   return true;
 }
 

@@ -49,6 +49,7 @@ struct EstimatorResult {
   int num_features_with_depth = 0;
   int num_landmarks = 0;  ///< landmarks in the window with an estimate
   double td_s = 0.0;      ///< current time offset estimate
+  Transform T_b_c;        ///< camera → body extrinsic in force (the online estimate with estimate_extrinsic)
   EstimatorTiming timing;
   std::string message;  ///< why a reset happened, why initialization failed, what was skipped
 };

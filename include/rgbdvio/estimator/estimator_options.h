@@ -80,6 +80,15 @@ struct EstimatorOptions {
   double td_s = 0.0;         ///< initial (or fixed) t_d
   bool estimate_td = false;  ///< estimate t_d online
 
+  // ---- camera-IMU extrinsic T_b_c ----
+  /// Calibrate T_b_c online: it becomes a parameter block of every visual factor, held near
+  /// the calibration by a prior of extrinsic_sigma_m / extrinsic_sigma_deg. For rigs whose
+  /// calibration is not trusted to a fraction of a degree. A session that resets starts from
+  /// the calibration again; one whose estimate leaves five sigmas of it resets.
+  bool estimate_extrinsic = false;
+  double extrinsic_sigma_m = 0.02;
+  double extrinsic_sigma_deg = 3.0;
+
   /// Marginalizing the oldest keyframe: true (VINS-Mono's way) puts every landmark anchored
   /// there into the prior, though those still tracked are then re-anchored and their later
   /// observations used again, so the prior counts them a second time (and more, the longer

@@ -33,18 +33,23 @@ struct AnchoredObservation {
   }
 };
 
-/// P_cj and d P_cj / d {pose_i (6), pose_j (6), λ, t_d}, right-perturbed rotations.
+/// P_cj and d P_cj / d {pose_i (6), pose_j (6), λ, t_d, T_b_c (6)}, right-perturbed rotations
+/// (the extrinsic as a pose block too: p_b_c ← p_b_c + δp, R_b_c ← R_b_c Exp(δθ)).
 struct AnchoredPoint {
   Eigen::Vector3d p_cj;
   Eigen::Matrix<double, 3, 6> J_pose_i;
   Eigen::Matrix<double, 3, 6> J_pose_j;
   Eigen::Vector3d J_lambda;
   Eigen::Vector3d J_td;
+  Eigen::Matrix<double, 3, 6> J_extrinsic;  ///< set only when asked for (online calibration)
 };
 
-/// Evaluates the chain; Jacobians only when `with_jacobians`.
+/// Which Jacobians transferAnchoredPoint computes.
+enum class AnchoredJacobians { none, states, states_and_extrinsic };
+
+/// Evaluates the chain and the Jacobians `which` asks for.
 AnchoredPoint transferAnchoredPoint(const Transform& T_w_bi, const Transform& T_w_bj, const Transform& T_b_c,
                                     double inverse_depth, const AnchoredObservation& obs, double td,
-                                    bool with_jacobians);
+                                    AnchoredJacobians which);
 
 }  // namespace rgbdvio
