@@ -475,6 +475,7 @@ TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
   cfg.sequence.duration_s = 6.0;
   cfg.sequence.show_progress = false;
   sim::simulateSequence(cfg, d.string());
+  Eigen::Vector3d first_gyro_bias = Eigen::Vector3d::Zero();
   const auto run = [&](bool static_start, Trajectory* trajectory) {
     std::unique_ptr<DatasetReader> reader = openDataset(d.string());
     const SensorCalibration& cal = *reader->calibration();
@@ -491,7 +492,10 @@ TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
       }
       if (t0 < 0) t0 = ev.frame.t_ns;
       const EstimatorResult r = estimator.addFrame(ev.frame);
-      if (r.has_pose && trajectory != nullptr) trajectory->push_back({r.state.t_ns, r.state.T_w_b()});
+      if (r.has_pose && trajectory != nullptr) {
+        if (trajectory->empty()) first_gyro_bias = r.state.gyro_bias;
+        trajectory->push_back({r.state.t_ns, r.state.T_w_b()});
+      }
     }
     return estimator.stats().first_pose_t_ns < 0 ? -1.0 : seconds(estimator.stats().first_pose_t_ns, t0);
   };
@@ -527,7 +531,45 @@ TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
   // Plus the hand's slow sway: over a 1 s window its mean acceleration is not zero (a 1 cm sway
   // at 0.5 Hz averages to ~0.1 m/s², 0.6°). Measured here: 1.18° against a floor of 0.47°.
   EXPECT_LT(tilt_deg, bias_tilt_deg + 1.0) << "bias floor " << bias_tilt_deg << " deg";
+  // The hand at rest turns the device by about 2°/s: the IMU's mean rate over the still
+  // window is that turn plus the bias (0.037 rad/s off here, when it was the estimate). The
+  // bias is the raw gyro's turn beyond the images' (init/image_stillness.h).
+  const Eigen::Vector3d b_g(row[11], row[12], row[13]);
+  std::cout << "gyro bias at the static start: " << first_gyro_bias.transpose() << " (truth " << b_g.transpose()
+            << ")\n";
+  EXPECT_LT((first_gyro_bias - b_g).norm(), 0.003);
   // Held still and then walking 2 m: the track stays within a few centimetres.
   EXPECT_LT(evaluateTrajectory(gt, est).ate.position_m.rmse, 0.05);
+  std::filesystem::remove_all(d);
+}
+
+// lab_manual2 begins with the device pushed at a steady 0.38 m/s: to the IMU that is rest
+// (no acceleration, no turn), and a static start there placed the first half second 18 cm
+// behind. The images see the motion and refuse it.
+TEST(Estimator, StaticStartRefusesASteadyPushTheImuTakesForRest) {
+  const std::filesystem::path trajectory = std::filesystem::path(RGBDVIO_SHARED_DIR) / "data/vcu-rvi/groundtruth/lab_manual2.tum";
+  if (!std::filesystem::exists(trajectory)) GTEST_SKIP() << "needs " << trajectory;
+  const std::filesystem::path d =
+      std::filesystem::path(RGBDVIO_TEST_TMP_DIR) / ("steady_push_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  sim::SimConfig cfg;
+  cfg.seed = 1;
+  cfg.trajectory = trajectory.string();
+  cfg.sequence.duration_s = 5.0;
+  cfg.sequence.show_progress = false;
+  sim::simulateSequence(cfg, d.string());
+  const EstimatorRun run = runSequence(EstimatorMode::rgbdvio, [](SensorEvent*) { return true; },
+                                       [](EstimatorOptions*) {}, d.string());
+  bool refused = false;
+  for (const std::string& m : run.messages) {
+    EXPECT_EQ(m.find("initialized from a static start"), std::string::npos) << m;
+    refused = refused || m.find("constant velocity, not rest") != std::string::npos;
+  }
+  EXPECT_TRUE(refused);
+  ASSERT_FALSE(run.trajectory.empty());
+  const double ate_m = ate(run, d.string());
+  std::cout << "steady push: first pose " << seconds(run.trajectory.front().t_ns, run.first_t_ns) << " s, ATE "
+            << ate_m << " m\n";
+  EXPECT_LT(ate_m, 0.02);
   std::filesystem::remove_all(d);
 }

@@ -14,6 +14,7 @@
 #include <rgbdvio/imu/preintegration.h>
 #include <rgbdvio/init/epnp_ransac.h>
 #include <rgbdvio/init/hybrid_pnp.h>
+#include <rgbdvio/init/image_stillness.h>
 #include <rgbdvio/init/initializer.h>
 #include <rgbdvio/init/static_init.h>
 
@@ -23,6 +24,7 @@
 #include <ceres/solver.h>
 
 #include <algorithm>
+#include <unordered_map>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -192,6 +194,10 @@ class Estimator::Impl {
   bool tryInitialize(std::string* why);
   bool tryStaticInitialize(const FrameFeatures& features, int64_t t_state,
                            const std::shared_ptr<Preintegration>& preint, std::string* why);
+  /// The camera's motion from the first frame at or after `since_ns` to `features`, fitted to
+  /// the tracks both hold (image_stillness.h); also the raw gyro's rotation over that time.
+  std::optional<CameraMotionFit> cameraMotionSince(int64_t since_ns, const FrameFeatures& features,
+                                                   Eigen::Quaterniond* q_b0_b1_gyro, double* seconds) const;
   void tieToPreviousSession();
 
   PinholeCamera camera_;
@@ -209,6 +215,13 @@ class Estimator::Impl {
   // IMU stream
   std::deque<ImuSample> imu_pending_;            ///< accepted samples after the last frame's time
   std::deque<ImuSample> recent_imu_;             ///< the last ~2 s of accepted samples (static start)
+  /// Normalized positions of the tracks of the last ~2 s of frames before initialization
+  /// (static start: is the image as still as the IMU?).
+  struct TrackStart {
+    Eigen::Vector2d xy;
+    double depth_m;
+  };
+  std::deque<std::pair<int64_t, std::unordered_map<uint64_t, TrackStart>>> recent_tracks_;
   std::optional<ImuSample> last_imu_;            ///< last accepted sample
   std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
   bool previous_frame_in_imu_gap_ = false;     ///< the last frame was placed across an IMU gap
@@ -447,6 +460,13 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   const KeyframeDecision decision = selector_.decide(features, gyro_predicts ? &R_ckf_ccur : nullptr);
 
   std::string static_why;
+  if (!initialized_ && options_.static_start && image_ok) {
+    std::unordered_map<uint64_t, TrackStart> uv;
+    for (const TrackedFeature& f : features.features) uv.emplace(f.id, TrackStart{f.xy, f.depth_m});
+    recent_tracks_.emplace_back(t_state, std::move(uv));
+    const int64_t keep_ns = static_cast<int64_t>((options_.static_init.window_s + 1.0) * 1e9);
+    while (recent_tracks_.front().first < t_state - keep_ns) recent_tracks_.pop_front();
+  }
   if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok &&
       features.num_with_depth >= options_.min_tracked_landmarks) {
     const auto ti = Clock::now();
@@ -454,6 +474,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
       initialized_ = true;
       session_start_t_ns_ = t_state;
       recent_imu_.clear();
+      recent_tracks_.clear();
       optimizeWindow(options_.max_iterations, &result.timing);
       if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
       tieToPreviousSession();
@@ -491,6 +512,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         if (tryInitialize(&why)) {
           initialized_ = true;
           session_start_t_ns_ = t_state;
+          recent_tracks_.clear();
           optimizeWindow(options_.max_iterations * 2, &result.timing);
           rejectOutliers();
           if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
@@ -621,6 +643,7 @@ void Estimator::Impl::reset(const std::string& why) {
   tracker_.reset();
   selector_.reset();
   td_[0] = options_.td_s;
+  recent_tracks_.clear();
   // A new session starts from the calibration again: an online extrinsic learned by the old
   // one may be what failed.
   T_b_c_ = T_b_c_calibration_;
@@ -1210,6 +1233,38 @@ void Estimator::Impl::tieToPreviousSession() {
 // Static start (RGB-D only): the IMU has been still for StaticInitOptions::window_s up to this
 // frame, so gravity gives roll and pitch, the mean rate the gyro bias, v = 0; the depth of this
 // single frame makes its landmarks metric at once. No parallax needed.
+std::optional<CameraMotionFit> Estimator::Impl::cameraMotionSince(int64_t since_ns,
+                                                                  const FrameFeatures& features,
+                                                                  Eigen::Quaterniond* q_b0_b1_gyro,
+                                                                  double* seconds) const {
+  const auto first = std::find_if(recent_tracks_.begin(), recent_tracks_.end(),
+                                  [&](const auto& frame) { return frame.first >= since_ns; });
+  if (first == recent_tracks_.end() || first->first >= recent_tracks_.back().first) return std::nullopt;
+  // The raw gyro's rotation between the two frames: the bias is what is unknown here.
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  const int64_t t1 = recent_tracks_.back().first;
+  for (size_t k = 1; k < recent_imu_.size(); ++k) {
+    const int64_t a = std::max(recent_imu_[k - 1].t_ns, first->first);
+    const int64_t b = std::min(recent_imu_[k].t_ns, t1);
+    if (b > a) q = q * expQuaternion(recent_imu_[k - 1].gyro * (1e-9 * static_cast<double>(b - a)));
+  }
+  *q_b0_b1_gyro = q;
+  *seconds = 1e-9 * static_cast<double>(t1 - first->first);
+  std::vector<StillnessTrack> tracks;
+  for (const TrackedFeature& f : features.features) {
+    const auto it = first->second.find(f.id);
+    if (it == first->second.end()) continue;
+    tracks.push_back({it->second.xy, it->second.depth_m, f.xy});
+  }
+  const Eigen::Quaterniond q_bc = T_b_c_.rotation();
+  const Eigen::Matrix3d R_c1_c0_gyro = (q_bc.conjugate() * q.conjugate() * q_bc).toRotationMatrix();
+  const CameraMotionFit fit = fitCameraMotion(tracks, R_c1_c0_gyro,
+                                              options_.static_init.gyro_bias_std_radps * std::max(*seconds, 1e-3),
+                                              camera_.focalLength());
+  if (!fit.ok) return std::nullopt;
+  return fit;
+}
+
 bool Estimator::Impl::tryStaticInitialize(const FrameFeatures& features, int64_t t_state,
                                           const std::shared_ptr<Preintegration>& preint, std::string* why) {
   std::vector<ImuSample> samples(recent_imu_.begin(), recent_imu_.end());
@@ -1224,11 +1279,33 @@ bool Estimator::Impl::tryStaticInitialize(const FrameFeatures& features, int64_t
     *why = "static start: the still segment ended before this frame";
     return false;
   }
+  // The IMU is still; are the images? A cart pushed at a steady 0.4 m/s is as still as a
+  // table to the IMU, and a hand at rest turns by degrees a second, which the IMU's mean rate
+  // then takes for gyro bias.
+  Eigen::Quaterniond q_b0_b1_gyro;
+  double seconds = 0.0;
+  const std::optional<CameraMotionFit> motion = cameraMotionSince(r.start_ns, features, &q_b0_b1_gyro, &seconds);
+  if (!motion) {
+    *why = "static start: too few tracks with depth span the still segment";
+    return false;
+  }
+  if (motion->t_c1_c0.norm() > so.max_image_translation_m) {
+    *why = "static start: the images moved " + std::to_string(motion->t_c1_c0.norm()) + " m in " +
+           std::to_string(seconds) + " s of still IMU (constant velocity, not rest)";
+    return false;
+  }
+  NavState x = r.state;
+  if (seconds > 0.2) {
+    // The gyro bias: what the raw gyro turned beyond the images' rotation, per second.
+    const Eigen::Quaterniond q_bc = T_b_c_.rotation();
+    const Eigen::Quaterniond q_b0_b1_images =
+        q_bc * Eigen::Quaterniond(motion->R_c1_c0).conjugate() * q_bc.conjugate();
+    x.gyro_bias = logQuaternion(q_b0_b1_images.conjugate() * q_b0_b1_gyro) / seconds;
+  }
   window_.clear();
   map_.clear();
   prior_.reset();
   prior_anchored_to_map_ = false;
-  NavState x = r.state;
   x.t_ns = t_state;
   addKeyframe(features, t_state, x, preint);
   closeKeyframeInterval(t_state);

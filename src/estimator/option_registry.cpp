@@ -156,6 +156,8 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, static_init.window_s),
       RGBDVIO_FIELD(double, static_init.max_gyro_std),
       RGBDVIO_FIELD(double, static_init.max_accel_std),
+      RGBDVIO_FIELD(double, static_init.max_image_translation_m),
+      RGBDVIO_FIELD(double, static_init.gyro_bias_std_radps),
       RGBDVIO_FIELD(int, init_min_keyframes),
       RGBDVIO_FIELD(double, init_min_parallax_px),
       RGBDVIO_FIELD(int, min_tracked_landmarks),

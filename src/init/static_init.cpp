@@ -54,6 +54,8 @@ void StaticInitOptions::validate() const {
   positive(max_gyro_std, "max_gyro_std");
   positive(max_accel_std, "max_accel_std");
   positive(g_norm, "g_norm");
+  positive(max_image_translation_m, "max_image_translation_m");
+  positive(gyro_bias_std_radps, "gyro_bias_std_radps");
   positive(max_accel_norm_error, "max_accel_norm_error");
 }
 

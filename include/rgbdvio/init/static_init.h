@@ -19,6 +19,12 @@ struct StaticInitOptions {
   double max_accel_std = 0.08;  ///< m/s², per axis, within the window
   double g_norm = 9.81;
   double max_accel_norm_error = 0.5;  ///< | |mean accel| − g_norm |, m/s²
+  /// The IMU cannot tell rest from motion at a constant velocity; the images can
+  /// (init/image_stillness.h). The camera's translation fitted to the tracks over the still
+  /// segment must stay below this, and the gyro bias is the raw gyro's turn beyond the images'.
+  /// Read by the estimator (initializeStatic sees only the IMU).
+  double max_image_translation_m = 0.01;
+  double gyro_bias_std_radps = 0.01;  ///< the fit's prior: how far the raw gyro may be off, per axis
   void validate() const;
 };
 
