@@ -244,45 +244,52 @@ TEST(Estimator, FallsBackToImuOnlyWithoutVisionAndRecovers) {
 }
 
 /// The shared walk with no IMU sample in (7 s, 7 s + gap_s) while the camera keeps running.
-EstimatorRun runWithImuGap(double gap_s) {
+EstimatorRun runWithImuGap(double gap_s, double imu_max_gap_s = EstimatorOptions{}.imu_max_gap_s) {
   int64_t t0 = -1;
-  return runSequence(EstimatorMode::rgbdvio, [&](SensorEvent* ev) {
-    const int64_t t_ns = ev->kind == SensorEvent::Kind::imu ? ev->imu.t_ns : ev->frame.t_ns;
-    if (t0 < 0) t0 = t_ns;
-    const double t = seconds(t_ns, t0);
-    return !(ev->kind == SensorEvent::Kind::imu && t > 7.0 && t < 7.0 + gap_s);
-  });
+  return runSequence(
+      EstimatorMode::rgbdvio,
+      [&](SensorEvent* ev) {
+        const int64_t t_ns = ev->kind == SensorEvent::Kind::imu ? ev->imu.t_ns : ev->frame.t_ns;
+        if (t0 < 0) t0 = t_ns;
+        const double t = seconds(t_ns, t0);
+        return !(ev->kind == SensorEvent::Kind::imu && t > 7.0 && t < 7.0 + gap_s);
+      },
+      [&](EstimatorOptions* o) { o->imu_max_gap_s = imu_max_gap_s; });
 }
 
-TEST(Estimator, BridgesAHalfSecondImuGapWithVision) {
-  // No IMU for 0.5 s from 7 s (under imu_max_gap_s, 1 s): the frames in the gap are placed by
-  // the images, the keyframe interval across it carries the gap's motion uncertainty, and
-  // nothing resets. Without the bridge the estimator reset here and the output jumped by
-  // about the distance walked in the gap (ATE ~0.25 m on this walk).
-  const EstimatorRun run = runWithImuGap(0.5);
+TEST(Estimator, BridgesAnImuGapOfSecondsWithVision) {
+  // No IMU for 3 s from 7 s (under imu_max_gap_s, 5 s): the frames in the gap are placed by
+  // the images (metric, with depth), each keyframe interval across it carries the gap's motion
+  // uncertainty, and nothing resets. Without the bridge the estimator reset here and the
+  // output jumped by about the distance walked in the gap.
+  constexpr double kGapS = 3.0;
+  const EstimatorRun run = runWithImuGap(kGapS);
   const EstimatorRun clean = runSequence(EstimatorMode::rgbdvio);
   int bridged_messages = 0;
   for (const std::string& m : run.messages) bridged_messages += m.find("bridged by vision") != std::string::npos;
-  std::printf("[ estimator ] IMU gap 0.5 s: %ld frames bridged, resets %ld, ATE %.4f m (without the gap %.4f m)\n",
+  std::printf("[ estimator ] IMU gap 3 s: %ld frames bridged, resets %ld, ATE %.4f m (without the gap %.4f m)\n",
               static_cast<long>(run.stats.frames_in_imu_gap), static_cast<long>(run.stats.resets), ate(run), ate(clean));
   EXPECT_EQ(run.stats.resets, 0);
-  // 15 frames in 0.5 s at 30 Hz, less the first few, within imu_gap_step_s of the last sample.
-  EXPECT_GE(run.stats.frames_in_imu_gap, 10);
+  // 90 frames in 3 s at 30 Hz, less the first, within imu_gap_step_s of the last sample.
+  EXPECT_GE(run.stats.frames_in_imu_gap, 85);
   EXPECT_EQ(bridged_messages, run.stats.frames_in_imu_gap) << "each bridged frame says so";
   int tracking_in_gap = 0;
   for (const auto& [t_ns, st] : run.statuses) {
     const double t = seconds(t_ns, run.first_t_ns);
-    if (t > 7.1 && t < 7.5 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) ++tracking_in_gap;
+    if (t > 7.1 && t < 7.0 + kGapS && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) {
+      ++tracking_in_gap;
+    }
   }
-  EXPECT_GE(tracking_in_gap, 10) << "frames in the gap keep their poses";
+  EXPECT_GE(tracking_in_gap, 85) << "frames in the gap keep their poses";
   // The bridge may cost a little accuracy, never the decimetres of a reset.
   EXPECT_LT(ate(run), ate(clean) + 0.02);
 }
 
 TEST(Estimator, ResetsOnAnImuGapLongerThanTheBridge) {
-  // 1.5 s without IMU is more than imu_max_gap_s (1 s): the estimator must reset within it of
-  // the gap's start and re-initialize; keyframes inside the gap must not hide it.
-  const EstimatorRun run = runWithImuGap(1.5);
+  // 1.5 s without IMU is more than an imu_max_gap_s of 1 s: the estimator must reset within
+  // it of the gap's start and re-initialize; keyframes inside the gap must not hide it.
+  constexpr double kMaxGapS = 1.0;
+  const EstimatorRun run = runWithImuGap(1.5, kMaxGapS);
   double first_reset_s = -1.0;
   for (size_t k = 0; k < run.messages.size(); ++k) {
     if (first_reset_s < 0.0 && run.messages[k].find("reset: IMU") != std::string::npos) {
@@ -291,7 +298,7 @@ TEST(Estimator, ResetsOnAnImuGapLongerThanTheBridge) {
   }
   ASSERT_GE(first_reset_s, 0.0) << "the IMU gap must cause a reset";
   EXPECT_GT(first_reset_s, 7.0);
-  EXPECT_LT(first_reset_s, 7.0 + EstimatorOptions{}.imu_max_gap_s + 0.05);
+  EXPECT_LT(first_reset_s, 7.0 + kMaxGapS + 0.05);
   int tracking_after = 0;
   for (const auto& [t_ns, st] : run.statuses) {
     if (seconds(t_ns, run.first_t_ns) > 12.0 && (st == EstimatorStatus::ok || st == EstimatorStatus::degraded_vio)) {

@@ -62,9 +62,11 @@ struct EstimatorOptions {
   ImuNoise imu_noise;
   double g_norm = 9.81;
   /// IMU gaps up to this long are bridged by vision once initialized (a keyframe interval
-  /// over a gap carries the gap's motion uncertainty, below, so the images place the frames);
-  /// longer gaps, a gap without usable vision, and any gap before initialization reset.
-  double imu_max_gap_s = 1.0;
+  /// over a gap carries the gap's motion uncertainty, below, so the images place the frames:
+  /// with depth they are metric on their own); longer gaps, a gap without usable vision, and
+  /// any gap before initialization reset. Measured: 1.5 and 4 s gaps cost 0–2.6 mm of ATE
+  /// (docs/robustness.md); 1 s until 2026-12-14, when a 1.5 s gap reset.
+  double imu_max_gap_s = 5.0;
   /// Steps between IMU samples longer than this are gaps (a 200 Hz IMU steps 5 ms, so a few
   /// dropped samples are not a gap; raise it for IMUs slower than about 50 Hz). In a gap the
   /// gyro does not predict the KLT start.
