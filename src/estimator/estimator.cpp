@@ -24,13 +24,13 @@
 #include <ceres/solver.h>
 
 #include <algorithm>
-#include <unordered_map>
 #include <chrono>
 #include <cmath>
 #include <deque>
 #include <memory>
 #include <set>
 #include <sstream>
+#include <unordered_map>
 #include <unordered_set>
 
 namespace rgbdvio {
@@ -215,12 +215,12 @@ class Estimator::Impl {
   // IMU stream
   std::deque<ImuSample> imu_pending_;            ///< accepted samples after the last frame's time
   std::deque<ImuSample> recent_imu_;             ///< the last ~2 s of accepted samples (static start)
-  /// Normalized positions of the tracks of the last ~2 s of frames before initialization
-  /// (static start: is the image as still as the IMU?).
   struct TrackStart {
-    Eigen::Vector2d xy;
-    double depth_m;
+    Eigen::Vector2d xy;  ///< normalized
+    double depth_m;      ///< 0 = none
   };
+  /// The tracks of the last ~2 s of frames before initialization, by track id (static start:
+  /// is the image as still as the IMU?).
   std::deque<std::pair<int64_t, std::unordered_map<uint64_t, TrackStart>>> recent_tracks_;
   std::optional<ImuSample> last_imu_;            ///< last accepted sample
   std::optional<ImuSample> last_real_sample_;    ///< last sample integrated
@@ -460,10 +460,10 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   const KeyframeDecision decision = selector_.decide(features, gyro_predicts ? &R_ckf_ccur : nullptr);
 
   std::string static_why;
-  if (!initialized_ && options_.static_start && image_ok) {
-    std::unordered_map<uint64_t, TrackStart> uv;
-    for (const TrackedFeature& f : features.features) uv.emplace(f.id, TrackStart{f.xy, f.depth_m});
-    recent_tracks_.emplace_back(t_state, std::move(uv));
+  if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok) {
+    std::unordered_map<uint64_t, TrackStart> tracks;
+    for (const TrackedFeature& f : features.features) tracks.emplace(f.id, TrackStart{f.xy, f.depth_m});
+    recent_tracks_.emplace_back(t_state, std::move(tracks));
     const int64_t keep_ns = static_cast<int64_t>((options_.static_init.window_s + 1.0) * 1e9);
     while (recent_tracks_.front().first < t_state - keep_ns) recent_tracks_.pop_front();
   }
