@@ -539,8 +539,9 @@ TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {
   // at 0.5 Hz averages to ~0.1 m/s², 0.6°). Measured here: 1.18° against a floor of 0.47°.
   EXPECT_LT(tilt_deg, bias_tilt_deg + 1.0) << "bias floor " << bias_tilt_deg << " deg";
   // The hand at rest turns the device by about 2°/s: the IMU's mean rate over the still
-  // window is that turn plus the bias (0.037 rad/s off here, when it was the estimate). The
-  // bias is the raw gyro's turn beyond the images' (init/image_stillness.h).
+  // window is that turn plus the bias (0.036 rad/s off on both seeds of the suite's
+  // static_start, when it was the estimate). The bias is the raw gyro's turn beyond the
+  // images' (init/image_stillness.h).
   const Eigen::Vector3d b_g(row[11], row[12], row[13]);
   std::cout << "gyro bias at the static start: " << first_gyro_bias.transpose() << " (truth " << b_g.transpose()
             << ")\n";
