@@ -81,9 +81,9 @@ const char* kUsage =
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
     "                   options, from --out, --csv, --json, --timing-csv, --mode, --estimate-td,\n"
-    "                   --estimate-extrinsic, --threads, --options, --set, --faults; --out is then needed per line, not\n"
-    "                   on the command line. The runs take turns on one thread (timings are each\n"
-    "                   estimator's own; peak memory is the process's)\n"
+    "                   --estimate-extrinsic, --threads, --options, --set, --faults; --out is then\n"
+    "                   needed per line, not on the command line. The runs take turns on one\n"
+    "                   thread (timings are each estimator's own; peak memory is the process's)\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
@@ -433,10 +433,9 @@ class EstimatorRun {
               << fmt(pmap.p99, 2) << " ms per keyframe\n";
     }
     const double extrinsic_moved_mm = 1e3 * (T_b_c_last_.translation() - T_b_c_given_.translation()).norm();
-    const double extrinsic_turned_deg =
-        rgbdvio::rotationAngle(T_b_c_last_.rotation(), T_b_c_given_.rotation()) * 180.0 / M_PI;
+    const Eigen::Vector3d rpy = rgbdvio::logQuaternion(T_b_c_given_.rotation().conjugate() * T_b_c_last_.rotation());
+    const double extrinsic_turned_deg = rpy.norm() * 180.0 / M_PI;
     if (estimator_->options().estimate_extrinsic) {
-      const Eigen::Vector3d rpy = rgbdvio::logQuaternion(T_b_c_given_.rotation().conjugate() * T_b_c_last_.rotation());
       summary << "extrinsic calibrated online: " << fmt(extrinsic_moved_mm, 1) << " mm and "
               << fmt(extrinsic_turned_deg, 2) << " deg from the given one (rotation vector in the camera frame "
               << fmt(rpy.x() * 180.0 / M_PI, 2) << ", " << fmt(rpy.y() * 180.0 / M_PI, 2) << ", "

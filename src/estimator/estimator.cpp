@@ -1230,9 +1230,6 @@ void Estimator::Impl::tieToPreviousSession() {
   has_continuity_anchor_ = false;
 }
 
-// Static start (RGB-D only): the IMU has been still for StaticInitOptions::window_s up to this
-// frame, so gravity gives roll and pitch, the mean rate the gyro bias, v = 0; the depth of this
-// single frame makes its landmarks metric at once. No parallax needed.
 std::optional<CameraMotionFit> Estimator::Impl::cameraMotionSince(int64_t since_ns,
                                                                   const FrameFeatures& features,
                                                                   Eigen::Quaterniond* q_b0_b1_gyro,
@@ -1265,6 +1262,10 @@ std::optional<CameraMotionFit> Estimator::Impl::cameraMotionSince(int64_t since_
   return fit;
 }
 
+// Static start (RGB-D only): the IMU has been still for StaticInitOptions::window_s up to this
+// frame and the images confirm it (their translation), so gravity gives roll and pitch, the
+// raw gyro's turn beyond the images' the gyro bias, v = 0; the depth of this single frame makes
+// its landmarks metric at once. No parallax needed.
 bool Estimator::Impl::tryStaticInitialize(const FrameFeatures& features, int64_t t_state,
                                           const std::shared_ptr<Preintegration>& preint, std::string* why) {
   std::vector<ImuSample> samples(recent_imu_.begin(), recent_imu_.end());

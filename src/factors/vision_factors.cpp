@@ -20,10 +20,12 @@ bool anyJacobian(double** jacobians, int n) {
   return false;
 }
 
-void writePoseJacobian(const Eigen::Matrix<double, Eigen::Dynamic, 6>& J6, double* out) {
-  using RowMajorX7 = Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>;
-  Eigen::Map<RowMajorX7> J(out, J6.rows(), 7);
-  J.leftCols<6>() = J6;
+// The tangent Jacobian of a pose block into Ceres' R×7 row-major storage (7th column zero).
+// Fixed-size: this runs for every residual evaluation.
+template <int R>
+void writePoseJacobian(const Eigen::Matrix<double, R, 6>& J6, double* out) {
+  Eigen::Map<Eigen::Matrix<double, R, 7, Eigen::RowMajor>> J(out);
+  J.template leftCols<6>() = J6;
   J.col(6).setZero();
 }
 
@@ -31,13 +33,13 @@ void writePoseJacobian(const Eigen::Matrix<double, Eigen::Dynamic, 6>& J6, doubl
 template <int R>
 void writeJacobians(const Eigen::Matrix<double, R, 3>& dr_dP, const AnchoredPoint& ap,
                     const Eigen::Matrix<double, R, 1>& dr_dtd_direct, double** jacobians) {
-  if (jacobians[0] != nullptr) writePoseJacobian(dr_dP * ap.J_pose_i, jacobians[0]);
-  if (jacobians[1] != nullptr) writePoseJacobian(dr_dP * ap.J_pose_j, jacobians[1]);
+  if (jacobians[0] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_pose_i, jacobians[0]);
+  if (jacobians[1] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_pose_j, jacobians[1]);
   if (jacobians[2] != nullptr) Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[2]} = dr_dP * ap.J_lambda;
   if (jacobians[3] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[3]} = dr_dP * ap.J_td + dr_dtd_direct;
   }
-  if (jacobians[4] != nullptr) writePoseJacobian(dr_dP * ap.J_extrinsic, jacobians[4]);
+  if (jacobians[4] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_extrinsic, jacobians[4]);
 }
 
 // The anchored point for the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors
@@ -153,14 +155,14 @@ bool MapPointFactor::Evaluate(double const* const* parameters, double* residuals
     Eigen::Matrix<double, 3, 6> dPb;
     dPb.leftCols<3>() = -R_w_b.transpose();
     dPb.rightCols<3>() = skew(P_b);
-    writePoseJacobian(dr_dP * R_c_b * dPb, jacobians[0]);
+    writePoseJacobian<2>(dr_dP * R_c_b * dPb, jacobians[0]);
   }
   if (jacobians[1] != nullptr) {
     // P = R_c_b (P_b − p_b_c): d/dδp = −R_c_b; R_b_c ← R_b_c Exp(δθ): d/dδθ = [P]×.
     Eigen::Matrix<double, 3, 6> dP;
     dP.leftCols<3>() = -R_c_b;
     dP.rightCols<3>() = skew(P);
-    writePoseJacobian(dr_dP * dP, jacobians[1]);
+    writePoseJacobian<2>(dr_dP * dP, jacobians[1]);
   }
   return true;
 }

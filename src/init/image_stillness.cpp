@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 
 #include <cmath>
+#include <limits>
 
 namespace rgbdvio {
 
@@ -24,6 +25,11 @@ CameraMotionFit fitCameraMotion(const std::vector<StillnessTrack>& tracks, const
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
   const double w_prior = 1.0 / (sigma_rotation_rad * focal_px);  // the prior in pixel units
   const double max_err = 3.0 / focal_px;
+  // Normalized reprojection error of track k under (R, t); infinite behind the camera.
+  const auto error = [&](size_t k) {
+    const Eigen::Vector3d P1 = R * P0[k] + t;
+    return P1.z() > 0.0 ? (P1.head<2>() / P1.z() - x1[k]).norm() : std::numeric_limits<double>::infinity();
+  };
   for (int iteration = 0; iteration < 8; ++iteration) {
     // R ← Exp(δθ) R: P1 = R P0 + t moves by −[R P0]× δθ + δt.
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
@@ -53,10 +59,7 @@ CameraMotionFit fitCameraMotion(const std::vector<StillnessTrack>& tracks, const
     if (iteration >= 1) {
       // Tracks that slid or jumped (KLT onto another surface) leave the fit once it is close;
       // chosen again at each step, as the fit moves off the slipped tracks' pull.
-      for (size_t k = 0; k < P0.size(); ++k) {
-        const Eigen::Vector3d P1 = R * P0[k] + t;
-        inlier[k] = P1.z() > 0.0 && (P1.head<2>() / P1.z() - x1[k]).norm() <= max_err;
-      }
+      for (size_t k = 0; k < P0.size(); ++k) inlier[k] = error(k) <= max_err;
     }
     if (iteration >= 3 && d.norm() < 1e-10) break;
   }
@@ -64,8 +67,8 @@ CameraMotionFit fitCameraMotion(const std::vector<StillnessTrack>& tracks, const
   int n = 0;
   for (size_t k = 0; k < P0.size(); ++k) {
     if (!inlier[k]) continue;
-    const Eigen::Vector3d P1 = R * P0[k] + t;
-    sum += (P1.head<2>() / P1.z() - x1[k]).squaredNorm();
+    const double e = error(k);
+    sum += e * e;
     ++n;
   }
   if (n < 10) return fit;

@@ -28,9 +28,9 @@ struct CameraMotionFit {
   double rms_px = 0.0;                                ///< their reprojection error
 };
 
-/// Fits P_c1 = R P_c0 + t to `tracks` (Gauss-Newton from R = R_gyro, t = 0; tracks beyond
-/// 3 px are dropped after the first pass), with a prior |Log(R R_gyroᵀ)| / sigma_rotation_rad
-/// on the rotation. `focal_px` converts normalized residuals to pixels.
+/// Fits P_c1 = R P_c0 + t to `tracks` (Gauss-Newton from R = R_gyro, t = 0; from the second
+/// step on, tracks beyond 3 px are left out, chosen again at each step), with a prior
+/// |Log(R R_gyroᵀ)| / sigma_rotation_rad on the rotation. `focal_px` converts normalized residuals to pixels.
 CameraMotionFit fitCameraMotion(const std::vector<StillnessTrack>& tracks, const Eigen::Matrix3d& R_c1_c0_gyro,
                                 double sigma_rotation_rad, double focal_px);
 
