@@ -51,4 +51,12 @@ if(TARGET rgbdvio_run)
                    ${CMAKE_CURRENT_BINARY_DIR}/tmp/run_batch)
   set_tests_properties(rgbdvio_run_batch_matches_single_runs PROPERTIES
                        PASS_REGULAR_EXPRESSION "batch runs match the single runs" TIMEOUT 300)
+  # --states: the full state (biases too) beside the trajectory.
+  if(TARGET rgbdvio_sim)
+    add_test(NAME rgbdvio_run_writes_the_full_states
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rgbdvio_run_states_test.sh $<TARGET_FILE:rgbdvio_run>
+                     $<TARGET_FILE:rgbdvio_sim> ${CMAKE_CURRENT_BINARY_DIR}/tmp/run_states)
+    set_tests_properties(rgbdvio_run_writes_the_full_states PROPERTIES
+                         PASS_REGULAR_EXPRESSION "states match the trajectory" TIMEOUT 300)
+  endif()
 endif()

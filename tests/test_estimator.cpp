@@ -413,6 +413,9 @@ TEST(Estimator, RejectsInvalidOptions) {
   EstimatorOptions o;
   o.window_size = 2;
   EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
+  o = EstimatorOptions();
+  o.window_gauge_sigma_m = -0.001;
+  EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
   EXPECT_THROW(parseEstimatorMode("vins"), ConfigError);
   EXPECT_EQ(parseEstimatorMode("fixed_depth"), EstimatorMode::fixed_depth);
 }

@@ -2,6 +2,7 @@
 // shared helper; residual values against their definitions.
 #include "jacobian_check.h"
 
+#include <rgbdvio/error.h>
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -382,6 +383,8 @@ TEST(DepthNoiseModel, StructureCoreFitAndDisparityModel) {
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 
+#include <Eigen/QR>
+
 namespace {
 
 // r = Σ_k A_k x_k − b over Euclidean blocks: a linear-Gaussian factor.
@@ -409,6 +412,14 @@ class LinearCost final : public ceres::CostFunction {
   Eigen::VectorXd b_;
 };
 
+Eigen::MatrixXd randomMatrix(std::mt19937& rng, std::normal_distribution<double>& n, int rows, int cols) {
+  Eigen::MatrixXd m(rows, cols);
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < cols; ++j) m(i, j) = n(rng);
+  }
+  return m;
+}
+
 void solve(ceres::Problem* problem) {
   ceres::Solver::Options options;
   options.max_num_iterations = 50;
@@ -424,13 +435,7 @@ void solve(ceres::Problem* problem) {
 TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProblem) {
   std::mt19937 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
-  const auto randm = [&](int r, int c) {
-    Eigen::MatrixXd m(r, c);
-    for (int i = 0; i < r; ++i) {
-      for (int j = 0; j < c; ++j) m(i, j) = n(rng);
-    }
-    return m;
-  };
+  const auto randm = [&](int r, int c) { return randomMatrix(rng, n, r, c); };
   const auto randv = [&](int r) { return Eigen::VectorXd(randm(r, 1)); };
   // Blocks x0 (2), x1 (3), x2 (2), x3 (1); x0 and x1 will be marginalized.
   std::vector<std::vector<double>> x = {{0, 0}, {0, 0, 0}, {0, 0}, {0}};
@@ -540,6 +545,47 @@ TEST(Marginalization, RobustResidualsEnterThePriorAsCeresLinearizesThem) {
     EXPECT_NEAR((H_prior - H_expected).norm(), 0.0, 1e-9 * H_expected.norm()) << "s = " << s;
     EXPECT_NEAR((g_prior - g_expected).norm(), 0.0, 1e-9 * (1.0 + g_expected.norm())) << "s = " << s;
   }
+}
+
+// projectOutOfPrior leaves the prior flat along the given directions (J N = 0, so no cost and
+// no gradient there) and as it was on their orthogonal complement; directions of the wrong
+// size are refused.
+TEST(Marginalization, ProjectingDirectionsOutOfThePriorFlattensOnlyThem) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const auto randm = [&](int r, int c) { return randomMatrix(rng, n, r, c); };
+  // x0 (2) is marginalized; the prior is on x1 (3) and x2 (2).
+  std::vector<std::vector<double>> x = {{0, 0}, {0.1, -0.2, 0.3}, {0.5, 0.4}};
+  std::vector<std::unique_ptr<LinearCost>> costs;
+  Marginalizer marginalizer;
+  const std::vector<std::vector<int>> links = {{0, 1}, {0, 2}, {0, 1, 2}, {0}};
+  for (const auto& link : links) {
+    std::vector<Eigen::MatrixXd> A;
+    std::vector<double*> blocks;
+    for (int b : link) {
+      A.push_back(randm(4, static_cast<int>(x[b].size())));
+      blocks.push_back(x[b].data());
+    }
+    costs.push_back(std::make_unique<LinearCost>(A, Eigen::VectorXd(randm(4, 1))));
+    marginalizer.addResidualBlock(costs.back().get(), nullptr, blocks);
+  }
+  const auto prior = marginalizer.marginalize({x[0].data()});
+  ASSERT_NE(prior, nullptr);
+  ASSERT_EQ(prior->tangentSize(), 5);
+  const Eigen::MatrixXd J_before = prior->J;
+  Eigen::MatrixXd N = randm(5, 2);
+  N.col(1) = 2.0 * N.col(0) + randm(5, 1) * 0.5;  // independent, not orthogonal
+  ASSERT_GT((J_before * N).norm(), 1e-3);  // the prior did say something along N
+
+  projectOutOfPrior(prior.get(), N);
+  EXPECT_LT((prior->J * N).norm(), 1e-10 * J_before.norm());
+  EXPECT_LT(std::abs((prior->J.transpose() * prior->r0).dot(N.col(0))), 1e-9 * J_before.norm());
+  // A direction orthogonal to both columns of N sees the prior unchanged.
+  const Eigen::MatrixXd Q = N.householderQr().householderQ();
+  const Eigen::VectorXd orthogonal = Q.col(2) + 0.5 * Q.col(4);
+  EXPECT_LT((prior->J * orthogonal - J_before * orthogonal).norm(), 1e-10 * J_before.norm());
+
+  EXPECT_THROW(projectOutOfPrior(prior.get(), Eigen::MatrixXd::Ones(4, 1)), InputError);
 }
 
 TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {

@@ -73,6 +73,9 @@ const char* kUsage =
     "                   extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,frame_jitter_ms=2\n"
     "                   (docs/robustness.md lists every key)\n"
     "  --timing-csv F   per-frame log: t, status, stage times, resident memory, t_d\n"
+    "  --states FILE    per-frame full state as EuRoC's state ground truth has it (t_ns, p,\n"
+    "                   q(w,x,y,z), v, b_g, b_a), then status and keyframe: the biases beside\n"
+    "                   a simulated sequence's state_groundtruth_estimate0/data.csv\n"
     "  --no-prefetch    decode images on the estimator's thread (default: one frame decoder\n"
     "                   thread runs ahead, so decoding overlaps with estimation)\n"
     "  --max-frames N   stop after N frames\n"
@@ -80,10 +83,11 @@ const char* kUsage =
     "  --sim-seed N     with sim:, the simulation's seed (default 1)\n"
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
-    "                   options, from --out, --csv, --json, --timing-csv, --mode, --estimate-td,\n"
-    "                   --estimate-extrinsic, --threads, --options, --set, --faults; --out is then\n"
-    "                   needed per line, not on the command line. The runs take turns on one\n"
-    "                   thread (timings are each estimator's own; peak memory is the process's)\n"
+    "                   options, from --out, --csv, --json, --timing-csv, --states, --mode,\n"
+    "                   --estimate-td, --estimate-extrinsic, --threads, --options, --set, --faults;\n"
+    "                   --out is then needed per line, not on the command line. The runs take\n"
+    "                   turns on one thread (timings are each estimator's own; peak memory is the\n"
+    "                   process's)\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
@@ -105,6 +109,7 @@ struct Arguments {
   std::string options_file;
   std::string faults;
   std::string timing_csv;
+  std::string states_csv;
   bool prefetch = true;
   std::vector<std::string> option_assignments;
   int threads = 1;
@@ -164,6 +169,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->prefetch = false;
     } else if (s == "--timing-csv") {
       a->timing_csv = value();
+    } else if (s == "--states") {
+      a->states_csv = value();
     } else if (s == "--print-options") {
       a->print_options = true;
     } else if (s == "--max-frames") {
@@ -270,7 +277,7 @@ std::string fmt(double v, int digits = 3) {
 
 // The options one line of a --batch file may set; the rest belong to the whole program.
 bool isPerRunOption(const std::string& flag) {
-  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--mode",
+  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--states", "--mode",
                                         "--estimate-td", "--estimate-extrinsic", "--threads", "--options", "--set",
                                         "--faults"};
   for (const char* f : kPerRun) {
@@ -313,6 +320,7 @@ std::vector<Arguments> readBatch(const Arguments& global) {
     merged.csv = run.csv;
     merged.json = run.json;
     merged.timing_csv = run.timing_csv;
+    merged.states_csv = run.states_csv;
     merged.mode = run.mode;
     merged.estimate_td = run.estimate_td;
     merged.estimate_extrinsic = run.estimate_extrinsic;
@@ -366,6 +374,12 @@ class EstimatorRun {
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
       timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
                      "features,features_with_depth,resident_mb,td_ms,map_ms\n";
+    }
+    if (!args_.states_csv.empty()) {
+      states_log_.open(args_.states_csv);
+      if (!states_log_) throw rgbdvio::DataError(args_.states_csv + ": cannot write");
+      states_log_ << "#t_ns,p_x,p_y,p_z,q_w,q_x,q_y,q_z,v_x,v_y,v_z,bg_x,bg_y,bg_z,ba_x,ba_y,ba_z,status,keyframe\n";
+      states_log_.precision(9);
     }
     wall0_ = std::chrono::steady_clock::now();
   }
@@ -424,6 +438,12 @@ class EstimatorRun {
             << st.frames_rejected << "\n";
     summary << "window solves " << st.window_solves << ", stopped before convergence " << st.window_solves_unconverged
             << "\n";
+    if (st.gauge_holds > 0) {
+      const double n = static_cast<double>(st.gauge_holds);
+      summary << "window gauge held after " << st.gauge_holds << " solves: they had moved the oldest keyframe by "
+              << fmt(1e3 * st.gauge_hold_shift_m / n, 1) << " mm and turned it by "
+              << fmt(st.gauge_hold_turn_rad / n * 180.0 / M_PI, 3) << " deg on average\n";
+    }
     summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau "
             << fmt(estimator_->options().pixel_sigma_px, 2) << " px)\n";
     if (estimator_->options().reuse_map) {
@@ -480,6 +500,9 @@ class EstimatorRun {
          << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs
          << ",\n  \"window_solves\": " << st.window_solves
          << ",\n  \"window_solves_unconverged\": " << st.window_solves_unconverged
+         << ",\n  \"gauge_holds\": " << st.gauge_holds
+         << ",\n  \"gauge_hold_mean_shift_m\": " << (st.gauge_holds > 0 ? st.gauge_hold_shift_m / st.gauge_holds : 0.0)
+         << ",\n  \"gauge_hold_mean_turn_rad\": " << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / st.gauge_holds : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
          << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
          << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
@@ -517,6 +540,18 @@ class EstimatorRun {
     return false;
   }
 
+  void writeState(const rgbdvio::EstimatorResult& r) {
+    const rgbdvio::NavState& x = r.state;
+    const auto vec = [this](const Eigen::Vector3d& v) { states_log_ << "," << v.x() << "," << v.y() << "," << v.z(); };
+    states_log_ << r.t_ns;
+    vec(x.p_w_b);
+    states_log_ << "," << x.q_w_b.w() << "," << x.q_w_b.x() << "," << x.q_w_b.y() << "," << x.q_w_b.z();
+    vec(x.v_w_b);
+    vec(x.gyro_bias);
+    vec(x.accel_bias);
+    states_log_ << "," << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "\n";
+  }
+
   void processFrame(const rgbdvio::RgbdFrame& frame) {
     const rgbdvio::EstimatorResult r = estimator_->addFrame(frame);
     ++frames_;
@@ -537,6 +572,7 @@ class EstimatorRun {
                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
                   << fmt(1e3 * r.td_s) << "," << fmt(r.timing.map_ms) << "\n";
     }
+    if (states_log_.is_open() && r.has_pose) writeState(r);
     frame_ms_.push_back(r.timing.total_ms);
     frontend_ms_.push_back(r.timing.frontend_ms);
     if (r.is_keyframe && r.has_pose) kf_opt_ms_.push_back(r.timing.optimization_ms);
@@ -570,6 +606,7 @@ class EstimatorRun {
   const bool show_progress_;
   std::unique_ptr<rgbdvio::Estimator> estimator_;
   std::ofstream timing_log_;
+  std::ofstream states_log_;
   std::chrono::steady_clock::time_point wall0_;
   bool done_ = false;
   double wall_s_ = 0.0;

@@ -181,6 +181,7 @@ class Estimator::Impl {
   void rejectOutliers(KeptReprojections* kept = nullptr);
   void measureImageNoise(KeptReprojections& kept);
   void marginalizeOldest();
+  void projectGaugeOutOfPrior(LinearizedPrior& prior) const;
   // ---- map reuse ----
   void describeKeyframe(Keyframe& kf, const FrameFeatures& features);
   void matchToMap(Keyframe& kf);
@@ -887,9 +888,14 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 
   const Eigen::Vector3d p0_before(posePosition(window_.front()->pose));
   const Eigen::Quaterniond q0_before(poseRotation(window_.front()->pose));
+  const bool soft_gauge = options_.hold_window_gauge && options_.window_gauge_sigma_m > 0.0;
   if (prior_ && anchored_to_map) {
     problem.AddResidualBlock(new HeadingPositionPrior(window_.front()->T_w_b(), options_.map_gauge_sigma_m,
                                                       options_.map_gauge_sigma_deg * M_PI / 180.0),
+                             nullptr, window_.front()->pose);
+  } else if (prior_ && soft_gauge) {
+    problem.AddResidualBlock(new HeadingPositionPrior(window_.front()->T_w_b(), options_.window_gauge_sigma_m,
+                                                      options_.window_gauge_sigma_deg * M_PI / 180.0),
                              nullptr, window_.front()->pose);
   }
 
@@ -913,10 +919,13 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 
   // Gauge: position and yaw of the oldest keyframe are unobservable; undo their drift so the
   // window does not wander along the prior's null space. Unless the map observes them.
-  if (prior_ && !anchored_to_map) {
+  if (prior_ && !anchored_to_map && options_.hold_window_gauge && !soft_gauge) {
     const Eigen::Vector3d p0_after(posePosition(window_.front()->pose));
     const Eigen::Quaterniond q0_after(poseRotation(window_.front()->pose));
     const double psi = headingChange(q0_before, q0_after);
+    ++stats_.gauge_holds;
+    stats_.gauge_hold_shift_m += (p0_after - p0_before).norm();
+    stats_.gauge_hold_turn_rad += psi;
     const Eigen::Quaterniond dyaw(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
     if (std::abs(psi) > 1e-9 || (p0_before - p0_after).norm() > 1e-9) {
       for (auto& kf : window_) {
@@ -975,10 +984,11 @@ void Estimator::Impl::rejectOutliers(KeptReprojections* kept) {
 }
 
 // The image noise the window's tracks show: the robust spread (1.4826 · median |e|) of the
-// reprojection errors at the solution (those of the landmarks rejectOutliers kept), per axis, corrected for the degrees of freedom the
-// solution absorbed (free inverse depths, poses), smoothed over keyframes. A diagnostic of the
-// measurement model: rendered images track to a few tenths of a pixel, against the σ_τ of
-// 1.5 px the paper (and pixel_sigma_px) assumes for real ones.
+// reprojection errors at the solution (those of the landmarks rejectOutliers kept), per axis,
+// corrected for the degrees of freedom the solution absorbed (free inverse depths, poses),
+// smoothed over keyframes. A diagnostic of the measurement model: rendered images track to a
+// few tenths of a pixel, against the σ_τ of 1.5 px the paper (and pixel_sigma_px) assumes for
+// real ones.
 void Estimator::Impl::measureImageNoise(KeptReprojections& kept) {
   std::vector<double>& errors = kept.abs_errors_px;
   const double n = static_cast<double>(errors.size());
@@ -989,6 +999,31 @@ void Estimator::Impl::measureImageNoise(KeptReprojections& kept) {
   const double measured = 1.4826 * *mid * std::sqrt(n / (n - absorbed));
   double& smoothed = stats_.measured_pixel_sigma_px;
   smoothed = smoothed > 0.0 ? smoothed + 0.2 * (measured - smoothed) : measured;
+}
+
+// The window's position and heading are the gauge: a shift t and a turn ψ about the vertical
+// move every keyframe by δp = t + ψ ẑ × p, δθ = ψ Rᵀẑ (right perturbation), δv = ψ ẑ × v and
+// leave the biases, inverse depths, t_d and T_b_c as they are. At the values the prior was
+// linearized at, these are its four gauge directions.
+void Estimator::Impl::projectGaugeOutOfPrior(LinearizedPrior& prior) const {
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(prior.tangentSize(), 4);
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  for (size_t k = 0; k < prior.blocks.size(); ++k) {
+    const double* block = prior.blocks[k];
+    const int col = prior.tangent_offsets[k];
+    for (const auto& kf : window_) {
+      if (block == kf->pose) {
+        const Eigen::Vector3d p(posePosition(block));
+        const Eigen::Quaterniond q(poseRotation(block));
+        N.block<3, 3>(col, 0).setIdentity();
+        N.block<3, 1>(col, 3) = z.cross(p);
+        N.block<3, 1>(col + 3, 3) = q.conjugate() * z;
+      } else if (block == kf->speed_bias) {
+        N.block<3, 1>(col, 3) = z.cross(Eigen::Vector3d(block[0], block[1], block[2]));
+      }
+    }
+  }
+  projectOutOfPrior(&prior, N);
 }
 
 void Estimator::Impl::marginalizeOldest() {
@@ -1027,6 +1062,7 @@ void Estimator::Impl::marginalizeOldest() {
     prior_anchored_to_map_ = true;
   }
   prior_ = marginalizer.marginalize(marg, constant);
+  if (prior_ && !prior_anchored_to_map_ && options_.project_prior_gauge) projectGaugeOutOfPrior(*prior_);
   const bool settled = 1e-9 * static_cast<double>(k0.t_ns - session_start_t_ns_) >= options_.map_settle_s;
   if (options_.reuse_map && settled && keyframe_map_.add(storedKeyframe(k0))) {
     stats_.map_keyframes = static_cast<int64_t>(keyframe_map_.size());

@@ -54,6 +54,12 @@ void EstimatorOptions::validate() const {
   map.validate();
   if (!(map_settle_s >= 0.0)) fail("map_settle_s", ">= 0");
   if (!(map_gauge_sigma_m > 0.0) || !(map_gauge_sigma_deg > 0.0)) fail("map_gauge_sigma_m/_deg", "positive");
+  if (!(window_gauge_sigma_m >= 0.0) || !std::isfinite(window_gauge_sigma_m)) {
+    fail("window_gauge_sigma_m", ">= 0 (0: held exactly)");
+  }
+  if (!(window_gauge_sigma_deg > 0.0) || !std::isfinite(window_gauge_sigma_deg)) {
+    fail("window_gauge_sigma_deg", "positive");
+  }
   if (!(pixel_sigma_px > 0.0)) fail("pixel_sigma_px", "positive");
   if (!(min_depth_m >= 0.0) || !(max_depth_m > min_depth_m)) fail("min_depth_m/max_depth_m", "0 <= min < max");
   if (!(near_depth_m > 0.0)) fail("near_depth_m", "positive");

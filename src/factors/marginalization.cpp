@@ -1,12 +1,15 @@
 #include <rgbdvio/factors/marginalization.h>
 
+#include <rgbdvio/error.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/geometry/so3.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace rgbdvio {
 namespace {
@@ -182,6 +185,18 @@ std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const 
     col += tangentSizeOf(a);
   }
   return prior;
+}
+
+void projectOutOfPrior(LinearizedPrior* prior, const Eigen::MatrixXd& directions) {
+  if (directions.rows() != prior->tangentSize()) {
+    throw InputError("projectOutOfPrior: directions have " + std::to_string(directions.rows()) +
+                     " rows, the prior's tangent space " + std::to_string(prior->tangentSize()));
+  }
+  if (directions.cols() == 0) return;
+  // Orthonormal basis of the span (columns that are zero or dependent drop out).
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(directions);
+  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(directions.rows(), qr.rank());
+  prior->J -= (prior->J * Q) * Q.transpose();
 }
 
 MarginalizationFactor::MarginalizationFactor(std::shared_ptr<const LinearizedPrior> prior) : prior_(std::move(prior)) {

@@ -67,6 +67,11 @@ struct EstimatorStats {
   int64_t first_pose_t_ns = -1;  ///< time of the first initialized pose
   int64_t window_solves = 0;              ///< sliding-window optimizations
   int64_t window_solves_unconverged = 0;  ///< of which stopped by max_iterations or max_solver_time_s
+  /// Solves after which the window was moved back to hold its gauge (hold_window_gauge), and
+  /// what the solves had moved the oldest keyframe by: summed distance, summed (signed) turn.
+  int64_t gauge_holds = 0;
+  double gauge_hold_shift_m = 0.0;
+  double gauge_hold_turn_rad = 0.0;
   /// Image noise σ_τ the window shows (robust spread of its reprojection errors after each
   /// keyframe, smoothed over keyframes), px; 0 before the first. A diagnostic: the factors use
   /// EstimatorOptions::pixel_sigma_px.

@@ -97,6 +97,22 @@ struct EstimatorOptions {
   /// they live). false leaves landmarks with two or more later observations out of the prior:
   /// only the oldest keyframe's observation of them is lost.
   bool marginalize_continuing_landmarks = true;
+  /// After each window solve with a marginalization prior (and no map tie), move the window
+  /// back so that the oldest keyframe keeps its position and heading (the directions no
+  /// measurement observes). false leaves the solution where the prior put it: on forward walks
+  /// that removes a lag of about 5 ms, but the window then drifts (lab_manual2: 0.0186 m against
+  /// 0.0046; docs/estimator.md, "Scale, a forward lag and the window's gauge").
+  bool hold_window_gauge = true;
+  /// > 0: hold them softly instead, by a prior of this many metres and degrees on the oldest
+  /// keyframe at its value before the solve (as the map tie does, map_gauge_sigma_*); 5 mm /
+  /// 0.1° measured 1.095× the ATE of the hard hold over eight of the suite's sequences.
+  double window_gauge_sigma_m = 0.0;
+  double window_gauge_sigma_deg = 0.1;
+  /// Marginalizing: remove from the prior what it says about the window's position and heading
+  /// (unobservable without the map; a prior assembled from factors linearized at different
+  /// states otherwise claims information there and pulls the window along them). Off: 1.036×
+  /// the ATE over the suite's ten sequences, and more help to fixed_depth than to the full mode.
+  bool project_prior_gauge = false;
 
   // ---- map reuse ----
   /// Keep the keyframes that leave the window, with their landmarks described (ORB), and tie

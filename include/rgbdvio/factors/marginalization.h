@@ -28,6 +28,13 @@ struct LinearizedPrior {
   int tangentSize() const { return static_cast<int>(J.cols()); }
 };
 
+/// Removes what the prior says along `directions` (columns: tangent vectors over its blocks,
+/// at x₀): J ← J (I − N (NᵀN)⁻¹ Nᵀ), r₀ kept. For directions that no measurement observes (the
+/// window's position and heading), a prior whose parts were linearized at different states
+/// claims information it does not have; without it the prior is flat along them, as the
+/// measurements it stands for are.
+void projectOutOfPrior(LinearizedPrior* prior, const Eigen::MatrixXd& directions);
+
 class Marginalizer {
  public:
   /// Adds a residual block (not owned; must stay alive until marginalize() returns).
