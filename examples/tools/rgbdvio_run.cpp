@@ -405,6 +405,7 @@ class EstimatorRun {
   int finish(const std::optional<rgbdvio::Trajectory>& gt, rgbdvio::TrajectoryFormat gt_format) {
     if (!done_) end();
     rgbdvio::writeTumTrajectory(args_.out, trajectory_);
+    if (states_log_.is_open() && !states_log_.flush()) throw rgbdvio::DataError(args_.states_csv + ": write failed");
     if (!args_.csv.empty()) rgbdvio::writeVinsCsvTrajectory(args_.csv, trajectory_);
 
     const rgbdvio::EstimatorStats& st = estimator_->stats();
@@ -500,9 +501,10 @@ class EstimatorRun {
          << ",\n  \"poses\": " << trajectory_.size() << ",\n  \"batch_runs\": " << args_.batch_runs
          << ",\n  \"window_solves\": " << st.window_solves
          << ",\n  \"window_solves_unconverged\": " << st.window_solves_unconverged
-         << ",\n  \"gauge_holds\": " << st.gauge_holds
-         << ",\n  \"gauge_hold_mean_shift_m\": " << (st.gauge_holds > 0 ? st.gauge_hold_shift_m / st.gauge_holds : 0.0)
-         << ",\n  \"gauge_hold_mean_turn_rad\": " << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / st.gauge_holds : 0.0)
+         << ",\n  \"gauge_holds\": " << st.gauge_holds << ",\n  \"gauge_hold_mean_shift_m\": "
+         << (st.gauge_holds > 0 ? st.gauge_hold_shift_m / static_cast<double>(st.gauge_holds) : 0.0)
+         << ",\n  \"gauge_hold_mean_turn_rad\": "
+         << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / static_cast<double>(st.gauge_holds) : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
          << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
          << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
