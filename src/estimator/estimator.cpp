@@ -901,7 +901,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.trust_region_strategy_type = ceres::DOGLEG;
+  so.trust_region_strategy_type = options_.levenberg_marquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
   so.max_num_iterations = max_iterations;
   so.max_solver_time_in_seconds = options_.max_solver_time_s;
   so.num_threads = options_.num_threads;

@@ -153,6 +153,7 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, map.min_separation_m),
       RGBDVIO_FIELD(double, map.min_separation_deg),
       RGBDVIO_FIELD(int, max_iterations),
+      RGBDVIO_FIELD(bool, levenberg_marquardt),
       RGBDVIO_FIELD(double, max_solver_time_s),
       RGBDVIO_FIELD(int, num_threads),
       RGBDVIO_FIELD(bool, refine_non_keyframes),

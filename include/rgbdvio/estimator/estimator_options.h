@@ -134,6 +134,11 @@ struct EstimatorOptions {
 
   // ---- solver ----
   int max_iterations = 8;
+  /// The window solve's trust-region strategy: Levenberg-Marquardt instead of Ceres' dogleg.
+  /// Dogleg's Gauss-Newton steps also move the window along its unobservable position and
+  /// heading (the gauge hold undoes that afterwards); LM's damping moves it less (docs/estimator.md,
+  /// "Scale, a forward lag and the window's gauge").
+  bool levenberg_marquardt = false;
   /// Wall-clock cap of one window solve: a safety net, not the budget (max_iterations is).
   /// A cap that binds makes the result depend on the machine's load; keep it above the
   /// p99 solve time so runs are reproducible.
