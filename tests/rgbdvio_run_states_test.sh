@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # rgbdvio_run --states: one row per written pose, in the columns of EuRoC's state ground truth
 # (t_ns, p, q(w,x,y,z), v, b_g, b_a) plus status and keyframe; its stamps and positions are the
-# TUM trajectory's, its gyro bias at the end is nearer the simulated one than zero is, and a
+# TUM trajectory's, its gyro bias at the end is within half the simulated bias of it, and a
 # --batch line writes the same file.
 set -euo pipefail
 run=$1

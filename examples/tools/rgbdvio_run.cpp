@@ -542,18 +542,6 @@ class EstimatorRun {
     return false;
   }
 
-  void writeState(const rgbdvio::EstimatorResult& r) {
-    const rgbdvio::NavState& x = r.state;
-    const auto vec = [this](const Eigen::Vector3d& v) { states_log_ << "," << v.x() << "," << v.y() << "," << v.z(); };
-    states_log_ << r.t_ns;
-    vec(x.p_w_b);
-    states_log_ << "," << x.q_w_b.w() << "," << x.q_w_b.x() << "," << x.q_w_b.y() << "," << x.q_w_b.z();
-    vec(x.v_w_b);
-    vec(x.gyro_bias);
-    vec(x.accel_bias);
-    states_log_ << "," << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "\n";
-  }
-
   void processFrame(const rgbdvio::RgbdFrame& frame) {
     const rgbdvio::EstimatorResult r = estimator_->addFrame(frame);
     ++frames_;
@@ -574,7 +562,10 @@ class EstimatorRun {
                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
                   << fmt(1e3 * r.td_s) << "," << fmt(r.timing.map_ms) << "\n";
     }
-    if (states_log_.is_open() && r.has_pose) writeState(r);
+    if (states_log_.is_open() && r.has_pose) {
+      rgbdvio::writeEurocStateRow(states_log_, r.state);
+      states_log_ << "," << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "\n";
+    }
     frame_ms_.push_back(r.timing.total_ms);
     frontend_ms_.push_back(r.timing.frontend_ms);
     if (r.is_keyframe && r.has_pose) kf_opt_ms_.push_back(r.timing.optimization_ms);

@@ -1,6 +1,7 @@
 #include <rgbdvio/io/trajectory_io.h>
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/geometry/so3.h>
 
 #include <cerrno>
 #include <cmath>
@@ -213,6 +214,17 @@ void writeVinsCsvTrajectory(const std::string& path, const Trajectory& traj) {
     out << buf;
   }
   if (!out.good()) throw DataError(path + ": write failed");
+}
+
+void writeEurocStateRow(std::ostream& os, const NavState& state) {
+  const auto vec = [&os](const Eigen::Vector3d& v) { os << ',' << v.x() << ',' << v.y() << ',' << v.z(); };
+  const Eigen::Quaterniond q = canonicalQuaternion(state.q_w_b);
+  os << state.t_ns;
+  vec(state.p_w_b);
+  os << ',' << q.w() << ',' << q.x() << ',' << q.y() << ',' << q.z();
+  vec(state.v_w_b);
+  vec(state.gyro_bias);
+  vec(state.accel_bias);
 }
 
 }  // namespace rgbdvio

@@ -297,16 +297,18 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
     for (size_t k = 0; k < imu.measured.size(); ++k) {
       const int64_t t_ns = imu.measured[k].t_ns;
       const SplineState s = spline.evaluate(nsToSeconds(t_ns));
-      const Eigen::Vector3d& p = s.T_w_b.translation();
-      const Eigen::Quaterniond q = canonicalQuaternion(s.T_w_b.rotation());
-      const Eigen::Vector3d& bg = imu.gyro_bias[k];
-      const Eigen::Vector3d& ba = imu.accel_bias[k];
-      gt << t_ns << ',' << p.x() << ',' << p.y() << ',' << p.z() << ',' << q.w() << ',' << q.x() << ',' << q.y() << ','
-         << q.z() << ',' << s.v_w.x() << ',' << s.v_w.y() << ',' << s.v_w.z() << ',' << bg.x() << ',' << bg.y() << ','
-         << bg.z() << ',' << ba.x() << ',' << ba.y() << ',' << ba.z() << '\n';
+      NavState x;
+      x.t_ns = t_ns;
+      x.p_w_b = s.T_w_b.translation();
+      x.q_w_b = canonicalQuaternion(s.T_w_b.rotation());
+      x.v_w_b = s.v_w;
+      x.gyro_bias = imu.gyro_bias[k];
+      x.accel_bias = imu.accel_bias[k];
+      writeEurocStateRow(gt, x);
+      gt << '\n';
       StampedPose sp;
       sp.t_ns = t_ns;
-      sp.T_w_b = Transform(q, p);
+      sp.T_w_b = x.T_w_b();
       sp.v_w_b = s.v_w;
       tum.push_back(sp);
     }

@@ -3,11 +3,13 @@
 #pragma once
 
 #include <rgbdvio/geometry/transform.h>
+#include <rgbdvio/imu/nav_state.h>
 
 #include <Eigen/Core>
 
 #include <cstdint>
 #include <limits>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,11 @@ Trajectory readTrajectory(const std::string& path, TrajectoryFormat* detected = 
 void writeTumTrajectory(const std::string& path, const Trajectory& trajectory);
 /// Writes VINS csv (velocity written as 0 where unknown).
 void writeVinsCsvTrajectory(const std::string& path, const Trajectory& trajectory);
+
+/// One row of EuRoC's state ground truth (state_groundtruth_estimate0/data.csv), without its
+/// line end: t_ns, p, q (w, x, y, z; w ≥ 0), v, b_g, b_a, comma-separated, in the stream's
+/// precision. The simulator's ground truth and rgbdvio_run --states share it.
+void writeEurocStateRow(std::ostream& os, const NavState& state);
 
 /// Seconds (double) ↔ nanoseconds, rounding to the nearest nanosecond.
 int64_t secondsToNs(double seconds);
