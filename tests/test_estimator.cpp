@@ -4,8 +4,9 @@
 #include "shared_data.h"
 
 #include <rgbdvio/estimator/estimator.h>
-#include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/eval/oracle_tracks.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
+#include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/sim/simulate.h>
 
@@ -21,8 +22,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
+#include <functional>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -101,10 +103,12 @@ Transform turnedExtrinsic(const Transform& T_b_c, double deg) {
 }
 
 // Runs the estimator over the shared sequence; `edit` may change (or drop) each event,
-// `configure` the options; the estimator believes an extrinsic `extrinsic_error_deg` off.
+// `configure` the options, `setup` the estimator; the estimator believes an extrinsic
+// `extrinsic_error_deg` off.
 template <typename Edit, typename Configure>
 EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
-                         const std::string& dir = sequenceDir(), double extrinsic_error_deg = 0.0) {
+                         const std::string& dir = sequenceDir(), double extrinsic_error_deg = 0.0,
+                         const std::function<void(Estimator&)>& setup = {}) {
   std::unique_ptr<DatasetReader> reader = openDataset(dir);
   const SensorCalibration& cal = *reader->calibration();
   EstimatorOptions options;
@@ -112,6 +116,7 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
   options.imu_noise = cal.imu_noise;
   configure(&options);
   Estimator estimator(cal.camera, turnedExtrinsic(cal.T_b_c, extrinsic_error_deg), options);
+  if (setup) setup(estimator);
   EstimatorRun run;
   SensorEvent ev;
   bool first = true;
@@ -191,6 +196,28 @@ TEST(Estimator, InitializesQuicklyAndTracksTheSimulatedWalk) {
   const double e = ate(run);
   std::cout << "rgbdvio ATE " << e << " m\n";
   EXPECT_LT(e, 0.08);
+}
+
+TEST(Estimator, PerfectTracksLeaveOnlyTheImuNoise) {
+  // The front end's tracks replaced by the exact projections of the points they follow
+  // (OracleTracks): the measurements then fit one rigid scene and the true trajectory, and what
+  // the estimator still gets wrong comes from the IMU's noise or from the back end itself. A
+  // factor, prior or gauge that biased the solution would show here, where the image noise
+  // cannot hide it.
+  const std::unique_ptr<DatasetReader> reader = openDataset(sequenceDir());
+  OracleTracks oracle(*reader->groundTruth(), reader->calibration()->camera, reader->calibration()->T_b_c);
+  const EstimatorRun perfect = runSequence(
+      EstimatorMode::rgbdvio, [](SensorEvent*) { return true; }, [](EstimatorOptions*) {}, sequenceDir(), 0.0,
+      [&](Estimator& e) {
+        e.setFeatureHook([&](int64_t t_ns, FrameFeatures& f) { oracle.apply(t_ns, f); });
+      });
+  const EstimatorRun tracked = runSequence(EstimatorMode::rgbdvio);
+  ASSERT_GE(perfect.stats.first_pose_t_ns, 0) << "never initialized";
+  EXPECT_EQ(perfect.stats.resets, 0);
+  const double e_perfect = ate(perfect), e_tracked = ate(tracked);
+  std::cout << "ATE with perfect tracks " << e_perfect << " m, with the front end's " << e_tracked << " m\n";
+  EXPECT_LT(e_perfect, 0.5 * e_tracked);
+  EXPECT_LT(e_perfect, 0.005);  // measured 0.0022 m (0.0097 m with the tracks, 20 s of walking)
 }
 
 TEST(Estimator, AblationModesRunAndStayBounded) {

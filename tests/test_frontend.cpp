@@ -7,6 +7,7 @@
 #include <rgbdvio/frontend/depth_association.h>
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/frontend/keyframe_selector.h>
+#include <rgbdvio/frontend/patch_template.h>
 #include <rgbdvio/geometry/so3.h>
 
 #include <opencv2/calib3d.hpp>
@@ -66,6 +67,15 @@ TEST(FeatureTrackerOptions, ValidateRejectsOutOfRangeFields) {
   o.klt_backward_levels = -2;
   EXPECT_THROW(o.validate(), ConfigError);
   o = {};
+  o.template_radius_px = 1;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.template_min_zncc = 1.5;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.template_max_correction_px = 0.0;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
   o.max_features = 0;
   EXPECT_THROW(FeatureTracker(PinholeCamera(640, 480, 500, 500, 320, 240), o), ConfigError);
 }
@@ -113,6 +123,7 @@ TEST(DepthAssociation, MedianWithinRangeAndRefusedOnEdgesAndHoles) {
 
 struct SweepStats {
   std::vector<double> errors_px;
+  std::vector<int> ages;  ///< track length of each entry of errors_px
   std::vector<double> depth_errors_m;
   int num_with_depth = 0;
   int num_tracked_obs = 0;
@@ -151,6 +162,7 @@ SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_
         if (it != X_w_of_id.end()) {
           const Eigen::Vector3d X_c = T_w_c.inverse() * it->second;
           s.errors_px.push_back((scene.camera.project(X_c) - f.uv).norm());
+          s.ages.push_back(f.track_length);
           ++s.num_tracked_obs;
           if (f.depth_m > 0.0) s.depth_errors_m.push_back(std::abs(f.depth_m - X_c.z()));
         }
@@ -200,6 +212,107 @@ TEST(FeatureTracker, TracksAgreeWithTrueProjectionsAndIdsAreStable) {
               s.depth_errors_m.size(), median(s.depth_errors_m), depth_p99, sigma_depth);
   EXPECT_LT(median(s.depth_errors_m), sigma_depth);
   EXPECT_LT(depth_p99, 1.5 * sigma_depth);
+}
+
+// A smooth texture of w × h grey levels, magnified by `scale` about c and moved by d: a sum of
+// sinusoids (wavelengths 7-30 px) evaluated at c + (x − c − d) / scale, so the motion is exact,
+// free of any resampling error.
+cv::Mat sinusoidTexture(int w, int h, uint64_t seed, const Eigen::Vector2d& d = Eigen::Vector2d::Zero(),
+                        double scale = 1.0, const Eigen::Vector2d& c = Eigen::Vector2d::Zero()) {
+  cv::RNG rng(seed);
+  struct Wave {
+    double kx, ky, phase, amplitude;
+  };
+  std::vector<Wave> waves;
+  for (int k = 0; k < 12; ++k) {
+    const double wavelength = rng.uniform(7.0, 30.0), angle = rng.uniform(0.0, M_PI);
+    waves.push_back({2.0 * M_PI / wavelength * std::cos(angle), 2.0 * M_PI / wavelength * std::sin(angle),
+                     rng.uniform(0.0, 2.0 * M_PI), rng.uniform(5.0, 15.0)});
+  }
+  cv::Mat out(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const double sx = c.x() + (x - c.x() - d.x()) / scale, sy = c.y() + (y - c.y() - d.y()) / scale;
+      double v = 128.0;
+      for (const Wave& wv : waves) v += wv.amplitude * std::sin(wv.kx * sx + wv.ky * sy + wv.phase);
+      out.at<uchar>(y, x) = cv::saturate_cast<uchar>(v);
+    }
+  }
+  return out;
+}
+
+TEST(PatchTemplate, FindsASubPixelShiftUnderAnExposureChange) {
+  const cv::Mat img = sinusoidTexture(200, 160, 3);
+  const Eigen::Vector2d uv(100.0, 80.0);
+  const PatchTemplate tpl(img, uv, 7);
+  ASSERT_TRUE(tpl.valid());
+  for (const Eigen::Vector2d d : {Eigen::Vector2d(0.3, -0.6), Eigen::Vector2d(-1.7, 2.2), Eigen::Vector2d(0.0, 0.0)}) {
+    cv::Mat moved = sinusoidTexture(200, 160, 3, d);
+    moved.convertTo(moved, CV_8U, 1.3, -15.0);  // brighter, more contrast: ZNCC does not mind
+    // Started 1 px off, as a KLT result with a full pixel of drift would be.
+    const PatchRefinement r = tpl.refine(moved, uv + d + Eigen::Vector2d(0.8, -0.6));
+    ASSERT_TRUE(r.converged) << d.transpose();
+    EXPECT_LT((r.uv - (uv + d)).norm(), 0.03) << d.transpose() << " → " << (r.uv - uv).transpose();
+    EXPECT_GT(r.zncc, 0.98);
+  }
+}
+
+TEST(PatchTemplate, FollowsAPatchThatGrowsAsTheCameraApproaches) {
+  // 15 % larger and moved, as a surface 2 m ahead looks after 0.3 m of walking towards it. A
+  // shift alone aligns the patch's edges, not its centre; the affine warp finds both.
+  const Eigen::Vector2d uv(100.0, 80.0), d(0.6, -0.4);
+  const cv::Mat img = sinusoidTexture(200, 160, 5);
+  const cv::Mat grown = sinusoidTexture(200, 160, 5, d, 1.15, uv);
+  const PatchTemplate tpl(img, uv, 7);
+  ASSERT_TRUE(tpl.valid());
+  const PatchRefinement affine = tpl.refine(grown, uv + d + Eigen::Vector2d(0.5, 0.5));
+  ASSERT_TRUE(affine.converged);
+  EXPECT_LT((affine.uv - (uv + d)).norm(), 0.03) << (affine.uv - uv).transpose();
+  EXPECT_LT((affine.A - 1.15 * Eigen::Matrix2d::Identity()).norm(), 0.02) << affine.A;
+  EXPECT_GT(affine.zncc, 0.98);
+  // Shift only: the scale change leaves the patch matching worse.
+  const PatchRefinement shift = tpl.refine(grown, uv + d + Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Identity(), false);
+  if (shift.converged) EXPECT_LT(shift.zncc, affine.zncc);
+}
+
+TEST(PatchTemplate, RefusesFlatPatchesAndDoesNotMatchAnotherTexture) {
+  const cv::Mat flat(100, 100, CV_8UC1, cv::Scalar(128));
+  EXPECT_FALSE(PatchTemplate(flat, {50.0, 50.0}, 7).valid());
+  const cv::Mat img = sinusoidTexture(200, 160, 3);
+  EXPECT_FALSE(PatchTemplate(img, {3.0, 80.0}, 7).valid());  // leaves the image
+  const PatchTemplate tpl(img, {100.0, 80.0}, 7);
+  ASSERT_TRUE(tpl.valid());
+  const PatchRefinement r = tpl.refine(sinusoidTexture(200, 160, 99), {100.0, 80.0});
+  EXPECT_TRUE(!r.converged || r.zncc < 0.5) << "zncc " << r.zncc;
+  EXPECT_FALSE(tpl.refine(flat, {50.0, 50.0}).converged);
+}
+
+TEST(FeatureTracker, TemplateRefinementKeepsLongTracksFromDrifting) {
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTrackerOptions frame_to_frame, refined;
+  frame_to_frame.refine_against_template = false;
+  refined.refine_against_template = true;
+  const SweepStats plain = runSweep(scene, 60, 0.0, false, frame_to_frame);
+  const SweepStats fixed = runSweep(scene, 60, 0.0, false, refined);
+  const auto errorsOlderThan = [](const SweepStats& s, int lo, int hi) {
+    std::vector<double> e;
+    for (size_t i = 0; i < s.errors_px.size(); ++i) {
+      if (s.ages[i] >= lo && s.ages[i] < hi) e.push_back(s.errors_px[i]);
+    }
+    return e;
+  };
+  for (const auto& [lo, hi] : {std::pair<int, int>{2, 3}, {3, 10}, {10, 30}, {30, 61}}) {
+    std::printf("[ frontend ] track age %d-%d: median error %.3f px plain, %.3f px refined (%zu, %zu)\n", lo, hi - 1,
+                median(errorsOlderThan(plain, lo, hi)), median(errorsOlderThan(fixed, lo, hi)),
+                errorsOlderThan(plain, lo, hi).size(), errorsOlderThan(fixed, lo, hi).size());
+  }
+  // Frame-to-frame KLT drifts by some 0.03 px per frame (0.25 px median after 30-60 frames when
+  // this was written); against the template the old tracks keep the error of a young one.
+  const double plain_old = median(errorsOlderThan(plain, 30, 61));
+  const double fixed_old = median(errorsOlderThan(fixed, 30, 61));
+  ASSERT_GT(errorsOlderThan(fixed, 30, 61).size(), 1000u);
+  EXPECT_LT(fixed_old, 0.5 * plain_old);
+  EXPECT_LT(fixed_old, 1.5 * median(errorsOlderThan(fixed, 3, 10)));
 }
 
 TEST(FeatureTracker, BackwardPassAtFullResolutionOnlyKeepsTheSameGoodTracks) {

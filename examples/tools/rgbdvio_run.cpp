@@ -4,6 +4,7 @@
 #include <rgbdvio/error.h>
 #include <rgbdvio/estimator/estimator.h>
 #include <rgbdvio/estimator/option_registry.h>
+#include <rgbdvio/eval/oracle_tracks.h>
 #include <rgbdvio/eval/report.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/geometry/so3.h>
@@ -62,6 +63,9 @@ const char* kUsage =
     "  --no-gt          do not evaluate even if the dataset has a ground truth\n"
     "  --json FILE      write the run's summary (and the evaluation) as JSON\n"
     "  --estimate-td    estimate the camera-IMU time offset online\n"
+    "  --oracle-tracks  a diagnostic: replace the front end's tracks by the exact projections of\n"
+    "                   the points they follow, from the ground truth (the dataset's, or --gt);\n"
+    "                   what is left of the error is the back end's (docs/estimator.md)\n"
     "  --estimate-extrinsic  calibrate the camera-IMU extrinsic online (near the given one)\n"
     "  --threads N      solver threads (default 1)\n"
     "  --options FILE   estimator options from YAML (name: value, dotted or nested names)\n"
@@ -84,7 +88,8 @@ const char* kUsage =
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
     "                   options, from --out, --csv, --json, --timing-csv, --states, --mode,\n"
-    "                   --estimate-td, --estimate-extrinsic, --threads, --options, --set, --faults;\n"
+    "                   --estimate-td, --estimate-extrinsic, --threads, --options, --set, --faults,\n"
+    "                   --oracle-tracks;\n"
     "                   --out is then needed per line, not on the command line. The runs take\n"
     "                   turns on one thread (timings are each estimator's own; peak memory is the\n"
     "                   process's)\n"
@@ -102,6 +107,7 @@ struct Arguments {
   std::string gt;
   std::string json;
   bool no_gt = false;
+  bool oracle_tracks = false;
   bool quiet = false;
   bool estimate_td = false;
   bool estimate_extrinsic = false;
@@ -151,6 +157,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->gt = value();
     } else if (s == "--no-gt") {
       a->no_gt = true;
+    } else if (s == "--oracle-tracks") {
+      a->oracle_tracks = true;
     } else if (s == "--json") {
       a->json = value();
     } else if (s == "--estimate-td") {
@@ -279,7 +287,7 @@ std::string fmt(double v, int digits = 3) {
 bool isPerRunOption(const std::string& flag) {
   static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--states", "--mode",
                                         "--estimate-td", "--estimate-extrinsic", "--threads", "--options", "--set",
-                                        "--faults"};
+                                        "--faults", "--oracle-tracks"};
   for (const char* f : kPerRun) {
     if (flag == f) return true;
   }
@@ -367,6 +375,14 @@ class EstimatorRun {
       throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
     }
     estimator_ = std::make_unique<rgbdvio::Estimator>(cal->camera, cal->T_b_c, estimatorOptionsFor(args, *cal));
+    if (args.oracle_tracks) {
+      std::optional<rgbdvio::Trajectory> gt =
+          args.gt.empty() ? reader_->groundTruth() : std::optional<rgbdvio::Trajectory>(rgbdvio::readTrajectory(args.gt));
+      if (!gt) throw rgbdvio::ConfigError("--oracle-tracks needs a ground truth: the dataset's, or --gt FILE");
+      oracle_ = std::make_unique<rgbdvio::OracleTracks>(std::move(*gt), cal->camera, cal->T_b_c);
+      estimator_->setFeatureHook(
+          [this](int64_t t_ns, rgbdvio::FrameFeatures& features) { oracle_->apply(t_ns, features); });
+    }
     T_b_c_given_ = cal->T_b_c;
     T_b_c_last_ = cal->T_b_c;
     if (!args_.timing_csv.empty()) {
@@ -447,6 +463,10 @@ class EstimatorRun {
     }
     summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau "
             << fmt(estimator_->options().pixel_sigma_px, 2) << " px)\n";
+    if (oracle_) {
+      summary << "oracle tracks: the front end's pixels against the true projections they were replaced with\n";
+      for (const std::string& line : oracle_->describeTrackErrors()) summary << "  " << line << "\n";
+    }
     if (estimator_->options().reuse_map) {
       summary << "map reuse: " << st.map_recognitions << " keyframes tied to the map (" << st.map_matches
               << " map points observed) of " << st.map_queries << " searched; the map holds " << st.map_keyframes
@@ -598,6 +618,7 @@ class EstimatorRun {
   rgbdvio::FaultInjectingReader* faulty_;
   const bool show_progress_;
   std::unique_ptr<rgbdvio::Estimator> estimator_;
+  std::unique_ptr<rgbdvio::OracleTracks> oracle_;  ///< --oracle-tracks
   std::ofstream timing_log_;
   std::ofstream states_log_;
   std::chrono::steady_clock::time_point wall0_;

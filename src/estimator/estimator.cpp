@@ -126,6 +126,7 @@ class Estimator::Impl {
 
   EstimatorStats stats_;
   EstimatorOptions options_;
+  Estimator::FeatureHook feature_hook_;  ///< setFeatureHook's, or empty
 
  private:
   // ---- IMU bookkeeping ----
@@ -448,6 +449,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         pending_message_ += "depth of the wrong size ignored; ";
       }
       features = tracker_.track(f, gyro_predicts ? &R_cprev_ccur : nullptr);
+      if (feature_hook_) feature_hook_(t_state, features);
     } catch (const Error& e) {
       ++stats_.frames_rejected;
       pending_message_ += std::string(e.what()) + "; ";
@@ -1430,6 +1432,10 @@ std::optional<NavState> Estimator::addImu(const ImuSample& sample) {
 EstimatorResult Estimator::addFrame(const RgbdFrame& frame) {
   return impl_->addFrame(frame);
 }
+void Estimator::setFeatureHook(FeatureHook hook) {
+  impl_->feature_hook_ = std::move(hook);
+}
+
 void Estimator::reset() {
   impl_->reset("requested by the caller");
 }

@@ -61,6 +61,12 @@ void FeatureTrackerOptions::validate() const {
   require(ransac_max_iterations > 0, "ransac_max_iterations", "> 0, got " + std::to_string(ransac_max_iterations));
   require(ransac_virtual_focal_px >= 0.0 && std::isfinite(ransac_virtual_focal_px), "ransac_virtual_focal_px",
           ">= 0 (0 = the camera's focal length), got " + std::to_string(ransac_virtual_focal_px));
+  require(template_radius_px >= 2 && template_radius_px <= 15, "template_radius_px",
+          "in [2, 15], got " + std::to_string(template_radius_px));
+  require(template_min_zncc >= -1.0 && template_min_zncc <= 1.0, "template_min_zncc",
+          "in [-1, 1], got " + std::to_string(template_min_zncc));
+  require(template_max_correction_px > 0.0 && std::isfinite(template_max_correction_px), "template_max_correction_px",
+          "> 0, got " + std::to_string(template_max_correction_px));
   depth.validate();
 }
 
@@ -86,11 +92,14 @@ void FeatureTracker::reset() {
   prev_xy_.clear();
   ids_.clear();
   lengths_.clear();
+  templates_.clear();
+  template_warps_.clear();
 }
 
 void FeatureTracker::compact() {
   const size_t n = ids_.size();
   const bool has_cur_xy = cur_xy_.size() == n;
+  const bool has_templates = templates_.size() == n;
   size_t k = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!keep_[i]) continue;
@@ -100,6 +109,10 @@ void FeatureTracker::compact() {
     if (has_cur_xy) cur_xy_[k] = cur_xy_[i];
     ids_[k] = ids_[i];
     lengths_[k] = lengths_[i];
+    if (has_templates && k != i) {
+      templates_[k] = std::move(templates_[i]);
+      template_warps_[k] = template_warps_[i];
+    }
     ++k;
   }
   prev_pts_.resize(k);
@@ -108,6 +121,10 @@ void FeatureTracker::compact() {
   if (has_cur_xy) cur_xy_.resize(k);
   ids_.resize(k);
   lengths_.resize(k);
+  if (has_templates) {
+    templates_.resize(k);
+    template_warps_.resize(k);
+  }
 }
 
 void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out) {
@@ -165,6 +182,37 @@ void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFea
     }
   }
   compact();
+}
+
+// Each KLT result aligned to its track's first patch: the error of one alignment instead of the
+// sum of every frame-to-frame step's. A patch that no longer matches (the view has changed) or
+// a refinement that disagrees with KLT gives the track a new template where it stands.
+void FeatureTracker::refineAgainstTemplates(FrameFeatures& out) {
+  const size_t n = cur_pts_.size();
+  if (templates_.size() != n) return;
+  const double max_shift2 = options_.template_max_correction_px * options_.template_max_correction_px;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d klt(cur_pts_[i].x, cur_pts_[i].y);
+    Eigen::Vector2d here = klt;
+    bool renew = !templates_[i].valid();
+    if (!renew) {
+      const PatchRefinement r = templates_[i].refine(grey_, klt, template_warps_[i], options_.template_affine);
+      if (r.converged && (r.uv - klt).squaredNorm() <= max_shift2 && camera_.isInImage(r.uv, options_.border_px)) {
+        here = r.uv;
+        template_warps_[i] = r.A;
+        cur_pts_[i] = cv::Point2f(static_cast<float>(here.x()), static_cast<float>(here.y()));
+        ++out.num_refined;
+        renew = r.zncc < options_.template_min_zncc;
+      } else {
+        renew = true;
+      }
+    }
+    if (renew) {
+      templates_[i] = PatchTemplate(grey_, here, options_.template_radius_px);
+      template_warps_[i].setIdentity();
+      ++out.num_retemplated;
+    }
+  }
 }
 
 void FeatureTracker::rejectWithRansac(FrameFeatures& out) {
@@ -244,6 +292,10 @@ void FeatureTracker::thinAndDetect(FrameFeatures& out) {
     cur_xy_.push_back(xy);
     ids_.push_back(next_id_++);
     lengths_.push_back(0);  // becomes 1 below, with the +1 every surviving track gets
+    if (options_.refine_against_template) {
+      templates_.emplace_back(grey_, Eigen::Vector2d(c.x, c.y), options_.template_radius_px);
+      template_warps_.push_back(Eigen::Matrix2d::Identity());
+    }
   }
   out.num_new = static_cast<int>(corners_.size());
 }
@@ -285,6 +337,7 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
   cur_pts_.clear();
   cur_xy_.clear();
   if (has_previous_ && !prev_pts_.empty()) trackPrevious(R_cprev_ccur, out);
+  if (options_.refine_against_template) refineAgainstTemplates(out);
   out.timing.track_ms = msSince(t0);
 
   t0 = Clock::now();

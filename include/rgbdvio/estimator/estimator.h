@@ -11,6 +11,7 @@
 #include <rgbdvio/io/rgbd_frame.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -102,6 +103,12 @@ class Estimator {
 
   /// Drops all state (the next frames re-initialize).
   void reset();
+
+  /// Called with every frame's features after the front end, before the back end sees them
+  /// (t_ns: the frame's stamp plus the t_d in force). A seam for diagnostics: rgbdvio_run
+  /// --oracle-tracks replaces them with true projections (eval/oracle_tracks.h). Empty: none.
+  using FeatureHook = std::function<void(int64_t t_ns, FrameFeatures& features)>;
+  void setFeatureHook(FeatureHook hook);
 
   const EstimatorStats& stats() const;
   const EstimatorOptions& options() const;

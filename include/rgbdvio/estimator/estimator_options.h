@@ -40,7 +40,11 @@ struct EstimatorOptions {
   KeyframeSelectorOptions keyframes;
 
   // ---- visual measurement model ----
-  double pixel_sigma_px = 1.5;  ///< σ_τ of the paper, pixels
+  /// σ_τ, pixels. The paper's 1.5 px was this project's default until the tracks were refined
+  /// against their first patch (tracker.refine_against_template): their error no longer grows
+  /// along a track, and 1.0 px lowered the suite's mean ATE by a further sixth (0.843×, better on
+  /// 8 of 10; docs/frontend.md, "Track drift").
+  double pixel_sigma_px = 1.0;
   DepthNoiseModel depth_noise;
   double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
   double max_depth_m = 5.0;

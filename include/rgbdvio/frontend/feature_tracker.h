@@ -3,6 +3,7 @@
 #pragma once
 
 #include <rgbdvio/frontend/depth_association.h>
+#include <rgbdvio/frontend/patch_template.h>
 #include <rgbdvio/geometry/pinhole_camera.h>
 #include <rgbdvio/io/rgbd_frame.h>
 
@@ -49,6 +50,21 @@ struct FeatureTrackerOptions {
   int border_px = 2;  ///< features closer to the image border are dropped
   /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
   bool use_gyro_prediction = true;
+  // ---- drift correction (patch_template.h) ----
+  /// Refine every KLT result against the patch the track started with, so that the errors of
+  /// frame-to-frame tracking do not add up along the track. On the suite's ten sequences the
+  /// tracks' median error after 20-39 frames fell from 0.49 to 0.19 px and the mean ATE by a
+  /// seventh, figure_eight's by half (docs/frontend.md, "Track drift").
+  bool refine_against_template = true;
+  int template_radius_px = 7;  ///< the patch is (2r + 1)² pixels
+  /// Below this normalized cross-correlation the patch has changed too much (scale, rotation,
+  /// perspective) to stand for the feature: the track takes a new template where it is.
+  double template_min_zncc = 0.9;
+  /// A refinement that moves the KLT result further than this is not trusted: the track keeps
+  /// the KLT result and takes a new template there.
+  double template_max_correction_px = 1.0;
+  /// Align under an affine warp (the patch may grow, shrink, turn and shear) rather than a shift.
+  bool template_affine = true;
   // ---- outlier rejection (cv::findFundamentalMat, FM_RANSAC) ----
   double ransac_threshold_px = 1.0;  ///< epipolar distance, pixels of the virtual camera below
   double ransac_confidence = 0.99;
@@ -96,6 +112,8 @@ struct FrameFeatures {
   int num_rejected_ransac = 0;  ///< outliers of the fundamental-matrix RANSAC
   int num_thinned = 0;          ///< dropped for crowding a longer track
   int num_with_depth = 0;       ///< features with depth_m > 0
+  int num_refined = 0;          ///< tracks refined against their template (refine_against_template)
+  int num_retemplated = 0;      ///< tracks that took a new template in this frame
 };
 
 class FeatureTracker {
@@ -123,6 +141,7 @@ class FeatureTracker {
   void trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out);
   void rejectWithRansac(FrameFeatures& out);
   void thinAndDetect(FrameFeatures& out);
+  void refineAgainstTemplates(FrameFeatures& out);
   /// Keeps entries i with keep_[i] != 0 in every per-track array, in order.
   void compact();
 
@@ -139,6 +158,8 @@ class FeatureTracker {
   std::vector<Eigen::Vector2d> prev_xy_;
   std::vector<uint64_t> ids_;
   std::vector<int> lengths_;
+  std::vector<PatchTemplate> templates_;  ///< with refine_against_template, else empty
+  std::vector<Eigen::Matrix2d> template_warps_;  ///< each template's last affine deformation
   uint64_t next_id_ = 0;
 
   // Per-frame work buffers, reserved once.
