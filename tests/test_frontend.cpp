@@ -280,6 +280,7 @@ TEST(PatchTemplate, RefusesFlatPatchesAndDoesNotMatchAnotherTexture) {
   EXPECT_FALSE(PatchTemplate(flat, {50.0, 50.0}, 7).valid());
   const cv::Mat img = sinusoidTexture(200, 160, 3);
   EXPECT_FALSE(PatchTemplate(img, {3.0, 80.0}, 7).valid());  // leaves the image
+  EXPECT_FALSE(PatchTemplate(cv::Mat(100, 100, CV_32F, cv::Scalar(1.0f)), {50.0, 50.0}, 7).valid());  // not 8-bit
   const PatchTemplate tpl(img, {100.0, 80.0}, 7);
   ASSERT_TRUE(tpl.valid());
   const PatchRefinement r = tpl.refine(sinusoidTexture(200, 160, 99), {100.0, 80.0});

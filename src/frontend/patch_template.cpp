@@ -80,7 +80,10 @@ PatchTemplate::PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int
   std::vector<float> g;  // one sample more on every side, for the central differences
   const int side = 2 * radius + 3;
   double mean = 0.0, stddev = 0.0;
-  if (radius < 1 || !sampleGrid(grey, uv, radius + 1, &g) || !innerStats(g, side, 1, &mean, &stddev)) return;
+  if (radius < 1 || grey.type() != CV_8UC1 || !sampleGrid(grey, uv, radius + 1, &g) ||
+      !innerStats(g, side, 1, &mean, &stddev)) {
+    return;
+  }
   const int n = 2 * radius + 1;
   values_.resize(static_cast<size_t>(n) * n);
   gx_.resize(values_.size());
@@ -139,7 +142,7 @@ PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d
   PatchRefinement out;
   out.uv = start;
   out.A = A_start;
-  if (!valid_) return out;
+  if (!valid_ || grey.type() != CV_8UC1) return out;
   affine = affine && affine_ok_;
   std::vector<float> patch;
   Eigen::Vector2d t = start;

@@ -31,7 +31,8 @@ class PatchTemplate {
   PatchTemplate() = default;
 
   /// The (2 radius + 1)² patch of the CV_8UC1 image `grey` centred on uv (bilinear), with its
-  /// gradients. valid() is false when the patch leaves the image or has no texture.
+  /// gradients. valid() is false when the patch leaves the image or has no texture, or the
+  /// image is not CV_8UC1.
   PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int radius);
 
   bool valid() const { return valid_; }
