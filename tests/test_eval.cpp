@@ -3,6 +3,7 @@
 #include <rgbdvio/error.h>
 #include <rgbdvio/eval/alignment.h>
 #include <rgbdvio/eval/association.h>
+#include <rgbdvio/eval/oracle_tracks.h>
 #include <rgbdvio/eval/report.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/geometry/so3.h>
@@ -53,6 +54,51 @@ Trajectory transformed(const Trajectory& traj, const Transform& T) {
 }
 
 // ---- association ------------------------------------------------------------------------
+
+TEST(OracleTracks, ReplacesTracksByTheTrueProjectionsOfTheirFirstPoint) {
+  const PinholeCamera camera(640, 480, 500.0, 500.0, 320.0, 240.0);
+  Trajectory gt(2);
+  gt[0].t_ns = 0;
+  gt[1].t_ns = 1'000'000'000;
+  gt[1].T_w_b = Transform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0.0, 0.0));
+  EXPECT_THROW(OracleTracks(Trajectory(1), camera, Transform()), InputError);
+  OracleTracks oracle(gt, camera, Transform());
+
+  const auto feature = [&](uint64_t id, int length, const Eigen::Vector2d& xy, double depth) {
+    TrackedFeature f;
+    f.id = id;
+    f.track_length = length;
+    f.xy = xy;
+    f.uv = camera.normalizedToPixel(xy);
+    f.depth_m = depth;
+    return f;
+  };
+  FrameFeatures first;
+  first.features = {feature(1, 1, {0.1, -0.05}, 2.0), feature(2, 1, {0.0, 0.0}, 0.0)};  // 2: no depth, no point
+  oracle.apply(0, first);
+  ASSERT_EQ(first.features.size(), 1u);
+  EXPECT_EQ(first.num_with_depth, 1);
+
+  // Half-way the camera is at x = 0.5 m: the point (0.2, −0.1, 2) is seen at (−0.15, −0.05), 2 m
+  // away. The tracker's pixel was 1 px off in u, which the statistics record.
+  FrameFeatures later;
+  const Eigen::Vector2d truth(-0.15, -0.05);
+  later.features = {feature(1, 2, truth + Eigen::Vector2d(1.0 / 500.0, 0.0), 2.1)};
+  oracle.apply(500'000'000, later);
+  ASSERT_EQ(later.features.size(), 1u);
+  EXPECT_LT((later.features[0].xy - truth).norm(), 1e-12);
+  EXPECT_LT((later.features[0].uv - camera.normalizedToPixel(truth)).norm(), 1e-9);
+  EXPECT_NEAR(later.features[0].depth_m, 2.0, 1e-12);
+  ASSERT_FALSE(oracle.trackErrors().empty());
+  ASSERT_EQ(oracle.trackErrors()[0].errors_px.size(), 1u);  // tracks 2 frames long
+  EXPECT_NEAR(oracle.trackErrors()[0].errors_px[0], 1.0, 1e-4);
+  EXPECT_EQ(oracle.describeTrackErrors().size(), 1u);
+
+  FrameFeatures outside;  // after the ground truth ends: no true pose, no features
+  outside.features = {feature(1, 3, truth, 2.0)};
+  oracle.apply(2'000'000'000, outside);
+  EXPECT_TRUE(outside.features.empty());
+}
 
 TEST(Association, AcceptsUpToToleranceAndUsesEachGroundTruthPoseOnce) {
   Trajectory gt;
