@@ -216,8 +216,11 @@ TEST(Estimator, PerfectTracksLeaveOnlyTheImuNoise) {
   EXPECT_EQ(perfect.stats.resets, 0);
   const double e_perfect = ate(perfect), e_tracked = ate(tracked);
   std::cout << "ATE with perfect tracks " << e_perfect << " m, with the front end's " << e_tracked << " m\n";
-  EXPECT_LT(e_perfect, 0.5 * e_tracked);
-  EXPECT_LT(e_perfect, 0.005);  // measured 0.0022 m (0.0097 m with the tracks, 20 s of walking)
+  // Measured over these 20 s of walking: 0.0020 m with perfect tracks, 0.0031 m with the front
+  // end's (0.0097 m before the tracks were refined against their first patch). A biased factor
+  // or a mishandled gauge gives centimetres.
+  EXPECT_LT(e_perfect, 0.004);
+  EXPECT_LT(e_perfect, e_tracked);
 }
 
 TEST(Estimator, AblationModesRunAndStayBounded) {
