@@ -34,7 +34,7 @@ using rgbdvio::FrameFeatures;
 using rgbdvio::RgbdFrame;
 
 struct Series {
-  std::vector<double> detect, track, ransac, depth, total;
+  std::vector<double> detect, track, refine, ransac, depth, total;
   std::vector<double> cpu;  ///< CPU time of the calling thread per track() call
   double features = 0.0;
   double with_depth = 0.0;
@@ -46,6 +46,7 @@ struct Series {
   void add(const FrameFeatures& ff, double cpu_ms) {
     detect.push_back(ff.timing.detect_ms);
     track.push_back(ff.timing.track_ms);
+    refine.push_back(ff.timing.refine_ms);
     ransac.push_back(ff.timing.ransac_ms);
     depth.push_back(ff.timing.depth_ms);
     total.push_back(ff.timing.total_ms);
@@ -161,9 +162,9 @@ void print(const char* name, const Series& s) {
   std::printf("%-34s %6zu frames, %5.1f features (%5.1f with depth)\n", name, s.total.size(), s.features, s.with_depth);
   std::printf("  %-10s %8s %8s %8s   (wall clock, steady_clock; last row: thread CPU time)\n", "stage", "mean ms",
               "median", "p99");
-  const std::pair<const char*, const std::vector<double>*> rows[] = {{"detect", &s.detect}, {"track", &s.track},
-                                                                     {"ransac", &s.ransac}, {"depth", &s.depth},
-                                                                     {"total", &s.total},   {"total CPU", &s.cpu}};
+  const std::pair<const char*, const std::vector<double>*> rows[] = {
+      {"detect", &s.detect}, {"track", &s.track}, {"refine", &s.refine},   {"ransac", &s.ransac},
+      {"depth", &s.depth},   {"total", &s.total}, {"total CPU", &s.cpu}};
   for (const auto& [label, v] : rows) {
     std::printf("  %-10s %8.3f %8.3f %8.3f\n", label, mean(*v), quantile(*v, 0.5), quantile(*v, 0.99));
   }

@@ -337,8 +337,11 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
   cur_pts_.clear();
   cur_xy_.clear();
   if (has_previous_ && !prev_pts_.empty()) trackPrevious(R_cprev_ccur, out);
-  if (options_.refine_against_template) refineAgainstTemplates(out);
   out.timing.track_ms = msSince(t0);
+
+  t0 = Clock::now();
+  if (options_.refine_against_template) refineAgainstTemplates(out);
+  out.timing.refine_ms = msSince(t0);
 
   t0 = Clock::now();
   rejectWithRansac(out);

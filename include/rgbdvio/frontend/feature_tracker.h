@@ -94,6 +94,7 @@ struct TrackedFeature {
 struct FrontendTiming {
   double detect_ms = 0.0;  ///< grey conversion, mask, goodFeaturesToTrack
   double track_ms = 0.0;   ///< pyramid, forward and backward KLT, border check
+  double refine_ms = 0.0;  ///< alignment to each track's first patch (refine_against_template)
   double ransac_ms = 0.0;  ///< undistortion and findFundamentalMat
   double depth_ms = 0.0;   ///< depth association of every feature
   double total_ms = 0.0;   ///< the whole call
