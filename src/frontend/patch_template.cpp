@@ -31,6 +31,8 @@ bool sampleGrid(const cv::Mat& grey, const Eigen::Vector2d& uv, int half, std::v
 }
 
 // Samples uv + A (x, y) for the (2 half + 1)² offsets (x, y), bilinearly; false outside the image.
+// The column terms uv + A (x, 0) are computed once per patch and the row terms A (0, y) once per
+// row: the same operations in the same order as uv + A00 x + A01 y per sample, so the same bits.
 bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::Matrix2d& A, int half,
                   std::vector<float>* out) {
   const int side = 2 * half + 1;
@@ -39,18 +41,29 @@ bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::M
       uv.y() + reach >= grey.rows - 1) {
     return false;
   }
+  constexpr int kMaxSide = 64;
+  double col_x[kMaxSide], col_y[kMaxSide];
+  if (side > kMaxSide) return false;
+  for (int c = 0; c < side; ++c) {
+    const double x = c - half;
+    col_x[c] = uv.x() + A(0, 0) * x;
+    col_y[c] = uv.y() + A(1, 0) * x;
+  }
   out->resize(static_cast<size_t>(side) * side);
+  const uchar* data = grey.data;
+  const size_t step = grey.step[0];
   for (int r = 0; r < side; ++r) {
+    const double y = r - half;
+    const double row_x = A(0, 1) * y, row_y = A(1, 1) * y;
+    float* o = out->data() + static_cast<size_t>(r) * side;
     for (int c = 0; c < side; ++c) {
-      const double x = c - half, y = r - half;
-      const double px = uv.x() + A(0, 0) * x + A(0, 1) * y;
-      const double py = uv.y() + A(1, 0) * x + A(1, 1) * y;
+      const double px = col_x[c] + row_x;
+      const double py = col_y[c] + row_y;
       const int ix = static_cast<int>(px), iy = static_cast<int>(py);
       const float ax = static_cast<float>(px - ix), ay = static_cast<float>(py - iy);
-      const uchar* row0 = grey.ptr<uchar>(iy) + ix;
-      const uchar* row1 = grey.ptr<uchar>(iy + 1) + ix;
-      (*out)[static_cast<size_t>(r) * side + c] =
-          (1 - ax) * (1 - ay) * row0[0] + ax * (1 - ay) * row0[1] + (1 - ax) * ay * row1[0] + ax * ay * row1[1];
+      const uchar* row0 = data + static_cast<size_t>(iy) * step + ix;
+      const uchar* row1 = row0 + step;
+      o[c] = (1 - ax) * (1 - ay) * row0[0] + ax * (1 - ay) * row0[1] + (1 - ax) * ay * row1[0] + ax * ay * row1[1];
     }
   }
   return true;
@@ -80,7 +93,7 @@ PatchTemplate::PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int
   std::vector<float> g;  // one sample more on every side, for the central differences
   const int side = 2 * radius + 3;
   double mean = 0.0, stddev = 0.0;
-  if (radius < 1 || grey.type() != CV_8UC1 || !sampleGrid(grey, uv, radius + 1, &g) ||
+  if (radius < 1 || radius > 31 || grey.type() != CV_8UC1 || !sampleGrid(grey, uv, radius + 1, &g) ||
       !innerStats(g, side, 1, &mean, &stddev)) {
     return;
   }
@@ -110,12 +123,14 @@ PatchTemplate::PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int
   // Affine warp parameters p = (A − I row-major, t): ∂W/∂p at template offset (x, y) is
   // [x y 0 0 1 0; 0 0 x y 0 1], the steepest-descent row ∇T ∂W/∂p.
   Eigen::Matrix<double, 6, 6> ha = Eigen::Matrix<double, 6, 6>::Zero();
+  steepest_.resize(6, static_cast<Eigen::Index>(values_.size()));
   for (int r = 0; r < n; ++r) {
     for (int c = 0; c < n; ++c) {
       const size_t k = static_cast<size_t>(r) * n + c;
       const double x = c - radius, y = r - radius;
-      Eigen::Matrix<double, 6, 1> sd;
-      sd << gx_[k] * x, gx_[k] * y, gy_[k] * x, gy_[k] * y, gx_[k], gy_[k];
+      const double gx = gx_[k], gy = gy_[k];
+      auto sd = steepest_.col(static_cast<Eigen::Index>(k));
+      sd << gx * x, gx * y, gy * x, gy * y, gx, gy;
       ha += sd * sd.transpose();
     }
   }
@@ -147,18 +162,15 @@ PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d
   std::vector<float> patch;
   Eigen::Vector2d t = start;
   Eigen::Matrix2d A = A_start;
-  const int n = 2 * radius_ + 1;
+  const size_t pixels = values_.size();
   for (int it = 0; it < max_iterations; ++it) {
     if (!sampleNormalized(grey, t, A, &patch)) return out;
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int r = 0; r < n; ++r) {
-      for (int c = 0; c < n; ++c) {
-        const size_t k = static_cast<size_t>(r) * n + c;
-        const double e = patch[k] - values_[k];
-        const double x = c - radius_, y = r - radius_;
-        b(0) += gx_[k] * x * e, b(1) += gx_[k] * y * e, b(2) += gy_[k] * x * e, b(3) += gy_[k] * y * e;
-        b(4) += gx_[k] * e, b(5) += gy_[k] * e;
-      }
+    const double* sd = steepest_.data();
+    for (size_t k = 0; k < pixels; ++k, sd += 6) {
+      const double e = patch[k] - values_[k];
+      b(0) += sd[0] * e, b(1) += sd[1] * e, b(2) += sd[2] * e, b(3) += sd[3] * e;
+      b(4) += sd[4] * e, b(5) += sd[5] * e;
     }
     // Inverse compositional: the step Δ warps the template towards the image, so the image warp
     // is composed with Δ's inverse: W ← W ∘ W(Δ)⁻¹.

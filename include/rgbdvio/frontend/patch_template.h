@@ -32,7 +32,7 @@ class PatchTemplate {
 
   /// The (2 radius + 1)² patch of the CV_8UC1 image `grey` centred on uv (bilinear), with its
   /// gradients. valid() is false when the patch leaves the image or has no texture, or the
-  /// image is not CV_8UC1.
+  /// image is not CV_8UC1, or radius is outside [1, 31].
   PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int radius);
 
   bool valid() const { return valid_; }
@@ -56,6 +56,8 @@ class PatchTemplate {
   int radius_ = 0;
   std::vector<float> values_;  ///< normalized template, row-major
   std::vector<float> gx_, gy_;  ///< its gradients
+  /// The steepest-descent images ∇T ∂W/∂p per pixel (column), p the affine parameters.
+  Eigen::Matrix<double, 6, Eigen::Dynamic> steepest_;
   Eigen::Matrix2d h_inv_ = Eigen::Matrix2d::Zero();                  ///< translation only
   Eigen::Matrix<double, 6, 6> h_affine_inv_ = Eigen::Matrix<double, 6, 6>::Zero();
   bool affine_ok_ = false;  ///< the affine Hessian is well conditioned
