@@ -1,5 +1,6 @@
 // FaultInjectingReader: every fault does what it says, and only inside its window.
 #include <rgbdvio/error.h>
+#include <rgbdvio/factors/depth_noise_model.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/fault_injection.h>
 
@@ -116,6 +117,47 @@ TEST(FaultInjectingReader, ExtrinsicAndDepthScaleErrors) {
   const Stream s = readAll(reader);
   ASSERT_FALSE(s.frames.empty());
   EXPECT_NEAR(s.frames[0].depth.at<float>(10, 10), 2.04f, 1e-5);
+}
+
+TEST(FaultInjectingReader, DepthNoiseAddsItsSigmaPerCellAndIsDeterministic) {
+  // The synthetic frames are 64×48 at a constant 2 m: 8×6 cells of 8 px, 30 frames.
+  const auto read = [](const std::string& spec) {
+    FaultInjectingReader r(std::make_unique<SyntheticReader>(1.0), parseFaultPlan(spec));
+    Stream s = readAll(r);
+    EXPECT_EQ(r.counts().depth_noised, s.frames.size());
+    return s;
+  };
+  const Stream s = read("depth_noise=2,seed=5");
+  ASSERT_GE(s.frames.size(), 25u);
+  const double sigma = 2.0 * DepthNoiseModel().sigmaDepth(2.0);  // 7.04 mm
+  double sum2 = 0.0;
+  int n = 0;
+  for (const RgbdFrame& f : s.frames) {
+    for (int cy = 0; cy < 6; ++cy) {
+      for (int cx = 0; cx < 8; ++cx) {
+        const float e = f.depth.at<float>(8 * cy, 8 * cx) - 2.0f;
+        EXPECT_EQ(f.depth.at<float>(8 * cy + 7, 8 * cx + 7) - 2.0f, e) << "one value per cell";
+        sum2 += static_cast<double>(e) * e;
+        ++n;
+      }
+    }
+    EXPECT_NE(f.depth.at<float>(0, 0), f.depth.at<float>(0, 8)) << "cells are independent";
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / n), sigma, 0.1 * sigma);  // 1440 cells: 1.9 % standard error
+  EXPECT_NE(s.frames[0].depth.at<float>(0, 0), s.frames[1].depth.at<float>(0, 0)) << "new noise every frame";
+  const Stream again = read("depth_noise=2,seed=5");
+  EXPECT_EQ(cv::norm(again.frames[3].depth, s.frames[3].depth, cv::NORM_INF), 0.0);
+  const Stream other = read("depth_noise=2,seed=6");
+  EXPECT_GT(cv::norm(other.frames[3].depth, s.frames[3].depth, cv::NORM_INF), 0.0);
+  // A cell of 1 px: every pixel its own value.
+  const Stream fine = read("depth_noise=2,depth_noise_cell=1");
+  EXPECT_NE(fine.frames[0].depth.at<float>(0, 0), fine.frames[0].depth.at<float>(0, 1));
+
+  EXPECT_NE(parseFaultPlan("depth_noise=2").describe().find("extra depth noise 2 sigma_z per 8 px cell"),
+            std::string::npos);
+  EXPECT_THROW(parseFaultPlan("depth_noise=-1"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("depth_noise_cell=2.5"), ConfigError);
+  EXPECT_THROW(parseFaultPlan("depth_noise_cell=0"), ConfigError);
 }
 
 TEST(FaultInjectingReader, RandomDropsAreDeterministicForASeed) {

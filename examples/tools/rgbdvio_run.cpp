@@ -74,7 +74,7 @@ const char* kUsage =
     "  --print-options  print every estimator option with its value and exit\n"
     "  --faults SPEC    inject sensor faults while reading (robustness tests), e.g.\n"
     "                   drop=10:11,depth_outage=5:8,blank=12:14,imu_gap=3:3.3,td_ms=20,\n"
-    "                   extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,frame_jitter_ms=2\n"
+    "                   extrinsic_deg=1.5,depth_scale=0.02,depth_noise=2,blur_px=6,frame_jitter_ms=2\n"
     "                   (docs/robustness.md lists every key)\n"
     "  --timing-csv F   per-frame log: t, status, stage times, resident memory, t_d\n"
     "  --states FILE    per-frame full state as EuRoC's state ground truth has it (t_ns, p,\n"
@@ -537,7 +537,8 @@ class EstimatorRun {
         js << ",\n  \"faults\": \"" << faulty_->plan().describe()
            << "\",\n  \"faults_injected\": {\"frames_dropped\": " << fc.frames_dropped
            << ", \"depth_removed\": " << fc.depth_removed << ", \"images_blanked\": " << fc.images_blanked
-           << ", \"imu_dropped\": " << fc.imu_dropped << ", \"frames_blurred\": " << fc.frames_blurred << "}";
+           << ", \"imu_dropped\": " << fc.imu_dropped << ", \"frames_blurred\": " << fc.frames_blurred
+           << ", \"depth_noised\": " << fc.depth_noised << "}";
       }
       for (const auto& [name, count] : status_counts_) js << ",\n  \"status_" << name << "\": " << count;
       if (ate >= 0.0) js << ",\n  \"ate_rmse_m\": " << ate;

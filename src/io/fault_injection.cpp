@@ -1,5 +1,7 @@
 #include <rgbdvio/io/fault_injection.h>
 
+#include <rgbdvio/factors/depth_noise_model.h>
+
 #include <rgbdvio/error.h>
 
 #include <opencv2/imgproc.hpp>
@@ -47,7 +49,8 @@ std::string windowsText(const std::vector<TimeWindow>& windows) {
 bool FaultPlan::empty() const {
   return frame_drops.empty() && frame_drop_probability == 0.0 && depth_outages.empty() && blank_images.empty() &&
          imu_gaps.empty() && frame_jitter_s == 0.0 && imu_jitter_s == 0.0 && time_offset_s == 0.0 &&
-         extrinsic_rotation_error_deg == 0.0 && depth_scale_error == 0.0 && motion_blur_px == 0.0;
+         extrinsic_rotation_error_deg == 0.0 && depth_scale_error == 0.0 && depth_noise_factor == 0.0 &&
+         motion_blur_px == 0.0;
 }
 
 void FaultPlan::validate() const {
@@ -59,6 +62,8 @@ void FaultPlan::validate() const {
   if (!(std::abs(time_offset_s) < 0.5)) fail("time_offset_s must be within ±0.5 s");
   if (!(std::abs(extrinsic_rotation_error_deg) <= 30.0)) fail("extrinsic_rotation_error_deg must be within ±30");
   if (!(depth_scale_error > -0.5 && depth_scale_error < 0.5)) fail("depth_scale_error must be within (−0.5, 0.5)");
+  if (!(depth_noise_factor >= 0.0 && depth_noise_factor <= 20.0)) fail("depth_noise_factor must be in [0, 20]");
+  if (!(depth_noise_cell_px >= 1 && depth_noise_cell_px <= 256)) fail("depth_noise_cell_px must be in [1, 256]");
   if (!(motion_blur_px >= 0.0 && motion_blur_px <= 100.0)) fail("motion_blur_px must be in [0, 100]");
 }
 
@@ -76,6 +81,9 @@ std::string FaultPlan::describe() const {
   if (extrinsic_rotation_error_deg != 0.0)
     os << "extrinsic rotation error " << extrinsic_rotation_error_deg << " deg; ";
   if (depth_scale_error != 0.0) os << "depth scale error " << depth_scale_error * 100.0 << " %; ";
+  if (depth_noise_factor > 0.0) {
+    os << "extra depth noise " << depth_noise_factor << " sigma_z per " << depth_noise_cell_px << " px cell; ";
+  }
   if (motion_blur_px > 0.0) os << "motion blur " << motion_blur_px << " px; ";
   std::string s = os.str();
   return s.substr(0, s.size() - 2);
@@ -111,6 +119,14 @@ FaultPlan parseFaultPlan(const std::string& spec) {
       plan.extrinsic_rotation_error_deg = parseNumber(key, value);
     } else if (key == "depth_scale") {
       plan.depth_scale_error = parseNumber(key, value);
+    } else if (key == "depth_noise") {
+      plan.depth_noise_factor = parseNumber(key, value);
+    } else if (key == "depth_noise_cell") {
+      const double cell = parseNumber(key, value);
+      if (cell != std::floor(cell) || !(cell >= 1.0 && cell <= 256.0)) {
+        throw ConfigError("fault plan: " + key + "=" + value + ": expected an integer in [1, 256]");
+      }
+      plan.depth_noise_cell_px = static_cast<int>(cell);
     } else if (key == "blur_px") {
       plan.motion_blur_px = parseNumber(key, value);
     } else if (key == "seed") {
@@ -122,7 +138,7 @@ FaultPlan parseFaultPlan(const std::string& spec) {
     } else {
       throw ConfigError("fault plan: unknown key '" + key +
                         "' (drop, drop_p, depth_outage, blank, imu_gap, frame_jitter_ms, imu_jitter_ms, td_ms, "
-                        "extrinsic_deg, depth_scale, blur_px, seed)");
+                        "extrinsic_deg, depth_scale, depth_noise, depth_noise_cell, blur_px, seed)");
     }
   }
   plan.validate();
@@ -174,6 +190,34 @@ void FaultInjectingReader::corruptFrame(RgbdFrame* frame, double t_s) {
     cv::Mat scaled = frame->depth * (1.0 + plan_.depth_scale_error);  // a new matrix, not in place
     frame->depth = scaled;
   }
+  if (frame->hasDepth() && plan_.depth_noise_factor > 0.0) addDepthNoise(frame);
+}
+
+void FaultInjectingReader::addDepthNoise(RgbdFrame* frame) {
+  if (frame->depth.type() != CV_32FC1) {
+    throw InputError("FaultInjectingReader: depth_noise needs CV_32FC1 depth in metres");
+  }
+  const DepthNoiseModel model;  // Structure Core's fit, the simulator's default
+  const int cell = plan_.depth_noise_cell_px;
+  const int cells_x = (frame->depth.cols + cell - 1) / cell;
+  const int cells_y = (frame->depth.rows + cell - 1) / cell;
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<float> offsets(static_cast<size_t>(cells_x) * cells_y);
+  for (float& o : offsets) o = static_cast<float>(plan_.depth_noise_factor * unit(rng_));
+  cv::Mat noisy = frame->depth.clone();  // a new matrix, not in place
+  for (int y = 0; y < noisy.rows; ++y) {
+    float* row = noisy.ptr<float>(y);
+    const float* cell_row = offsets.data() + static_cast<size_t>(y / cell) * cells_x;
+    for (int x = 0; x < noisy.cols; ++x) {
+      const float z = row[x];
+      if (!(z > 0.0f)) continue;  // no measurement (0 or NaN) stays one
+      // A reading that noise would push to or below zero is dropped, as a sensor does.
+      const float v = z + cell_row[x / cell] * static_cast<float>(model.sigmaDepth(z));
+      row[x] = v > 0.0f ? v : 0.0f;
+    }
+  }
+  frame->depth = noisy;
+  ++counts_.depth_noised;
 }
 
 bool FaultInjectingReader::next(SensorEvent* event) {

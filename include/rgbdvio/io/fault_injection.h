@@ -1,6 +1,6 @@
 // Faults of real sensors, injected into any dataset stream: dropped frames, depth outages, a
 // blank wall, IMU gaps, timestamp jitter, a camera-IMU time offset, a wrong extrinsic rotation,
-// a wrong depth scale, motion blur. The estimator's robustness campaign runs on it, so every
+// a wrong depth scale, extra depth noise, motion blur. The estimator's robustness campaign runs on it, so every
 // fault can be applied to a cached sequence without rendering it again.
 #pragma once
 
@@ -34,6 +34,12 @@ struct FaultPlan {
   double time_offset_s = 0.0;
   double extrinsic_rotation_error_deg = 0.0;  ///< R_b_c of the calibration rotated about (1,1,1)/√3
   double depth_scale_error = 0.0;             ///< depth × (1 + e)
+  /// Extra depth error of this many times Structure Core's σ_z(Z) (DepthNoiseModel's default
+  /// fit), one Gaussian value per cell of depth_noise_cell_px² pixels and frame: a sensor
+  /// noisier than the simulated one whose error a feature's depth reading (a median over a
+  /// few pixels) cannot average away. 0 = none.
+  double depth_noise_factor = 0.0;
+  int depth_noise_cell_px = 8;
   double motion_blur_px = 0.0;                ///< horizontal box blur of this length (0 = none)
   uint64_t seed = 1;
 
@@ -46,7 +52,8 @@ struct FaultPlan {
 
 /// Parses `key=value` items separated by commas, e.g.
 /// "drop=10:11,depth_outage=5:8,blank=12:14,imu_gap=3:3.3,drop_p=0.02,frame_jitter_ms=2,
-/// imu_jitter_ms=0.5,td_ms=20,extrinsic_deg=1.5,depth_scale=0.02,blur_px=6,seed=3".
+/// imu_jitter_ms=0.5,td_ms=20,extrinsic_deg=1.5,depth_scale=0.02,depth_noise=2,depth_noise_cell=8,
+/// blur_px=6,seed=3".
 /// Window keys may repeat. Throws ConfigError on an unknown key or a malformed value.
 FaultPlan parseFaultPlan(const std::string& spec);
 
@@ -57,6 +64,7 @@ struct FaultCounts {
   size_t images_blanked = 0;
   size_t imu_dropped = 0;
   size_t frames_blurred = 0;
+  size_t depth_noised = 0;  ///< frames whose depth got the extra noise
 };
 
 /// A DatasetReader that reads another one and applies a FaultPlan. Deterministic for a seed.
@@ -77,6 +85,7 @@ class FaultInjectingReader : public DatasetReader {
 
  private:
   void corruptFrame(RgbdFrame* frame, double t_s);
+  void addDepthNoise(RgbdFrame* frame);
 
   std::unique_ptr<DatasetReader> inner_;
   FaultPlan plan_;
