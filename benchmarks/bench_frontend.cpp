@@ -2,8 +2,8 @@
 // RANSAC and depth, on a synthetic 640×480 RGB-D sequence and on the real EuRoC clip (752×480),
 // or on the first frames of a recorded dataset (any format rgbdvio_run reads), in order and with
 // the gyro's rotation as KLT's first guess, as the estimator runs it.
-//   bench_frontend [--frames N] [--detect-min-missing M] [--no-malloc-tuning] [--shared DIR]
-//                  [--dataset PATH]
+//   bench_frontend [--frames N] [--detect-min-missing M] [--template-epsilon PX]
+//                  [--template-max-iterations K] [--no-malloc-tuning] [--shared DIR] [--dataset PATH]
 //   (DIR holds data/euroc-v1_01-clip; default ../shared. With --dataset only that dataset runs.)
 #include "../tests/test_frontend_scene.h"
 
@@ -42,6 +42,7 @@ struct Series {
   /// by thinning; new corners; frames that ran the detector.
   double lost_klt = 0.0, lost_border = 0.0, lost_fb = 0.0, lost_ransac = 0.0, thinned = 0.0, added = 0.0;
   double detecting = 0.0;
+  double refined = 0.0, retemplated = 0.0, refine_iterations = 0.0;  ///< template refinement, per frame
 
   void add(const FrameFeatures& ff, double cpu_ms) {
     detect.push_back(ff.timing.detect_ms);
@@ -60,12 +61,15 @@ struct Series {
     thinned += ff.num_thinned;
     added += ff.num_new;
     detecting += ff.num_new > 0 ? 1.0 : 0.0;
+    refined += ff.num_refined;
+    retemplated += ff.num_retemplated;
+    refine_iterations += ff.num_refine_iterations;
   }
   /// Sums to means per frame.
   void finish() {
     const double n = static_cast<double>(std::max<size_t>(1, total.size()));
     for (double* v : {&features, &with_depth, &lost_klt, &lost_border, &lost_fb, &lost_ransac, &thinned, &added,
-                      &detecting}) {
+                      &detecting, &refined, &retemplated, &refine_iterations}) {
       *v /= n;
     }
   }
@@ -171,6 +175,8 @@ void print(const char* name, const Series& s) {
   std::printf("  per frame: lost %.2f KLT, %.2f border, %.2f forward-backward, %.2f RANSAC, %.2f thinned; %.2f new;"
               " detector ran in %.0f %% of frames\n",
               s.lost_klt, s.lost_border, s.lost_fb, s.lost_ransac, s.thinned, s.added, 100.0 * s.detecting);
+  std::printf("  template refinement per frame: %.1f refined, %.1f new templates, %.1f Lucas-Kanade steps\n",
+              s.refined, s.retemplated, s.refine_iterations);
 }
 
 }  // namespace
@@ -189,7 +195,12 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--dataset") == 0 && i + 1 < argc) dataset = argv[++i];
     if (std::strcmp(argv[i], "--detect-min-missing") == 0 && i + 1 < argc)
       options.detect_min_missing = std::atoi(argv[++i]);
+    if (std::strcmp(argv[i], "--template-epsilon") == 0 && i + 1 < argc)
+      options.template_epsilon_px = std::atof(argv[++i]);
+    if (std::strcmp(argv[i], "--template-max-iterations") == 0 && i + 1 < argc)
+      options.template_max_iterations = std::atoi(argv[++i]);
   }
+  options.validate();
   if (const char* env = std::getenv("RGBDVIO_SHARED_DIR")) shared = env;
   cv::setNumThreads(1);  // one core, as on the phone's budget
   if (malloc_tuning) {

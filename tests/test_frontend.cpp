@@ -76,6 +76,12 @@ TEST(FeatureTrackerOptions, ValidateRejectsOutOfRangeFields) {
   o.template_max_correction_px = 0.0;
   EXPECT_THROW(o.validate(), ConfigError);
   o = {};
+  o.template_epsilon_px = 0.0;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
+  o.template_max_iterations = 0;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o = {};
   o.max_features = 0;
   EXPECT_THROW(FeatureTracker(PinholeCamera(640, 480, 500, 500, 320, 240), o), ConfigError);
 }
@@ -246,7 +252,7 @@ TEST(PatchTemplate, FindsASubPixelShiftUnderAnExposureChange) {
   const Eigen::Vector2d uv(100.0, 80.0);
   const PatchTemplate tpl(img, uv, 7);
   ASSERT_TRUE(tpl.valid());
-  for (const Eigen::Vector2d d : {Eigen::Vector2d(0.3, -0.6), Eigen::Vector2d(-1.7, 2.2), Eigen::Vector2d(0.0, 0.0)}) {
+  for (const Eigen::Vector2d& d : {Eigen::Vector2d(0.3, -0.6), Eigen::Vector2d(-1.7, 2.2), Eigen::Vector2d(0.0, 0.0)}) {
     cv::Mat moved = sinusoidTexture(200, 160, 3, d);
     moved.convertTo(moved, CV_8U, 1.3, -15.0);  // brighter, more contrast: ZNCC does not mind
     // Started 1 px off, as a KLT result with a full pixel of drift would be.
@@ -272,7 +278,9 @@ TEST(PatchTemplate, FollowsAPatchThatGrowsAsTheCameraApproaches) {
   EXPECT_GT(affine.zncc, 0.98);
   // Shift only: the scale change leaves the patch matching worse.
   const PatchRefinement shift = tpl.refine(grown, uv + d + Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Identity(), false);
-  if (shift.converged) EXPECT_LT(shift.zncc, affine.zncc);
+  if (shift.converged) {
+    EXPECT_LT(shift.zncc, affine.zncc);
+  }
 }
 
 TEST(PatchTemplate, RefusesFlatPatchesAndDoesNotMatchAnotherTexture) {

@@ -196,6 +196,8 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, tracker.template_min_zncc),
       RGBDVIO_FIELD(double, tracker.template_max_correction_px),
       RGBDVIO_FIELD(bool, tracker.template_affine),
+      RGBDVIO_FIELD(double, tracker.template_epsilon_px),
+      RGBDVIO_FIELD(int, tracker.template_max_iterations),
       RGBDVIO_FIELD(double, tracker.ransac_threshold_px),
       RGBDVIO_FIELD(double, tracker.ransac_confidence),
       RGBDVIO_FIELD(int, tracker.ransac_max_iterations),

@@ -65,6 +65,10 @@ void FeatureTrackerOptions::validate() const {
           "in [2, 15], got " + std::to_string(template_radius_px));
   require(template_min_zncc >= -1.0 && template_min_zncc <= 1.0, "template_min_zncc",
           "in [-1, 1], got " + std::to_string(template_min_zncc));
+  require(template_epsilon_px > 0.0 && template_epsilon_px <= 1.0, "template_epsilon_px",
+          "in (0, 1], got " + std::to_string(template_epsilon_px));
+  require(template_max_iterations >= 1 && template_max_iterations <= 100, "template_max_iterations",
+          "in [1, 100], got " + std::to_string(template_max_iterations));
   require(template_max_correction_px > 0.0 && std::isfinite(template_max_correction_px), "template_max_correction_px",
           "> 0, got " + std::to_string(template_max_correction_px));
   depth.validate();
@@ -196,7 +200,9 @@ void FeatureTracker::refineAgainstTemplates(FrameFeatures& out) {
     Eigen::Vector2d here = klt;
     bool renew = !templates_[i].valid();
     if (!renew) {
-      const PatchRefinement r = templates_[i].refine(grey_, klt, template_warps_[i], options_.template_affine);
+      const PatchRefinement r = templates_[i].refine(grey_, klt, template_warps_[i], options_.template_affine,
+                                                     options_.template_max_iterations, options_.template_epsilon_px);
+      out.num_refine_iterations += r.iterations;
       if (r.converged && (r.uv - klt).squaredNorm() <= max_shift2 && camera_.isInImage(r.uv, options_.border_px)) {
         here = r.uv;
         template_warps_[i] = r.A;

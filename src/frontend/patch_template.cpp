@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 
 #include <cmath>
+#include <cstdint>
 
 namespace rgbdvio {
 namespace {
@@ -31,39 +32,40 @@ bool sampleGrid(const cv::Mat& grey, const Eigen::Vector2d& uv, int half, std::v
 }
 
 // Samples uv + A (x, y) for the (2 half + 1)² offsets (x, y), bilinearly; false outside the image.
-// The column terms uv + A (x, 0) are computed once per patch and the row terms A (0, y) once per
-// row: the same operations in the same order as uv + A00 x + A01 y per sample, so the same bits.
+// In fixed point: each row starts at its exact coordinates (16 fractional bits) and steps by A's
+// first column, rounded to 1/65536 px (at most 1e-4 px off at the patch's edge), and the
+// bilinear weights have 11 bits (1/2048 px), far below the 0.01 px the refinement converges to.
+// The front end's largest cost (docs/frontend.md, "Speed").
 bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::Matrix2d& A, int half,
                   std::vector<float>* out) {
+  constexpr double kOne = 65536.0;  // 16.16 fixed point
+  constexpr int kWeightShift = 5;   // 16 fractional bits → 11-bit weights
+  constexpr int kWeightOne = 1 << 11;
+  constexpr float kToFloat = 1.0f / static_cast<float>(1 << 22);  // two weights' product
   const int side = 2 * half + 1;
   const double reach = half * (std::abs(A(0, 0)) + std::abs(A(0, 1)) + std::abs(A(1, 0)) + std::abs(A(1, 1)));
-  if (!(uv.x() - reach >= 0.0) || !(uv.y() - reach >= 0.0) || uv.x() + reach >= grey.cols - 1 ||
-      uv.y() + reach >= grey.rows - 1) {
+  // A margin of 0.01 px keeps the rounded coordinates inside too.
+  if (!(uv.x() - reach >= 0.01) || !(uv.y() - reach >= 0.01) || !(uv.x() + reach < grey.cols - 1.01) ||
+      !(uv.y() + reach < grey.rows - 1.01) || grey.cols > 30000 || grey.rows > 30000) {
     return false;
   }
-  constexpr int kMaxSide = 64;
-  double col_x[kMaxSide], col_y[kMaxSide];
-  if (side > kMaxSide) return false;
-  for (int c = 0; c < side; ++c) {
-    const double x = c - half;
-    col_x[c] = uv.x() + A(0, 0) * x;
-    col_y[c] = uv.y() + A(1, 0) * x;
-  }
+  const auto fixed = [](double v) { return static_cast<int32_t>(std::lround(v * kOne)); };
+  const int32_t step_x = fixed(A(0, 0)), step_y = fixed(A(1, 0));
   out->resize(static_cast<size_t>(side) * side);
   const uchar* data = grey.data;
-  const size_t step = grey.step[0];
+  const size_t stride = grey.step[0];
   for (int r = 0; r < side; ++r) {
     const double y = r - half;
-    const double row_x = A(0, 1) * y, row_y = A(1, 1) * y;
+    int32_t px = fixed(uv.x() - A(0, 0) * half + A(0, 1) * y);
+    int32_t py = fixed(uv.y() - A(1, 0) * half + A(1, 1) * y);
     float* o = out->data() + static_cast<size_t>(r) * side;
-    for (int c = 0; c < side; ++c) {
-      const double px = col_x[c] + row_x;
-      const double py = col_y[c] + row_y;
-      const int ix = static_cast<int>(px), iy = static_cast<int>(py);
-      const float ax = static_cast<float>(px - ix), ay = static_cast<float>(py - iy);
-      const uchar* row0 = data + static_cast<size_t>(iy) * step + ix;
-      const uchar* row1 = row0 + step;
-      o[c] = (1 - ax) * (1 - ay) * row0[0] + ax * (1 - ay) * row0[1] + (1 - ax) * ay * row1[0] + ax * ay * row1[1];
+    for (int c = 0; c < side; ++c, px += step_x, py += step_y) {
+      const int fx = (px & 0xFFFF) >> kWeightShift, fy = (py & 0xFFFF) >> kWeightShift;
+      const uchar* row0 = data + static_cast<size_t>(py >> 16) * stride + (px >> 16);
+      const uchar* row1 = row0 + stride;
+      const int top = (kWeightOne - fx) * row0[0] + fx * row0[1];  // at most 2^11 · 255
+      const int bottom = (kWeightOne - fx) * row1[0] + fx * row1[1];
+      o[c] = static_cast<float>((kWeightOne - fy) * top + fy * bottom) * kToFloat;  // < 2^30
     }
   }
   return true;
@@ -93,7 +95,7 @@ PatchTemplate::PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int
   std::vector<float> g;  // one sample more on every side, for the central differences
   const int side = 2 * radius + 3;
   double mean = 0.0, stddev = 0.0;
-  if (radius < 1 || radius > 31 || grey.type() != CV_8UC1 || !sampleGrid(grey, uv, radius + 1, &g) ||
+  if (radius < 1 || grey.type() != CV_8UC1 || !sampleGrid(grey, uv, radius + 1, &g) ||
       !innerStats(g, side, 1, &mean, &stddev)) {
     return;
   }
@@ -129,9 +131,10 @@ PatchTemplate::PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int
       const size_t k = static_cast<size_t>(r) * n + c;
       const double x = c - radius, y = r - radius;
       const double gx = gx_[k], gy = gy_[k];
-      auto sd = steepest_.col(static_cast<Eigen::Index>(k));
+      Eigen::Matrix<double, 6, 1> sd;
       sd << gx * x, gx * y, gy * x, gy * y, gx, gy;
       ha += sd * sd.transpose();
+      steepest_.col(static_cast<Eigen::Index>(k)) = sd.cast<float>();
     }
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(ha);
@@ -163,15 +166,14 @@ PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d
   Eigen::Vector2d t = start;
   Eigen::Matrix2d A = A_start;
   const size_t pixels = values_.size();
+  std::vector<float> error(pixels);
   for (int it = 0; it < max_iterations; ++it) {
     if (!sampleNormalized(grey, t, A, &patch)) return out;
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    const double* sd = steepest_.data();
-    for (size_t k = 0; k < pixels; ++k, sd += 6) {
-      const double e = patch[k] - values_[k];
-      b(0) += sd[0] * e, b(1) += sd[1] * e, b(2) += sd[2] * e, b(3) += sd[3] * e;
-      b(4) += sd[4] * e, b(5) += sd[5] * e;
-    }
+    for (size_t k = 0; k < pixels; ++k) error[k] = patch[k] - values_[k];
+    // The gradient of the SSD over the warp parameters, Σ sd_k e_k (in float: 225 terms of at
+    // most a few units each).
+    const Eigen::Matrix<double, 6, 1> b =
+        (steepest_ * Eigen::Map<const Eigen::VectorXf>(error.data(), static_cast<Eigen::Index>(pixels))).cast<double>();
     // Inverse compositional: the step Δ warps the template towards the image, so the image warp
     // is composed with Δ's inverse: W ← W ∘ W(Δ)⁻¹.
     Eigen::Matrix2d dA = Eigen::Matrix2d::Zero();
@@ -197,10 +199,12 @@ PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d
     const double moved = dt.norm() + radius_ * (std::abs(dA(0, 0)) + std::abs(dA(0, 1)) + std::abs(dA(1, 0)) +
                                                 std::abs(dA(1, 1)));
     if (moved < epsilon_px) {
-      if (!sampleNormalized(grey, t, A, &patch)) return out;
+      // The correlation of the patch this step was computed from: the warp has since moved it
+      // by less than epsilon_px, which changes the correlation by far less than any threshold
+      // on it can tell, and sampling it again was one sample in seven on figure_eight.
       double dot = 0.0;
-      for (size_t k = 0; k < patch.size(); ++k) dot += patch[k] * values_[k];
-      out.zncc = dot / static_cast<double>(patch.size());
+      for (size_t k = 0; k < pixels; ++k) dot += patch[k] * values_[k];
+      out.zncc = dot / static_cast<double>(pixels);
       out.uv = t;
       out.A = A;
       out.converged = true;

@@ -65,6 +65,12 @@ struct FeatureTrackerOptions {
   double template_max_correction_px = 1.0;
   /// Align under an affine warp (the patch may grow, shrink, turn and shear) rather than a shift.
   bool template_affine = true;
+  /// The alignment has converged when no template pixel moves by more than this in a step;
+  /// it gives up (and the track takes a new template) after template_max_iterations steps.
+  /// 0.03 px takes 22 % fewer steps than 0.01 px, with the same track errors against the truth
+  /// (docs/frontend.md, "The refinement's cost").
+  double template_epsilon_px = 0.03;
+  int template_max_iterations = 15;
   // ---- outlier rejection (cv::findFundamentalMat, FM_RANSAC) ----
   double ransac_threshold_px = 1.0;  ///< epipolar distance, pixels of the virtual camera below
   double ransac_confidence = 0.99;
@@ -115,6 +121,7 @@ struct FrameFeatures {
   int num_with_depth = 0;       ///< features with depth_m > 0
   int num_refined = 0;          ///< tracks refined against their template (refine_against_template)
   int num_retemplated = 0;      ///< tracks that took a new template in this frame
+  int num_refine_iterations = 0;  ///< Lucas-Kanade steps of this frame's refinements, summed
 };
 
 class FeatureTracker {

@@ -22,7 +22,9 @@ struct PatchRefinement {
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();  ///< the refined pixel (the start when not converged)
   /// The patch's linear deformation: template offset x maps to image point uv + A x.
   Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
-  double zncc = 0.0;                             ///< normalized cross-correlation at uv, in [−1, 1]
+  /// Normalized cross-correlation, in [−1, 1], of the patch the last step was computed from
+  /// (within epsilon_px of uv).
+  double zncc = 0.0;
   int iterations = 0;
 };
 
@@ -32,7 +34,7 @@ class PatchTemplate {
 
   /// The (2 radius + 1)² patch of the CV_8UC1 image `grey` centred on uv (bilinear), with its
   /// gradients. valid() is false when the patch leaves the image or has no texture, or the
-  /// image is not CV_8UC1, or radius is outside [1, 31].
+  /// image is not CV_8UC1 or larger than 30000 pixels on a side.
   PatchTemplate(const cv::Mat& grey, const Eigen::Vector2d& uv, int radius);
 
   bool valid() const { return valid_; }
@@ -57,7 +59,7 @@ class PatchTemplate {
   std::vector<float> values_;  ///< normalized template, row-major
   std::vector<float> gx_, gy_;  ///< its gradients
   /// The steepest-descent images ∇T ∂W/∂p per pixel (column), p the affine parameters.
-  Eigen::Matrix<double, 6, Eigen::Dynamic> steepest_;
+  Eigen::Matrix<float, 6, Eigen::Dynamic> steepest_;
   Eigen::Matrix2d h_inv_ = Eigen::Matrix2d::Zero();                  ///< translation only
   Eigen::Matrix<double, 6, 6> h_affine_inv_ = Eigen::Matrix<double, 6, 6>::Zero();
   bool affine_ok_ = false;  ///< the affine Hessian is well conditioned
