@@ -57,8 +57,16 @@ struct EstimatorOptions {
   bool use_depth_edges = true;
   /// dr_kj as two factors, a reprojection and the inverse-depth row, each under its own Cauchy
   /// loss (the depth row's scale depth_edge_loss_scale), instead of the paper's one 3-d factor
-  /// under one loss: a depth outlier then no longer discounts the observation's bearing.
-  bool split_depth_edges = false;
+  /// under one loss, whose weight 1/(1 + s) lets the depth row's noise discount the
+  /// observation's bearing. Default since 2026-12-14: with depth noise 2 and 4 times the
+  /// simulator's the paper's factor costs 23 % and 48 % of ATE, the split 7 % at most (0.931 and
+  /// 1.072 against the defaults at the simulator's noise, where the two do not differ
+  /// measurably: 1.068, 0.924–1.234); docs/estimator.md, "Depth noise and the depth edges'
+  /// robust loss".
+  bool split_depth_edges = true;
+  /// The depth row's Cauchy scale (whitened units). 3 did better where the estimator knows the
+  /// depth noise (0.972 at 4 times it) but far worse where it underestimates it (1.631 against
+  /// 1.191 for 1), so 1.
   double depth_edge_loss_scale = 1.0;
   double robust_loss_scale = 1.0;  ///< Cauchy scale on whitened visual residuals
 
