@@ -111,16 +111,16 @@ struct FrameFeatures {
   int64_t t_ns = 0;
   std::vector<TrackedFeature> features;
   FrontendTiming timing;
-  int num_tracked = 0;          ///< features carried over from the previous frame
-  int num_new = 0;              ///< corners detected in this frame
-  int num_lost_klt = 0;         ///< KLT failed (status 0) in the forward or backward pass
-  int num_rejected_fb = 0;      ///< forward-backward round trip above the threshold
-  int num_rejected_border = 0;  ///< left the image (border_px)
-  int num_rejected_ransac = 0;  ///< outliers of the fundamental-matrix RANSAC
-  int num_thinned = 0;          ///< dropped for crowding a longer track
-  int num_with_depth = 0;       ///< features with depth_m > 0
-  int num_refined = 0;          ///< tracks refined against their template (refine_against_template)
-  int num_retemplated = 0;      ///< tracks that took a new template in this frame
+  int num_tracked = 0;            ///< features carried over from the previous frame
+  int num_new = 0;                ///< corners detected in this frame
+  int num_lost_klt = 0;           ///< KLT failed (status 0) in the forward or backward pass
+  int num_rejected_fb = 0;        ///< forward-backward round trip above the threshold
+  int num_rejected_border = 0;    ///< left the image (border_px)
+  int num_rejected_ransac = 0;    ///< outliers of the fundamental-matrix RANSAC
+  int num_thinned = 0;            ///< dropped for crowding a longer track
+  int num_with_depth = 0;         ///< features with depth_m > 0
+  int num_refined = 0;            ///< tracks refined against their template (refine_against_template)
+  int num_retemplated = 0;        ///< tracks that took a new template in this frame
   int num_refine_iterations = 0;  ///< Lucas-Kanade steps of this frame's refinements, summed
 };
 
@@ -166,7 +166,7 @@ class FeatureTracker {
   std::vector<Eigen::Vector2d> prev_xy_;
   std::vector<uint64_t> ids_;
   std::vector<int> lengths_;
-  std::vector<PatchTemplate> templates_;  ///< with refine_against_template, else empty
+  std::vector<PatchTemplate> templates_;         ///< with refine_against_template, else empty
   std::vector<Eigen::Matrix2d> template_warps_;  ///< each template's last affine deformation
   uint64_t next_id_ = 0;
 

@@ -40,7 +40,7 @@ struct FaultPlan {
   /// few pixels) cannot average away. 0 = none.
   double depth_noise_factor = 0.0;
   int depth_noise_cell_px = 8;
-  double motion_blur_px = 0.0;                ///< horizontal box blur of this length (0 = none)
+  double motion_blur_px = 0.0;  ///< horizontal box blur of this length (0 = none)
   uint64_t seed = 1;
 
   bool empty() const;
