@@ -123,8 +123,8 @@ FaultPlan parseFaultPlan(const std::string& spec) {
       plan.depth_noise_factor = parseNumber(key, value);
     } else if (key == "depth_noise_cell") {
       const double cell = parseNumber(key, value);
-      if (cell != std::floor(cell) || !(cell >= 1.0 && cell <= 256.0)) {
-        throw ConfigError("fault plan: " + key + "=" + value + ": expected an integer in [1, 256]");
+      if (cell != std::floor(cell) || !(std::abs(cell) < 1e9)) {  // the range is validate()'s
+        throw ConfigError("fault plan: " + key + "=" + value + ": expected an integer");
       }
       plan.depth_noise_cell_px = static_cast<int>(cell);
     } else if (key == "blur_px") {

@@ -1,7 +1,7 @@
 // Faults of real sensors, injected into any dataset stream: dropped frames, depth outages, a
 // blank wall, IMU gaps, timestamp jitter, a camera-IMU time offset, a wrong extrinsic rotation,
-// a wrong depth scale, extra depth noise, motion blur. The estimator's robustness campaign runs on it, so every
-// fault can be applied to a cached sequence without rendering it again.
+// a wrong depth scale, extra depth noise, motion blur. The estimator's robustness campaign runs
+// on it, so every fault can be applied to a cached sequence without rendering it again.
 #pragma once
 
 #include <rgbdvio/io/dataset_reader.h>
@@ -36,8 +36,8 @@ struct FaultPlan {
   double depth_scale_error = 0.0;             ///< depth × (1 + e)
   /// Extra depth error of this many times Structure Core's σ_z(Z) (DepthNoiseModel's default
   /// fit), one Gaussian value per cell of depth_noise_cell_px² pixels and frame: a sensor
-  /// noisier than the simulated one whose error a feature's depth reading (a median over a
-  /// few pixels) cannot average away. 0 = none.
+  /// noisier than the simulated one whose error a feature's depth reading (taken over a few
+  /// pixels) cannot average away. 0 = none.
   double depth_noise_factor = 0.0;
   int depth_noise_cell_px = 8;
   double motion_blur_px = 0.0;  ///< horizontal box blur of this length (0 = none)
