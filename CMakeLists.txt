@@ -41,6 +41,11 @@ file(GLOB RGBDVIO_CORE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/estimator/*.cpp)
 add_library(rgbdvio ${RGBDVIO_CORE_SOURCES})
 add_library(rgbdvio::rgbdvio ALIAS rgbdvio)
+# The corner response's square root vectorizes only without errno (its argument is never negative).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/frontend/shi_tomasi_detector.cpp
+                              PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+endif()
 target_include_directories(rgbdvio PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>

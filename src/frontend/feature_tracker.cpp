@@ -78,6 +78,8 @@ FeatureTracker::FeatureTracker(const PinholeCamera& camera, const FeatureTracker
     : camera_(camera), options_(options), klt_window_(options.klt_window_px, options.klt_window_px) {
   camera_.validate();
   options_.validate();
+  detector_ = ShiTomasiDetector(
+      ShiTomasiOptions{options_.quality_level, options_.min_distance_px, options_.detector_block_size});
   ransac_focal_px_ = options_.ransac_virtual_focal_px > 0.0 ? options_.ransac_virtual_focal_px : camera_.focalLength();
   // Tracks never exceed max_features, and one frame's detections fill at most that many.
   const size_t n = static_cast<size_t>(options_.max_features);
@@ -288,8 +290,7 @@ void FeatureTracker::thinAndDetect(FrameFeatures& out) {
     cv::meanStdDev(grey_, mean, stddev);
     if (stddev[0] < options_.min_contrast_stddev) return;
   }
-  cv::goodFeaturesToTrack(grey_, corners_, wanted, options_.quality_level, options_.min_distance_px, mask_,
-                          options_.detector_block_size, false);
+  detector_.detect(grey_, mask_, wanted, corners_);
   for (const cv::Point2f& c : corners_) {
     const Eigen::Vector2d xy = camera_.pixelToNormalized(Eigen::Vector2d(c.x, c.y));
     prev_pts_.push_back(c);

@@ -4,6 +4,7 @@
 
 #include <rgbdvio/frontend/depth_association.h>
 #include <rgbdvio/frontend/patch_template.h>
+#include <rgbdvio/frontend/shi_tomasi_detector.h>
 #include <rgbdvio/geometry/pinhole_camera.h>
 #include <rgbdvio/io/rgbd_frame.h>
 
@@ -17,7 +18,7 @@
 namespace rgbdvio {
 
 struct FeatureTrackerOptions {
-  // ---- detection (Shi-Tomasi, cv::goodFeaturesToTrack) ----
+  // ---- detection (Shi-Tomasi, shi_tomasi_detector.h: cv::goodFeaturesToTrack's corners) ----
   int max_features = 150;         ///< features kept per frame; new corners fill up to this
   double min_distance_px = 30.0;  ///< minimum spacing between features (tracked and new)
   double quality_level = 0.01;    ///< corner response relative to the frame's best corner
@@ -98,7 +99,7 @@ struct TrackedFeature {
 
 /// Wall-clock time of each stage of one track() call (std::chrono::steady_clock), milliseconds.
 struct FrontendTiming {
-  double detect_ms = 0.0;  ///< grey conversion, mask, goodFeaturesToTrack
+  double detect_ms = 0.0;  ///< grey conversion, mask, Shi-Tomasi detection
   double track_ms = 0.0;   ///< pyramid, forward and backward KLT, border check
   double refine_ms = 0.0;  ///< alignment to each track's first patch (refine_against_template)
   double ransac_ms = 0.0;  ///< undistortion and findFundamentalMat
@@ -157,6 +158,7 @@ class FeatureTracker {
   FeatureTrackerOptions options_;
   cv::Size klt_window_;
   double ransac_focal_px_ = 0.0;
+  ShiTomasiDetector detector_;
 
   // State carried from the previous frame (parallel arrays, ascending id).
   bool has_previous_ = false;
