@@ -90,7 +90,8 @@ std::vector<double> extrinsicBlock() {
 // The extrinsic 3 cm and 3° away from the calibration: where online calibration evaluates it.
 std::vector<double> movedExtrinsicBlock() {
   std::vector<double> moved(7);
-  const Eigen::Matrix<double, 6, 1> d = (Eigen::Matrix<double, 6, 1>() << 0.02, -0.01, 0.02, 0.03, 0.02, -0.04).finished();
+  const Eigen::Matrix<double, 6, 1> d =
+      (Eigen::Matrix<double, 6, 1>() << 0.02, -0.01, 0.02, 0.03, 0.02, -0.04).finished();
   PoseManifold().Plus(extrinsicBlock().data(), d.data(), moved.data());
   return moved;
 }
@@ -282,6 +283,9 @@ TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
   EXPECT_GT(std::abs(r), 1.0);
   EXPECT_NEAR(r, r_edge.z(), 1e-9 * std::abs(r));
   expectJacobiansMatch(factor, blocks);
+  Blocks moved = blocks;
+  moved[4] = movedExtrinsicBlock();
+  expectJacobiansMatch(factor, moved);
 }
 
 TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
@@ -299,7 +303,8 @@ TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {
   EXPECT_LT(r.norm(), 1e-9);
   // Moved off it: the value of the reprojection factor of the same point with λ held at the truth.
   std::vector<double> moved(7);
-  const Eigen::Matrix<double, 6, 1> delta = (Eigen::Matrix<double, 6, 1>() << 0.03, -0.02, 0.01, 0.01, -0.02, 0.015).finished();
+  const Eigen::Matrix<double, 6, 1> delta =
+      (Eigen::Matrix<double, 6, 1>() << 0.03, -0.02, 0.01, 0.01, -0.02, 0.015).finished();
   PoseManifold().Plus(blocks[1].data(), delta.data(), moved.data());
   blocks[1] = moved;
   const double* pose_moved[] = {blocks[1].data(), blocks[4].data()};
@@ -351,7 +356,8 @@ TEST(PosePrior, IsTheWhitenedPoseErrorAndJacobiansMatch) {
   ASSERT_TRUE(prior.Evaluate(b0, r.data(), nullptr));
   EXPECT_LT(r.norm(), 1e-12);
   // Moved by δ on the manifold: the residual is δ over its sigmas, to first order.
-  const Eigen::Matrix<double, 6, 1> d = (Eigen::Matrix<double, 6, 1>() << 0.002, -0.001, 0.0, 0.001, 0.0, -0.002).finished();
+  const Eigen::Matrix<double, 6, 1> d =
+      (Eigen::Matrix<double, 6, 1>() << 0.002, -0.001, 0.0, 0.001, 0.0, -0.002).finished();
   std::vector<double> moved(7);
   PoseManifold().Plus(at.data(), d.data(), moved.data());
   const double* b1[] = {moved.data()};
@@ -537,11 +543,12 @@ TEST(Marginalization, RobustResidualsEnterThePriorAsCeresLinearizesThem) {
     const Eigen::VectorXd rv = Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<int>(r.size()));
     const Eigen::MatrixXd H = J.transpose() * J;
     const Eigen::VectorXd g = J.transpose() * rv;
-    const Eigen::MatrixXd H_expected = H.topLeftCorner(2, 2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() *
-                                                                   H.bottomLeftCorner(1, 2);
-    const Eigen::VectorXd g_expected = g.head(2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() * g.tail(1);
-    const double s = std::pow((Ax * Eigen::Map<Eigen::Vector2d>(x.data()) + Ay * y[0] -
-                               Eigen::Vector2d(offset, -0.5 * offset)).norm(), 2);
+    const Eigen::MatrixXd H_expected =
+        H.topLeftCorner(2, 2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() * H.bottomLeftCorner(1, 2);
+    const Eigen::VectorXd g_expected =
+        g.head(2) - H.topRightCorner(2, 1) * H.bottomRightCorner(1, 1).inverse() * g.tail(1);
+    const double s = std::pow(
+        (Ax * Eigen::Map<Eigen::Vector2d>(x.data()) + Ay * y[0] - Eigen::Vector2d(offset, -0.5 * offset)).norm(), 2);
     EXPECT_NEAR((H_prior - H_expected).norm(), 0.0, 1e-9 * H_expected.norm()) << "s = " << s;
     EXPECT_NEAR((g_prior - g_expected).norm(), 0.0, 1e-9 * (1.0 + g_expected.norm())) << "s = " << s;
   }
@@ -575,7 +582,7 @@ TEST(Marginalization, ProjectingDirectionsOutOfThePriorFlattensOnlyThem) {
   const Eigen::MatrixXd J_before = prior->J;
   Eigen::MatrixXd N = randm(5, 2);
   N.col(1) = 2.0 * N.col(0) + randm(5, 1) * 0.5;  // independent, not orthogonal
-  ASSERT_GT((J_before * N).norm(), 1e-3);  // the prior did say something along N
+  ASSERT_GT((J_before * N).norm(), 1e-3);         // the prior did say something along N
 
   projectOutOfPrior(prior.get(), N);
   EXPECT_LT((prior->J * N).norm(), 1e-10 * J_before.norm());

@@ -2,6 +2,7 @@
 
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/geometry/transform.h>
 
 #include <Eigen/Core>
 
@@ -29,29 +30,9 @@ void writePoseJacobian(const Eigen::Matrix<double, R, 6>& J6, double* out) {
   J.col(6).setZero();
 }
 
-// Writes d r / d {pose_i, pose_j, λ, t_d, T_b_c} = dr_dP · dP/d(·) (+ the direct t_d term).
-template <int R>
-void writeJacobians(const Eigen::Matrix<double, R, 3>& dr_dP, const AnchoredPoint& ap,
-                    const Eigen::Matrix<double, R, 1>& dr_dtd_direct, double** jacobians) {
-  if (jacobians[0] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_pose_i, jacobians[0]);
-  if (jacobians[1] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_pose_j, jacobians[1]);
-  if (jacobians[2] != nullptr) Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[2]} = dr_dP * ap.J_lambda;
-  if (jacobians[3] != nullptr) {
-    Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[3]} = dr_dP * ap.J_td + dr_dtd_direct;
-  }
-  if (jacobians[4] != nullptr) writePoseJacobian<R>(dr_dP * ap.J_extrinsic, jacobians[4]);
-}
-
-// The anchored point for the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors
-// take, with the Jacobians `jacobians` asks for.
-AnchoredPoint transferFromBlocks(double const* const* parameters, const AnchoredObservation& obs,
-                                 double** jacobians) {
-  AnchoredJacobians which = AnchoredJacobians::none;
-  if (anyJacobian(jacobians, 5)) {
-    which = jacobians[4] != nullptr ? AnchoredJacobians::states_and_extrinsic : AnchoredJacobians::states;
-  }
-  return transferAnchoredPoint(poseFromBlock(parameters[0]), poseFromBlock(parameters[1]),
-                               poseFromBlock(parameters[4]), parameters[2][0], obs, parameters[3][0], which);
+// The anchored chain of the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors take.
+AnchoredChain chainFromBlocks(double const* const* parameters, const AnchoredObservation& obs) {
+  return anchoredChain(parameters[0], parameters[1], parameters[4], parameters[2][0], obs, parameters[3][0]);
 }
 
 }  // namespace
@@ -62,8 +43,8 @@ ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, double si
 bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
   const bool need_j = anyJacobian(jacobians, 5);
-  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
-  const Eigen::Vector3d& P = ap.p_cj;
+  const AnchoredChain chain = chainFromBlocks(parameters, obs_);
+  const Eigen::Vector3d& P = chain.p_cj;
   const Eigen::Vector3d ray_j = obs_.rayJ(td);
   const double inv_z = 1.0 / P.z();
   Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_info_ * (P.head<2>() * inv_z - ray_j.head<2>());
@@ -74,7 +55,7 @@ bool ReprojectionFactor::Evaluate(double const* const* parameters, double* resid
   dr_dP *= sqrt_info_;
   // x̄_j = x_j − (t_d − t_ref) ẋ_j enters with a minus sign: d r / d t_d gains +ẋ_j.
   const Eigen::Vector2d dr_dtd = sqrt_info_ * obs_.velocity_j;
-  writeJacobians<2>(dr_dP, ap, dr_dtd, jacobians);
+  writeChainJacobians<2>(chain, dr_dP, dr_dtd, jacobians);
   return true;
 }
 
@@ -97,8 +78,8 @@ DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_
 bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
   const bool need_j = anyJacobian(jacobians, 5);
-  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
-  const Eigen::Vector3d& P = ap.p_cj;
+  const AnchoredChain chain = chainFromBlocks(parameters, obs_);
+  const Eigen::Vector3d& P = chain.p_cj;
   const Eigen::Vector3d measured = depth_j_ * obs_.rayJ(td);
   Eigen::Map<Eigen::Vector3d> r(residuals);
   r.x() = inv_sigma_xy_ * (measured.x() - P.x());
@@ -112,24 +93,22 @@ bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residual
   // The measured X, Y move with the time-shifted ray: d/d t_d = −Z_j ẋ_j.
   const Eigen::Vector3d dr_dtd(-inv_sigma_xy_ * depth_j_ * obs_.velocity_j.x(),
                                -inv_sigma_xy_ * depth_j_ * obs_.velocity_j.y(), 0.0);
-  writeJacobians<3>(dr_dP, ap, dr_dtd, jacobians);
+  writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
   return true;
 }
 
 InverseDepthEdgeFactor::InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
                                                const DepthNoiseModel& noise)
-    : obs_(obs),
-      inverse_depth_j_(1.0 / depth_j_m),
-      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+    : obs_(obs), inverse_depth_j_(1.0 / depth_j_m), inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
 
 bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const bool need_j = anyJacobian(jacobians, 5);
-  const AnchoredPoint ap = transferFromBlocks(parameters, obs_, jacobians);
-  const double z = ap.p_cj.z();
+  const AnchoredChain chain = chainFromBlocks(parameters, obs_);
+  const double z = chain.p_cj.z();
   residuals[0] = inv_sigma_lambda_ * (inverse_depth_j_ - 1.0 / z);
   if (!need_j) return true;
   const Eigen::Matrix<double, 1, 3> dr_dP(0.0, 0.0, inv_sigma_lambda_ / (z * z));
-  writeJacobians<1>(dr_dP, ap, Eigen::Matrix<double, 1, 1>::Zero(), jacobians);
+  writeChainJacobians<1>(chain, dr_dP, Eigen::Matrix<double, 1, 1>::Zero(), jacobians);
   return true;
 }
 

@@ -3,9 +3,8 @@
 // Shared by the reprojection factor and the depth edge.
 #pragma once
 
-#include <rgbdvio/geometry/transform.h>
-
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace rgbdvio {
 
@@ -33,23 +32,68 @@ struct AnchoredObservation {
   }
 };
 
-/// P_cj and d P_cj / d {pose_i (6), pose_j (6), λ, t_d, T_b_c (6)}, right-perturbed rotations
-/// (the extrinsic as a pose block too: p_b_c ← p_b_c + δp, R_b_c ← R_b_c Exp(δθ)).
-struct AnchoredPoint {
-  Eigen::Vector3d p_cj;
-  Eigen::Matrix<double, 3, 6> J_pose_i;
-  Eigen::Matrix<double, 3, 6> J_pose_j;
-  Eigen::Vector3d J_lambda;
-  Eigen::Vector3d J_td;
-  Eigen::Matrix<double, 3, 6> J_extrinsic;  ///< set only when asked for (online calibration)
+/// The chain P_cj = R_c_b (R_jᵀ (R_i (R_b_c P_ci + p_b_c) + p_i − p_j) − p_b_c), P_ci = x̄_i / λ,
+/// with the rotations and the intermediate points its Jacobians need.
+struct AnchoredChain {
+  Eigen::Matrix3d R_i, R_j, R_bc;
+  Eigen::Vector3d ray_i;  ///< x̄_i at the offset t_d, homogeneous
+  Eigen::Vector3d p_ci, p_bi, p_bj, p_cj;
+  Eigen::Vector3d dray_i_dtd;  ///< d x̄_i / d t_d = (−ẋ_i, 0)
+  double inverse_depth = 1.0;
 };
 
-/// Which Jacobians transferAnchoredPoint computes.
-enum class AnchoredJacobians { none, states, states_and_extrinsic };
+/// The chain for pose blocks pose_i, pose_j and T_b_c in the layout of state_blocks.h.
+AnchoredChain anchoredChain(const double* pose_i, const double* pose_j, const double* extrinsic, double inverse_depth,
+                            const AnchoredObservation& obs, double td);
 
-/// Evaluates the chain and the Jacobians `which` asks for.
-AnchoredPoint transferAnchoredPoint(const Transform& T_w_bi, const Transform& T_w_bj, const Transform& T_b_c,
-                                    double inverse_depth, const AnchoredObservation& obs, double td,
-                                    AnchoredJacobians which);
+/// The Jacobians of an R-row residual r(P_cj) (+ a direct t_d term) with respect to the blocks
+/// {pose_i, pose_j, λ, t_d, T_b_c}, written in Ceres' row-major layout: R×7 for the pose blocks
+/// (right-perturbed rotations, 7th column zero), R×1 for λ and t_d. Null entries are skipped.
+/// dr_dP is multiplied through the chain from the left (dr_dP R_c_b first), so no 3×6 Jacobian
+/// of P_cj is formed: for R = 1 or 2 that is about half the arithmetic.
+template <int R>
+void writeChainJacobians(const AnchoredChain& c, const Eigen::Matrix<double, R, 3>& dr_dP,
+                         const Eigen::Matrix<double, R, 1>& dr_dtd_direct, double** jacobians) {
+  using RowsBy3 = Eigen::Matrix<double, R, 3>;
+  using PoseJacobian = Eigen::Map<Eigen::Matrix<double, R, 7, Eigen::RowMajor>>;
+  // Row k of X [p]× is (X_k × p)ᵀ.
+  const auto timesSkew = [](const RowsBy3& X, const Eigen::Vector3d& p) {
+    RowsBy3 out;
+    for (int k = 0; k < R; ++k) out.row(k) = X.row(k).cross(p.transpose());
+    return out;
+  };
+  const RowsBy3 A = dr_dP * c.R_bc.transpose();  // d r / d P_bj
+  const RowsBy3 B = A * c.R_j.transpose();       // d r / d P_w
+  const RowsBy3 C = B * c.R_i;                   // d r / d P_bi
+  const RowsBy3 E = C * c.R_bc;                  // d r / d P_ci
+  if (jacobians[0] != nullptr) {
+    PoseJacobian J(jacobians[0]);
+    J.template leftCols<3>() = B;
+    J.template middleCols<3>(3) = -timesSkew(C, c.p_bi);
+    J.col(6).setZero();
+  }
+  if (jacobians[1] != nullptr) {
+    PoseJacobian J(jacobians[1]);
+    J.template leftCols<3>() = -B;
+    J.template middleCols<3>(3) = timesSkew(A, c.p_bj);
+    J.col(6).setZero();
+  }
+  const double inv_lambda = 1.0 / c.inverse_depth;
+  if (jacobians[2] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[2]} = -(E * c.ray_i) * (inv_lambda * inv_lambda);
+  }
+  if (jacobians[3] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, R, 1>>{jacobians[3]} = (E * c.dray_i_dtd) * inv_lambda + dr_dtd_direct;
+  }
+  if (jacobians[4] != nullptr) {
+    // p_b_c enters twice, R_b_c three times: carrying P_ci into body i (R_b_c Exp(δθ) P_ci moves
+    // P_bi by −R_b_c [P_ci]× δθ) and taking body j to camera j (Exp(−δθ) R_c_b turns P_cj by
+    // [P_cj]× δθ).
+    PoseJacobian J(jacobians[4]);
+    J.template leftCols<3>() = C - A;
+    J.template middleCols<3>(3) = timesSkew(dr_dP, c.p_cj) - timesSkew(E, c.p_ci);
+    J.col(6).setZero();
+  }
+}
 
 }  // namespace rgbdvio
