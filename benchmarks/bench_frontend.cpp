@@ -3,10 +3,13 @@
 // or on the first frames of a recorded dataset (any format rgbdvio_run reads), in order and with
 // the gyro's rotation as KLT's first guess, as the estimator runs it.
 //   bench_frontend [--frames N] [--detect-min-missing M] [--template-epsilon PX]
-//                  [--template-max-iterations K] [--no-malloc-tuning] [--shared DIR] [--dataset PATH]
+//                  [--template-max-iterations K] [--set tracker.NAME=VALUE ...] [--no-malloc-tuning]
+//                  [--shared DIR] [--dataset PATH]
 //   (DIR holds data/euroc-v1_01-clip; default ../shared. With --dataset only that dataset runs.)
 #include "../tests/test_frontend_scene.h"
 
+#include <rgbdvio/error.h>
+#include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/dataset_factory.h>
@@ -114,7 +117,8 @@ RecordedFrames readRecorded(const std::string& path, int count) {
   rgbdvio::SensorEvent event;
   while (static_cast<int>(out.frames.size()) < count && reader->next(&event)) {
     if (event.kind == rgbdvio::SensorEvent::Kind::imu) {
-      if (last_imu_ns >= 0) dR_b *= rgbdvio::expSO3(last_gyro * 1e-9 * static_cast<double>(event.imu.t_ns - last_imu_ns));
+      if (last_imu_ns >= 0)
+        dR_b *= rgbdvio::expSO3(last_gyro * 1e-9 * static_cast<double>(event.imu.t_ns - last_imu_ns));
       last_imu_ns = event.imu.t_ns;
       last_gyro = event.imu.gyro;
     } else if (!event.frame.image.empty()) {
@@ -167,16 +171,17 @@ void print(const char* name, const Series& s) {
   std::printf("  %-10s %8s %8s %8s   (wall clock, steady_clock; last row: thread CPU time)\n", "stage", "mean ms",
               "median", "p99");
   const std::pair<const char*, const std::vector<double>*> rows[] = {
-      {"detect", &s.detect}, {"track", &s.track}, {"refine", &s.refine},   {"ransac", &s.ransac},
+      {"detect", &s.detect}, {"track", &s.track}, {"refine", &s.refine}, {"ransac", &s.ransac},
       {"depth", &s.depth},   {"total", &s.total}, {"total CPU", &s.cpu}};
   for (const auto& [label, v] : rows) {
     std::printf("  %-10s %8.3f %8.3f %8.3f\n", label, mean(*v), quantile(*v, 0.5), quantile(*v, 0.99));
   }
-  std::printf("  per frame: lost %.2f KLT, %.2f border, %.2f forward-backward, %.2f RANSAC, %.2f thinned; %.2f new;"
-              " detector ran in %.0f %% of frames\n",
-              s.lost_klt, s.lost_border, s.lost_fb, s.lost_ransac, s.thinned, s.added, 100.0 * s.detecting);
-  std::printf("  template refinement per frame: %.1f refined, %.1f new templates, %.1f Lucas-Kanade steps\n",
-              s.refined, s.retemplated, s.refine_iterations);
+  std::printf(
+      "  per frame: lost %.2f KLT, %.2f border, %.2f forward-backward, %.2f RANSAC, %.2f thinned; %.2f new;"
+      " detector ran in %.0f %% of frames\n",
+      s.lost_klt, s.lost_border, s.lost_fb, s.lost_ransac, s.thinned, s.added, 100.0 * s.detecting);
+  std::printf("  template refinement per frame: %.1f refined, %.1f new templates, %.1f Lucas-Kanade steps\n", s.refined,
+              s.retemplated, s.refine_iterations);
 }
 
 }  // namespace
@@ -199,6 +204,23 @@ int main(int argc, char** argv) {
       options.template_epsilon_px = std::atof(argv[++i]);
     if (std::strcmp(argv[i], "--template-max-iterations") == 0 && i + 1 < argc)
       options.template_max_iterations = std::atoi(argv[++i]);
+    if (std::strcmp(argv[i], "--set") == 0 && i + 1 < argc) {
+      // Any tracker option by its registry name, as rgbdvio_run --set takes it.
+      const std::string assignment = argv[++i];
+      if (assignment.rfind("tracker.", 0) != 0) {
+        std::fprintf(stderr, "bench_frontend: --set %s: only tracker.* options apply here\n", assignment.c_str());
+        return 2;
+      }
+      rgbdvio::EstimatorOptions all;
+      all.tracker = options;
+      try {
+        rgbdvio::setEstimatorOptionAssignment(&all, assignment);
+      } catch (const rgbdvio::Error& e) {
+        std::fprintf(stderr, "bench_frontend: %s\n", e.what());
+        return 2;
+      }
+      options = all.tracker;
+    }
   }
   options.validate();
   if (const char* env = std::getenv("RGBDVIO_SHARED_DIR")) shared = env;

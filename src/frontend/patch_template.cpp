@@ -10,6 +10,9 @@
 namespace rgbdvio {
 namespace {
 
+// Grey levels: a patch whose standard deviation is below one is flat but for noise.
+constexpr double kMinPatchStddev = 1.0;
+
 // Samples the (2 half + 1)² grid centred on uv, bilinearly; false when a sample leaves the image.
 bool sampleGrid(const cv::Mat& grey, const Eigen::Vector2d& uv, int half, std::vector<float>* out) {
   const double x0 = uv.x() - half;
@@ -37,7 +40,7 @@ bool sampleGrid(const cv::Mat& grey, const Eigen::Vector2d& uv, int half, std::v
 // bilinear weights have 11 bits (1/2048 px), far below the refinement's convergence tolerance.
 // This was the front end's largest cost (docs/frontend.md, "The refinement's cost").
 bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::Matrix2d& A, int half,
-                  std::vector<float>* out) {
+                  std::vector<float>* out, double* mean, double* stddev) {
   constexpr double kOne = 65536.0;  // 16.16 fixed point
   constexpr int kWeightShift = 5;   // 16 fractional bits → 11-bit weights
   constexpr int kWeightOne = 1 << 11;
@@ -54,6 +57,9 @@ bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::M
   out->resize(static_cast<size_t>(side) * side);
   const uchar* data = grey.data;
   const size_t stride = grey.step[0];
+  // The patch's statistics from the same integers: their sum exactly, their squares at 11
+  // fractional bits (rounded), so that no second pass over the floats is needed.
+  int64_t sum = 0, sum_sq = 0;
   for (int r = 0; r < side; ++r) {
     const double y = r - half;
     int32_t px = fixed(uv.x() - A(0, 0) * half + A(0, 1) * y);
@@ -63,11 +69,20 @@ bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::M
       const int fx = (px & 0xFFFF) >> kWeightShift, fy = (py & 0xFFFF) >> kWeightShift;
       const uchar* row0 = data + static_cast<size_t>(py >> 16) * stride + (px >> 16);
       const uchar* row1 = row0 + stride;
-      const int top = (kWeightOne - fx) * row0[0] + fx * row0[1];  // at most 2^11 · 255
-      const int bottom = (kWeightOne - fx) * row1[0] + fx * row1[1];
-      o[c] = static_cast<float>((kWeightOne - fy) * top + fy * bottom) * kToFloat;  // < 2^30
+      // (2^11 − f) a + f b as 2^11 a + f (b − a): the same integers with half the products.
+      const int top = row0[0] * kWeightOne + fx * (row0[1] - row0[0]);  // at most 2^11 · 255
+      const int bottom = row1[0] * kWeightOne + fx * (row1[1] - row1[0]);
+      const int value = top * kWeightOne + fy * (bottom - top);  // < 2^30
+      o[c] = static_cast<float>(value) * kToFloat;
+      sum += value;
+      const int64_t v11 = (value + (1 << 10)) >> 11;  // grey level · 2^11
+      sum_sq += v11 * v11;
     }
   }
+  const double n = static_cast<double>(side) * side;
+  *mean = static_cast<double>(sum) * kToFloat / n;
+  const double var = static_cast<double>(sum_sq) / (n * static_cast<double>(1 << 22)) - *mean * *mean;
+  *stddev = var > 0.0 ? std::sqrt(var) : 0.0;
   return true;
 }
 
@@ -86,7 +101,7 @@ bool innerStats(const std::vector<float>& g, int side, int margin, double* mean,
   *mean = s / n;
   const double var = s2 / n - *mean * *mean;
   *stddev = var > 0.0 ? std::sqrt(var) : 0.0;
-  return *stddev > 1.0;  // grey levels: below one the patch is flat but for noise
+  return *stddev > kMinPatchStddev;
 }
 
 }  // namespace
@@ -147,16 +162,18 @@ bool PatchTemplate::sampleNormalized(const cv::Mat& grey, const Eigen::Vector2d&
                                      std::vector<float>* out) const {
   const int side = 2 * radius_ + 1;
   double mean = 0.0, stddev = 0.0;
-  const bool ok = A.isIdentity(1e-12) ? sampleGrid(grey, uv, radius_, out) : sampleWarped(grey, uv, A, radius_, out);
-  if (!ok || !innerStats(*out, side, 0, &mean, &stddev)) return false;
+  if (A.isIdentity(1e-12)) {
+    if (!sampleGrid(grey, uv, radius_, out) || !innerStats(*out, side, 0, &mean, &stddev)) return false;
+  } else if (!sampleWarped(grey, uv, A, radius_, out, &mean, &stddev) || !(stddev > kMinPatchStddev)) {
+    return false;
+  }
   const float m = static_cast<float>(mean), inv = static_cast<float>(1.0 / stddev);
   for (float& v : *out) v = (v - m) * inv;
   return true;
 }
 
-PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d& start,
-                                      const Eigen::Matrix2d& A_start, bool affine, int max_iterations,
-                                      double epsilon_px) const {
+PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d& start, const Eigen::Matrix2d& A_start,
+                                      bool affine, int max_iterations, double epsilon_px) const {
   PatchRefinement out;
   out.uv = start;
   out.A = A_start;
@@ -196,8 +213,8 @@ PatchRefinement PatchTemplate::refine(const cv::Mat& grey, const Eigen::Vector2d
       return out;
     }
     // The largest move of a template pixel in this step.
-    const double moved = dt.norm() + radius_ * (std::abs(dA(0, 0)) + std::abs(dA(0, 1)) + std::abs(dA(1, 0)) +
-                                                std::abs(dA(1, 1)));
+    const double moved =
+        dt.norm() + radius_ * (std::abs(dA(0, 0)) + std::abs(dA(0, 1)) + std::abs(dA(1, 0)) + std::abs(dA(1, 1)));
     if (moved < epsilon_px) {
       // The correlation of the patch this step was computed from: the warp has since moved it
       // by less than epsilon_px, which changes the correlation by far less than any threshold
