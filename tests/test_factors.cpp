@@ -16,6 +16,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <set>
 #include <vector>
 
 using namespace rgbdvio;
@@ -503,6 +504,81 @@ TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProb
 // loss with ρ'' < 0 (Cauchy, Huber) Ceres scales r and J by √ρ' and applies no second-order
 // correction. Checked against Problem::Evaluate for an inlier (s < 1) and an outlier (s > 1),
 // where a Triggs correction with α clamped near 1 would blow the prior up by orders of magnitude.
+// The estimator's case: a keyframe (x0, 3-d here) marginalized with the inverse depths anchored
+// in it (1-d blocks, never two in one residual), kept blocks x1 (2) and x2 (2). The Marginalizer
+// then eliminates the scalars one by one before x0; with two scalars in one residual it must
+// fall back to the dense pseudo-inverse. Either way the prior reproduces the full optimum.
+TEST(Marginalization, InverseDepthBlocksAreEliminatedOneByOneOrDenselyWhenCoupled) {
+  for (const bool coupled : {false, true}) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> n(0.0, 1.0);
+    const auto randm = [&](int r, int c) { return randomMatrix(rng, n, r, c); };
+    const auto randv = [&](int r) { return Eigen::VectorXd(randm(r, 1)); };
+    const int num_scalars = 6;
+    std::vector<std::vector<double>> x = {{0, 0, 0}, {0, 0}, {0, 0}};
+    for (int k = 0; k < num_scalars; ++k) x.push_back({0});
+    std::vector<std::vector<int>> links = {{0, 1}, {1, 2}, {0}, {2}};
+    for (int k = 0; k < num_scalars; ++k) {
+      const int lam = 3 + k;
+      links.push_back({0, lam});               // the anchor's own depth prior / edge
+      links.push_back({lam, 0, 1 + (k % 2)});  // observed from a kept keyframe
+    }
+    if (coupled) links.push_back({3, 4, 1});  // two inverse depths in one residual
+    std::vector<std::unique_ptr<LinearCost>> costs;
+    for (const auto& link : links) {
+      std::vector<Eigen::MatrixXd> A;
+      for (int b : link) A.push_back(randm(2, static_cast<int>(x[b].size())));
+      costs.push_back(std::make_unique<LinearCost>(A, randv(2)));
+    }
+    const auto touchesMarginalized = [](const std::vector<int>& link) {
+      return std::any_of(link.begin(), link.end(), [](int b) { return b == 0 || b >= 3; });
+    };
+    std::vector<std::vector<double>> full = x;
+    {
+      ceres::Problem::Options po;
+      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      ceres::Problem problem(po);
+      for (size_t c = 0; c < links.size(); ++c) {
+        std::vector<double*> blocks;
+        for (int b : links[c]) blocks.push_back(full[b].data());
+        problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
+      }
+      solve(&problem);
+    }
+    Marginalizer marginalizer;
+    std::vector<std::vector<double>> reduced = x;
+    std::set<const double*> marginalized = {reduced[0].data()};
+    for (int k = 0; k < num_scalars; ++k) marginalized.insert(reduced[3 + k].data());
+    for (size_t c = 0; c < links.size(); ++c) {
+      std::vector<double*> blocks;
+      for (int b : links[c]) blocks.push_back(reduced[b].data());
+      marginalizer.addResidualBlock(costs[c].get(), nullptr, blocks);
+    }
+    const auto prior = marginalizer.marginalize(marginalized);
+    ASSERT_NE(prior, nullptr);
+    EXPECT_EQ(prior->tangentSize(), 4);
+    {
+      ceres::Problem::Options po;
+      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      ceres::Problem problem(po);
+      MarginalizationFactor prior_factor(prior);
+      problem.AddResidualBlock(&prior_factor, nullptr, prior->blocks);
+      for (size_t c = 0; c < links.size(); ++c) {
+        if (touchesMarginalized(links[c])) continue;
+        std::vector<double*> blocks;
+        for (int b : links[c]) blocks.push_back(reduced[b].data());
+        problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
+      }
+      solve(&problem);
+    }
+    for (int b : {1, 2}) {
+      for (size_t i = 0; i < x[b].size(); ++i) {
+        EXPECT_NEAR(reduced[b][i], full[b][i], 1e-8) << "block " << b << (coupled ? ", coupled" : "");
+      }
+    }
+  }
+}
+
 TEST(Marginalization, RobustResidualsEnterThePriorAsCeresLinearizesThem) {
   for (const double offset : {0.3, 2.0, 6.0}) {
     std::vector<double> x = {0.1, -0.2};  // kept

@@ -60,6 +60,89 @@ void applyLoss(const ceres::LossFunction* loss, Eigen::VectorXd* r, std::vector<
   *r *= sqrt_rho1 / (1.0 - alpha);
 }
 
+constexpr double kPseudoInverseEps = 1e-8;
+
+// H_mm⁺ of the leading marg_dim block by its eigendecomposition (eigenvalues ≤ eps dropped).
+Eigen::MatrixXd pseudoInverse(const Eigen::MatrixXd& Hmm) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (Hmm + Hmm.transpose()));
+  const Eigen::VectorXd inv_vals =
+      (es.eigenvalues().array() > kPseudoInverseEps).select(es.eigenvalues().cwiseInverse(), 0.0);
+  return es.eigenvectors() * inv_vals.asDiagonal() * es.eigenvectors().transpose();
+}
+
+// The Schur complement of the leading marg_dim block, with one dense pseudo-inverse.
+void eliminateDense(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int marg_dim, Eigen::MatrixXd* H_star,
+                    Eigen::VectorXd* g_star) {
+  const int keep_dim = static_cast<int>(H.rows()) - marg_dim;
+  const Eigen::MatrixXd Hmm_inv = pseudoInverse(H.topLeftCorner(marg_dim, marg_dim));
+  const Eigen::MatrixXd Hkm = H.bottomLeftCorner(keep_dim, marg_dim);
+  *H_star = H.bottomRightCorner(keep_dim, keep_dim) - Hkm * Hmm_inv * Hkm.transpose();
+  *g_star = g.tail(keep_dim) - Hkm * Hmm_inv * g.head(marg_dim);
+}
+
+// The dimensions of the marginalized blocks of tangent size 1 (the landmarks' inverse depths).
+std::vector<int> scalarDims(const std::vector<const double*>& order, size_t num_marg_blocks,
+                            const std::map<const double*, int>& offset, const std::map<const double*, int>& ambient) {
+  std::vector<int> dims;
+  for (size_t k = 0; k < num_marg_blocks; ++k) {
+    if (tangentSizeOf(ambient.at(order[k])) == 1) dims.push_back(offset.at(order[k]));
+  }
+  return dims;
+}
+
+// The same Schur complement in two steps, when the marginalized scalars do not couple with each
+// other (no residual holds two inverse depths, so their block of H_mm is diagonal): each scalar
+// by its own pivot, a rank-one update of the rows it touches, then the remaining marginalized
+// dimensions (the keyframe's pose and speed-bias, 15) by a small pseudo-inverse. Equal to the
+// dense elimination wherever H_mm is invertible, and a fraction of its cost: H_mm is mostly
+// the diagonal of a hundred inverse depths. False (nothing done) when the scalars do couple.
+bool eliminateScalarsThenRest(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int marg_dim,
+                              const std::vector<int>& scalar_dims, Eigen::MatrixXd* H_star, Eigen::VectorXd* g_star) {
+  if (scalar_dims.size() < 2) return false;
+  for (size_t a = 0; a < scalar_dims.size(); ++a) {
+    for (size_t b = a + 1; b < scalar_dims.size(); ++b) {
+      if (H(scalar_dims[a], scalar_dims[b]) != 0.0) return false;
+    }
+  }
+  const int dim = static_cast<int>(H.rows());
+  std::vector<char> is_scalar(static_cast<size_t>(dim), 0);
+  for (const int d : scalar_dims) is_scalar[static_cast<size_t>(d)] = 1;
+  // The other dimensions, marginalized ones first: rest[i] is row i of the reduced problem.
+  std::vector<int> rest;
+  for (int d = 0; d < dim; ++d) {
+    if (!is_scalar[static_cast<size_t>(d)]) rest.push_back(d);
+  }
+  const int n = static_cast<int>(rest.size());
+  const int rest_marg = marg_dim - static_cast<int>(scalar_dims.size());
+  Eigen::MatrixXd Hr(n, n);
+  Eigen::VectorXd gr(n);
+  for (int i = 0; i < n; ++i) {
+    gr(i) = g(rest[i]);
+    for (int j = 0; j < n; ++j) Hr(i, j) = H(rest[i], rest[j]);
+  }
+  std::vector<int> touched;
+  for (const int s : scalar_dims) {
+    const double pivot = H(s, s);
+    if (!(pivot > kPseudoInverseEps)) continue;  // no information: its eigenvalue is dropped
+    touched.clear();
+    for (int i = 0; i < n; ++i) {
+      if (H(rest[i], s) != 0.0) touched.push_back(i);
+    }
+    for (const int i : touched) {
+      const double hi = H(rest[i], s) / pivot;
+      gr(i) -= hi * g(s);
+      for (const int j : touched) Hr(i, j) -= hi * H(rest[j], s);
+    }
+  }
+  if (rest_marg == 0) {
+    *H_star = Hr;
+    *g_star = gr;
+    return true;
+  }
+  eliminateDense(Hr, gr, rest_marg, H_star, g_star);
+  return true;
+}
+
 }  // namespace
 
 void Marginalizer::addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
@@ -147,20 +230,18 @@ std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const 
 
   // Schur complement: H* = H_kk − H_km H_mm⁺ H_mk, g* = g_k − H_km H_mm⁺ g_m.
   const int keep_dim = dim - marg_dim;
-  const Eigen::MatrixXd Hmm =
-      0.5 * (H.topLeftCorner(marg_dim, marg_dim) + H.topLeftCorner(marg_dim, marg_dim).transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es_m(Hmm);
-  const double eps = 1e-8;
-  const Eigen::VectorXd inv_vals = (es_m.eigenvalues().array() > eps).select(es_m.eigenvalues().cwiseInverse(), 0.0);
-  const Eigen::MatrixXd Hmm_inv = es_m.eigenvectors() * inv_vals.asDiagonal() * es_m.eigenvectors().transpose();
-  const Eigen::MatrixXd Hkm = H.bottomLeftCorner(keep_dim, marg_dim);
-  const Eigen::MatrixXd H_star = H.bottomRightCorner(keep_dim, keep_dim) - Hkm * Hmm_inv * Hkm.transpose();
-  const Eigen::VectorXd g_star = g.tail(keep_dim) - Hkm * Hmm_inv * g.head(marg_dim);
+  Eigen::MatrixXd H_star;
+  Eigen::VectorXd g_star;
+  if (!eliminateScalarsThenRest(H, g, marg_dim, scalarDims(order, num_marg_blocks, offset, ambient), &H_star,
+                                &g_star)) {
+    eliminateDense(H, g, marg_dim, &H_star, &g_star);
+  }
 
   // H* = Jᵀ J with J = √S Vᵀ (positive eigenvalues only), r₀ = √S⁻¹ Vᵀ g*, so that
   // ½|r₀ + J dx|² = ½ dxᵀ H* dx + g*ᵀ dx + const.
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(0.5 * (H_star + H_star.transpose()));
   const Eigen::VectorXd vals = es.eigenvalues();
+  const double eps = kPseudoInverseEps;
   int rank = 0;
   for (int k = 0; k < vals.size(); ++k) rank += vals(k) > eps ? 1 : 0;
   auto prior = std::make_shared<LinearizedPrior>();
