@@ -40,7 +40,11 @@ struct FeatureTrackerOptions {
   int klt_window_px = 17;
   int klt_pyramid_levels = 3;   ///< pyramid levels above full resolution
   int klt_max_iterations = 30;  ///< per level
-  double klt_epsilon = 0.01;    ///< stop when the update is below this, pixels
+  /// Stop when the update is below this, pixels. 0.05 rather than 0.01: the template
+  /// refinement corrects every track after KLT, so KLT's last hundredths of a pixel are bought
+  /// twice; KLT costs a sixth fewer instructions, at the same accuracy (docs/frontend.md,
+  /// "KLT's tolerance").
+  double klt_epsilon = 0.05;
   /// Track back from the current frame; drop a track whose round trip misses by more than this.
   double forward_backward_max_px = 0.5;
   /// Pyramid levels of the backward pass; −1: as many as the forward pass. The backward pass
