@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -437,49 +438,49 @@ void solve(ceres::Problem* problem) {
   ceres::Solve(options, problem, &summary);
 }
 
-}  // namespace
-
-TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProblem) {
-  std::mt19937 rng(5);
-  std::normal_distribution<double> n(0.0, 1.0);
-  const auto randm = [&](int r, int c) { return randomMatrix(rng, n, r, c); };
-  const auto randv = [&](int r) { return Eigen::VectorXd(randm(r, 1)); };
-  // Blocks x0 (2), x1 (3), x2 (2), x3 (1); x0 and x1 will be marginalized.
-  std::vector<std::vector<double>> x = {{0, 0}, {0, 0, 0}, {0, 0}, {0}};
+// A linear-Gaussian problem: costs[c] over the blocks x[links[c]].
+struct LinearProblem {
+  std::vector<std::vector<double>> x;
+  std::vector<std::vector<int>> links;
   std::vector<std::unique_ptr<LinearCost>> costs;
-  const std::vector<std::vector<int>> links = {{0, 1}, {0, 2}, {1, 2, 3}, {1, 3}, {2, 3}, {2}, {0}, {3}};
-  for (const auto& link : links) {
-    std::vector<Eigen::MatrixXd> A;
-    for (int b : link) A.push_back(randm(3, static_cast<int>(x[b].size())));
-    costs.push_back(std::make_unique<LinearCost>(A, randv(3)));
+
+  /// One random 2- or 3-row cost per link, with blocks of the sizes x has.
+  void randomCosts(std::mt19937& rng, int rows) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    for (const auto& link : links) {
+      std::vector<Eigen::MatrixXd> A;
+      for (int b : link) A.push_back(randomMatrix(rng, n, rows, static_cast<int>(x[b].size())));
+      costs.push_back(std::make_unique<LinearCost>(A, Eigen::VectorXd(randomMatrix(rng, n, rows, 1))));
+    }
   }
-  // Full problem: the optimum of x2, x3 with x0, x1 solved jointly.
-  std::vector<std::vector<double>> full = x;
-  {
+  std::vector<double*> blocksOf(size_t c, std::vector<std::vector<double>>& values) const {
+    std::vector<double*> blocks;
+    for (int b : links[c]) blocks.push_back(values[b].data());
+    return blocks;
+  }
+  /// The optimum of every block, all costs together.
+  std::vector<std::vector<double>> fullOptimum() const {
+    std::vector<std::vector<double>> values = x;
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    for (size_t c = 0; c < links.size(); ++c) {
-      std::vector<double*> blocks;
-      for (int b : links[c]) blocks.push_back(full[b].data());
-      problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
-    }
+    for (size_t c = 0; c < links.size(); ++c) problem.AddResidualBlock(costs[c].get(), nullptr, blocksOf(c, values));
     solve(&problem);
+    return values;
   }
-  // Marginalize x0, x1 at the (arbitrary) linearization point x = 0, then solve x2, x3 with
-  // the prior and the factors that do not touch x0, x1.
-  Marginalizer marginalizer;
-  std::vector<std::vector<double>> reduced = x;
-  for (size_t c = 0; c < links.size(); ++c) {
-    std::vector<double*> blocks;
-    for (int b : links[c]) blocks.push_back(reduced[b].data());
-    marginalizer.addResidualBlock(costs[c].get(), nullptr, blocks);
-  }
-  const auto prior = marginalizer.marginalize({reduced[0].data(), reduced[1].data()});
-  ASSERT_NE(prior, nullptr);
-  EXPECT_EQ(prior->blocks.size(), 2u);
-  EXPECT_EQ(prior->tangentSize(), 3);
-  {
+  /// Marginalizes the blocks `marginalized` (indices into x) at x, then solves the rest with the
+  /// prior and the costs that touch none of them.
+  std::vector<std::vector<double>> reducedOptimum(const std::set<int>& marginalized, int expected_tangent) const {
+    std::vector<std::vector<double>> values = x;
+    Marginalizer marginalizer;
+    for (size_t c = 0; c < links.size(); ++c)
+      marginalizer.addResidualBlock(costs[c].get(), nullptr, blocksOf(c, values));
+    std::set<const double*> marg;
+    for (int b : marginalized) marg.insert(values[b].data());
+    const auto prior = marginalizer.marginalize(marg);
+    EXPECT_NE(prior, nullptr);
+    if (prior == nullptr) return values;
+    EXPECT_EQ(prior->tangentSize(), expected_tangent);
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
@@ -487,23 +488,31 @@ TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProb
     problem.AddResidualBlock(&prior_factor, nullptr, prior->blocks);
     for (size_t c = 0; c < links.size(); ++c) {
       const bool touches =
-          std::count(links[c].begin(), links[c].end(), 0) + std::count(links[c].begin(), links[c].end(), 1);
-      if (touches) continue;
-      std::vector<double*> blocks;
-      for (int b : links[c]) blocks.push_back(reduced[b].data());
-      problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
+          std::any_of(links[c].begin(), links[c].end(), [&](int b) { return marginalized.count(b) > 0; });
+      if (!touches) problem.AddResidualBlock(costs[c].get(), nullptr, blocksOf(c, values));
     }
     solve(&problem);
+    return values;
   }
+};
+
+}  // namespace
+
+TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProblem) {
+  std::mt19937 rng(5);
+  // Blocks x0 (2), x1 (3), x2 (2), x3 (1); x0 and x1 will be marginalized, at the (arbitrary)
+  // linearization point x = 0.
+  LinearProblem lp;
+  lp.x = {{0, 0}, {0, 0, 0}, {0, 0}, {0}};
+  lp.links = {{0, 1}, {0, 2}, {1, 2, 3}, {1, 3}, {2, 3}, {2}, {0}, {3}};
+  lp.randomCosts(rng, 3);
+  const auto full = lp.fullOptimum();
+  const auto reduced = lp.reducedOptimum({0, 1}, 3);
   for (int b : {2, 3}) {
-    for (size_t i = 0; i < x[b].size(); ++i) EXPECT_NEAR(reduced[b][i], full[b][i], 1e-8) << "block " << b;
+    for (size_t i = 0; i < lp.x[b].size(); ++i) EXPECT_NEAR(reduced[b][i], full[b][i], 1e-8) << "block " << b;
   }
 }
 
-// A robust residual enters the prior with the curvature Ceres' own solver gives it: for a
-// loss with ρ'' < 0 (Cauchy, Huber) Ceres scales r and J by √ρ' and applies no second-order
-// correction. Checked against Problem::Evaluate for an inlier (s < 1) and an outlier (s > 1),
-// where a Triggs correction with α clamped near 1 would blow the prior up by orders of magnitude.
 // The estimator's case: a keyframe (x0, 3-d here) marginalized with the inverse depths anchored
 // in it (1-d blocks, never two in one residual), kept blocks x1 (2) and x2 (2). The Marginalizer
 // then eliminates the scalars one by one before x0; with two scalars in one residual it must
@@ -511,68 +520,24 @@ TEST(Marginalization, PriorReproducesTheMarginalizedOptimumOnALinearGaussianProb
 TEST(Marginalization, InverseDepthBlocksAreEliminatedOneByOneOrDenselyWhenCoupled) {
   for (const bool coupled : {false, true}) {
     std::mt19937 rng(11);
-    std::normal_distribution<double> n(0.0, 1.0);
-    const auto randm = [&](int r, int c) { return randomMatrix(rng, n, r, c); };
-    const auto randv = [&](int r) { return Eigen::VectorXd(randm(r, 1)); };
     const int num_scalars = 6;
-    std::vector<std::vector<double>> x = {{0, 0, 0}, {0, 0}, {0, 0}};
-    for (int k = 0; k < num_scalars; ++k) x.push_back({0});
-    std::vector<std::vector<int>> links = {{0, 1}, {1, 2}, {0}, {2}};
+    LinearProblem lp;
+    lp.x = {{0, 0, 0}, {0, 0}, {0, 0}};
+    lp.links = {{0, 1}, {1, 2}, {0}, {2}};
+    std::set<int> marginalized = {0};
     for (int k = 0; k < num_scalars; ++k) {
       const int lam = 3 + k;
-      links.push_back({0, lam});               // the anchor's own depth prior / edge
-      links.push_back({lam, 0, 1 + (k % 2)});  // observed from a kept keyframe
+      lp.x.push_back({0});
+      marginalized.insert(lam);
+      lp.links.push_back({0, lam});               // the anchor's own depth prior / edge
+      lp.links.push_back({lam, 0, 1 + (k % 2)});  // observed from a kept keyframe
     }
-    if (coupled) links.push_back({3, 4, 1});  // two inverse depths in one residual
-    std::vector<std::unique_ptr<LinearCost>> costs;
-    for (const auto& link : links) {
-      std::vector<Eigen::MatrixXd> A;
-      for (int b : link) A.push_back(randm(2, static_cast<int>(x[b].size())));
-      costs.push_back(std::make_unique<LinearCost>(A, randv(2)));
-    }
-    const auto touchesMarginalized = [](const std::vector<int>& link) {
-      return std::any_of(link.begin(), link.end(), [](int b) { return b == 0 || b >= 3; });
-    };
-    std::vector<std::vector<double>> full = x;
-    {
-      ceres::Problem::Options po;
-      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      ceres::Problem problem(po);
-      for (size_t c = 0; c < links.size(); ++c) {
-        std::vector<double*> blocks;
-        for (int b : links[c]) blocks.push_back(full[b].data());
-        problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
-      }
-      solve(&problem);
-    }
-    Marginalizer marginalizer;
-    std::vector<std::vector<double>> reduced = x;
-    std::set<const double*> marginalized = {reduced[0].data()};
-    for (int k = 0; k < num_scalars; ++k) marginalized.insert(reduced[3 + k].data());
-    for (size_t c = 0; c < links.size(); ++c) {
-      std::vector<double*> blocks;
-      for (int b : links[c]) blocks.push_back(reduced[b].data());
-      marginalizer.addResidualBlock(costs[c].get(), nullptr, blocks);
-    }
-    const auto prior = marginalizer.marginalize(marginalized);
-    ASSERT_NE(prior, nullptr);
-    EXPECT_EQ(prior->tangentSize(), 4);
-    {
-      ceres::Problem::Options po;
-      po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      ceres::Problem problem(po);
-      MarginalizationFactor prior_factor(prior);
-      problem.AddResidualBlock(&prior_factor, nullptr, prior->blocks);
-      for (size_t c = 0; c < links.size(); ++c) {
-        if (touchesMarginalized(links[c])) continue;
-        std::vector<double*> blocks;
-        for (int b : links[c]) blocks.push_back(reduced[b].data());
-        problem.AddResidualBlock(costs[c].get(), nullptr, blocks);
-      }
-      solve(&problem);
-    }
+    if (coupled) lp.links.push_back({3, 4, 1});  // two inverse depths in one residual
+    lp.randomCosts(rng, 2);
+    const auto full = lp.fullOptimum();
+    const auto reduced = lp.reducedOptimum(marginalized, 4);
     for (int b : {1, 2}) {
-      for (size_t i = 0; i < x[b].size(); ++i) {
+      for (size_t i = 0; i < lp.x[b].size(); ++i) {
         EXPECT_NEAR(reduced[b][i], full[b][i], 1e-8) << "block " << b << (coupled ? ", coupled" : "");
       }
     }
