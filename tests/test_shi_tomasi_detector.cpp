@@ -134,6 +134,10 @@ TEST(ShiTomasiDetector, RejectsBadImagesMasksAndOptions) {
   EXPECT_THROW(ShiTomasiDetector(ShiTomasiOptions{0.01, -1.0, 3, 32}), ConfigError);
   EXPECT_THROW(ShiTomasiDetector(ShiTomasiOptions{0.01, 30.0, 4, 32}), ConfigError);
   EXPECT_THROW(ShiTomasiDetector(ShiTomasiOptions{0.01, 30.0, 3, 2}), ConfigError);
+  EXPECT_THROW(ShiTomasiDetector(ShiTomasiOptions{0.01, 30.0, 33, 32}), ConfigError);
+  // An image too small for a block and its border has no corner, and no error.
+  detector.detect(texturedImage(64, 48, 3)(cv::Rect(0, 0, 4, 4)).clone(), cv::Mat(), 10, corners);
+  EXPECT_TRUE(corners.empty());
 }
 
 }  // namespace

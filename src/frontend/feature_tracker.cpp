@@ -37,8 +37,8 @@ void FeatureTrackerOptions::validate() const {
           ">= 0, got " + std::to_string(min_distance_px));
   require(quality_level > 0.0 && quality_level < 1.0, "quality_level",
           "in (0, 1), got " + std::to_string(quality_level));
-  require(detector_block_size >= 3 && detector_block_size % 2 == 1, "detector_block_size",
-          "odd and >= 3, got " + std::to_string(detector_block_size));
+  require(detector_block_size >= 3 && detector_block_size <= 31 && detector_block_size % 2 == 1, "detector_block_size",
+          "odd, 3..31, got " + std::to_string(detector_block_size));
   require(detect_min_missing >= 1 && detect_min_missing <= max_features, "detect_min_missing",
           "1..max_features, got " + std::to_string(detect_min_missing));
   require(min_contrast_stddev >= 0.0 && std::isfinite(min_contrast_stddev), "min_contrast_stddev",

@@ -100,7 +100,9 @@ uint32_t orderedBits(float v) {
 ShiTomasiDetector::ShiTomasiDetector(const ShiTomasiOptions& options) : options_(options) {
   require(options.quality_level > 0.0 && options.quality_level <= 1.0, "quality_level", "in (0, 1]");
   require(std::isfinite(options.min_distance_px) && options.min_distance_px >= 0.0, "min_distance_px", ">= 0");
-  require(options.block_size >= 1 && options.block_size % 2 == 1, "block_size", "odd and >= 1");
+  // Up to 31: the block sums of squared 8-bit Sobel gradients then fit in 32 bits.
+  require(options.block_size >= 1 && options.block_size <= 31 && options.block_size % 2 == 1, "block_size",
+          "odd, 1..31");
   require(options.tile_px >= 4, "tile_px", ">= 4");
 }
 
@@ -205,6 +207,11 @@ void ShiTomasiDetector::detect(const cv::Mat& grey, const cv::Mat& mask_in, int 
     throw InputError("ShiTomasiDetector::detect: mask must be CV_8UC1 and the image's size");
   }
   if (max_corners < 0) throw InputError("ShiTomasiDetector::detect: max_corners must be >= 0");
+  // Pixel offsets are packed into 32 bits, and the mirrored borders need a few pixels.
+  if (grey.cols > 30000 || grey.rows > 30000) {
+    throw InputError("ShiTomasiDetector::detect: images above 30000 pixels on a side are not supported");
+  }
+  if (grey.cols < options_.block_size + 2 || grey.rows < options_.block_size + 2) return;  // no room for a corner
   const cv::Mat* mask = &mask_in;
   if (mask_in.empty()) {
     all_set_mask_.create(grey.size(), CV_8UC1);
@@ -215,7 +222,7 @@ void ShiTomasiDetector::detect(const cv::Mat& grey, const cv::Mat& mask_in, int 
   const int h = grey.rows;
   const cv::Rect image_rect(0, 0, w, h);
 
-  // Runs of horizontally adjacent tiles with an unmasked pixel: one filter call per run.
+  // Runs of horizontally adjacent tiles with an unmasked pixel: one response computation per run.
   const int tile = options_.tile_px;
   // A run the same as one in the tile row above extends it instead (an open image is one run).
   runs_.clear();

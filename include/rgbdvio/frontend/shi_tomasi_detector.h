@@ -4,11 +4,13 @@
 // cv::goodFeaturesToTrack computes the minimum-eigenvalue response over the whole image, and
 // that is most of its cost, yet the front end masks a disc around every tracked feature: with
 // 150 tracks 30 px apart, most of a VGA image is masked when the tracker tops up. This detector
-// computes the response in the mask's unmasked tiles only (with the margin the filters need),
-// and then follows goodFeaturesToTrack step by step: the quality threshold relative to the best
-// response under the mask, 3×3 non-maximum suppression, the strongest first, and the minimum
-// distance between new corners. Its corners are goodFeaturesToTrack's, in the same order
-// (tests/test_shi_tomasi_detector.cpp asserts it).
+// computes the response (in integers, exactly but for its last square root and division) in
+// the mask's unmasked tiles and the pixel around them only, and then follows
+// goodFeaturesToTrack step by step: the quality threshold relative to the best response under
+// the mask, 3×3 non-maximum suppression, the strongest first, and the minimum distance between
+// new corners. Its corners are goodFeaturesToTrack's, in the same order, unless float rounding
+// reorders two nearly equal responses (tests/test_shi_tomasi_detector.cpp compares them in 20
+// cases; they agree in all).
 #pragma once
 
 #include <opencv2/core/mat.hpp>
@@ -22,7 +24,7 @@ namespace rgbdvio {
 struct ShiTomasiOptions {
   double quality_level = 0.01;    ///< a corner's response relative to the best one under the mask, (0, 1]
   double min_distance_px = 30.0;  ///< minimum distance between two new corners, pixels (≥ 0)
-  int block_size = 3;             ///< window of the structure tensor, pixels (odd, ≥ 1)
+  int block_size = 3;             ///< window of the structure tensor, pixels (odd, 1..31)
   /// Side of the tiles the mask is scanned in. Smaller tiles skip more of a masked image, and
   /// cost a scan of the mask each and a pixel's margin around each run of them.
   int tile_px = 16;
