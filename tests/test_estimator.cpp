@@ -18,6 +18,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -396,11 +397,13 @@ TEST(Estimator, MeasuresTheImageNoiseOfItsTracks) {
 }
 
 // Map reuse (on by default) on a walk back and forth along a wall (30 s, every view revisited
-// every 10 s). Monocular VIO drifts there by a centimetre (0.0117 m ATE when this was written); tied to the
-// map of its first pass it stays within a few millimetres (0.0040 m). The full mode, at 2 mm
-// without the map, must stay where it is with it (0.0033 m: the map's own error of a few
-// millimetres sets the floor). The map keeps the first visit of each place, so it stops
-// growing where the camera only returns.
+// every 10 s). Monocular VIO drifted there by a centimetre when this was written (0.0117 m ATE),
+// and tied to the map of its first pass it stayed within a few millimetres (0.0040 m). Since the
+// tracks stopped drifting it stays within 4-5 mm without the map too (0.0039 m at 671522a, and
+// 0.0039 m with it), which is the map's own floor: the map must cut a larger drift by 40 % or
+// keep it under 5 mm. The full mode, at 2 mm without the map, must stay where it is with it
+// (0.0022 m). The map keeps the first visit of each place, so it stops growing where the camera
+// only returns.
 TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
   const std::string dir = revisitingSequenceDir();
   const auto withMap = [](EstimatorOptions* o) { o->reuse_map = true; };
@@ -416,7 +419,7 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
             << " keyframes\n";
   EXPECT_EQ(mono.stats.map_recognitions, 0);
   EXPECT_GT(mono_map.stats.map_recognitions, 50);
-  EXPECT_LT(ate(mono_map, dir), 0.6 * ate(mono, dir));
+  EXPECT_LT(ate(mono_map, dir), std::max(0.6 * ate(mono, dir), 0.005));
   EXPECT_GT(st.map_recognitions, st.keyframes / 3);
   EXPECT_GT(st.map_matches, 20 * st.map_recognitions);
   EXPECT_LT(ate(full_map, dir), 0.006);
