@@ -11,9 +11,12 @@
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/geometry/so3.h>
 
+#include <ceres/loss_function.h>
+#include <ceres/problem.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -269,25 +272,95 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
   expectJacobiansMatch(factor, blocks);
 }
 
-TEST(InverseDepthEdgeFactor, IsTheDepthRowOfTheDepthEdgeAndJacobiansMatch) {
+// The third row of the paper's dr_kj as a factor of its own: the reference for the depth part
+// of RobustDepthEdgeFactor.
+class DepthRowOfEdge final : public ceres::SizedCostFunction<1, 7, 7, 1, 1, 7> {
+ public:
+  DepthRowOfEdge(const AnchoredObservation& obs, double depth_j_m, double sigma, const DepthNoiseModel& noise)
+      : edge_(obs, depth_j_m, sigma, noise) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    Eigen::Vector3d r;
+    std::array<std::array<double, 3 * 7>, 5> jac{};  // 3 × n row-major for a block of size n
+    std::array<double*, 5> ptrs{};
+    for (int k = 0; k < 5; ++k) ptrs[k] = jacobians != nullptr && jacobians[k] != nullptr ? jac[k].data() : nullptr;
+    if (!edge_.Evaluate(parameters, r.data(), jacobians != nullptr ? ptrs.data() : nullptr)) return false;
+    residuals[0] = r.z();
+    for (int k = 0; jacobians != nullptr && k < 5; ++k) {
+      const int n = parameter_block_sizes()[k];
+      for (int c = 0; jacobians[k] != nullptr && c < n; ++c) jacobians[k][c] = jac[k][2 * n + c];
+    }
+    return true;
+  }
+
+ private:
+  DepthEdgeFactor edge_;
+};
+
+// Each part of RobustDepthEdgeFactor under its own Cauchy: at a point where both parts are
+// outliers (s > 1, where Cauchy's weight is far from 1), its cost and gradient must be those of
+// the pair it replaces, a ReprojectionFactor and the depth row of dr_kj, each added to Ceres
+// with its own CauchyLoss; and its Jacobians (of the robustified rows) must match numeric ones.
+TEST(RobustDepthEdgeFactor, CostAndGradientAreThoseOfTheTwoPartsUnderTheirOwnLosses) {
   const DepthEdgeScene sc;
   const DepthNoiseModel noise;
-  const double measured_z = sc.P_cj.z() - 0.02;
-  const InverseDepthEdgeFactor factor(sc.obs, measured_z, noise);
-  const DepthEdgeFactor edge(sc.obs, measured_z, 1.5 / 460.0, noise);
-  const Blocks blocks = sc.blocks(0.7, 0.006);
-  std::vector<const double*> ptrs = blockPointers(blocks);
-  double r = 0.0;
-  Eigen::Vector3d r_edge;
-  ASSERT_TRUE(factor.Evaluate(ptrs.data(), &r, nullptr));
-  ASSERT_TRUE(edge.Evaluate(ptrs.data(), r_edge.data(), nullptr));
-  // Away from the optimum (λ = 0.7, not 1/1.8, and t_d = 6 ms): the value of dr_kj's third row.
-  EXPECT_GT(std::abs(r), 1.0);
-  EXPECT_NEAR(r, r_edge.z(), 1e-9 * std::abs(r));
+  const double sigma = 1.0 / 460.0;
+  const double measured_z = sc.P_cj.z() - 0.05;
+  const double bearing_scale = 1.0;
+  const double depth_scale = 0.7;
+  RobustDepthEdgeFactor factor(sc.obs, measured_z, sigma, noise, bearing_scale, depth_scale);
+  // λ = 0.7, not 1/1.8, and t_d = 6 ms: pixels and σ_λ away from the measurements.
+  Blocks blocks = sc.blocks(0.7, 0.006);
+
+  // The reference: the bearing rows and the depth row as two blocks under two losses.
+  const auto cost_and_gradient = [&](bool merged, double* cost, std::vector<double>* gradient) {
+    PoseManifold manifold;
+    ReprojectionFactor reprojection(sc.obs, sigma);
+    DepthRowOfEdge depth_row(sc.obs, measured_z, sigma, noise);
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    std::vector<double*> ptrs;
+    for (auto& b : blocks) ptrs.push_back(b.data());
+    problem.AddParameterBlock(ptrs[0], 7, &manifold);
+    problem.AddParameterBlock(ptrs[1], 7, &manifold);
+    problem.AddParameterBlock(ptrs[4], 7, &manifold);
+    if (merged) {
+      problem.AddResidualBlock(&factor, nullptr, ptrs);
+    } else {
+      problem.AddResidualBlock(&reprojection, new ceres::CauchyLoss(bearing_scale), ptrs);
+      problem.AddResidualBlock(&depth_row, new ceres::CauchyLoss(depth_scale), ptrs);
+    }
+    ASSERT_TRUE(problem.Evaluate(ceres::Problem::EvaluateOptions(), cost, nullptr, gradient, nullptr));
+  };
+  {  // Both parts well into Cauchy's tail, where its weight is far from 1; without losses the
+     // factor's rows are the parts' own.
+    const std::vector<const double*> ptrs = blockPointers(blocks);
+    Eigen::Vector2d r_xy;
+    double r_lambda = 0.0;
+    Eigen::Vector3d r_plain;
+    ASSERT_TRUE(ReprojectionFactor(sc.obs, sigma).Evaluate(ptrs.data(), r_xy.data(), nullptr));
+    ASSERT_TRUE(DepthRowOfEdge(sc.obs, measured_z, sigma, noise).Evaluate(ptrs.data(), &r_lambda, nullptr));
+    EXPECT_GT(r_xy.squaredNorm(), 4.0 * bearing_scale * bearing_scale);
+    EXPECT_GT(r_lambda * r_lambda, 4.0 * depth_scale * depth_scale);
+    ASSERT_TRUE(RobustDepthEdgeFactor(sc.obs, measured_z, sigma, noise, 0.0, 0.0)
+                    .Evaluate(ptrs.data(), r_plain.data(), nullptr));
+    EXPECT_LT((r_plain - Eigen::Vector3d(r_xy.x(), r_xy.y(), r_lambda)).norm(), 1e-12 * r_plain.norm());
+  }
+  double cost_pair = 0.0, cost_merged = 0.0;
+  std::vector<double> gradient_pair, gradient_merged;
+  cost_and_gradient(false, &cost_pair, &gradient_pair);
+  cost_and_gradient(true, &cost_merged, &gradient_merged);
+  EXPECT_NEAR(cost_merged, cost_pair, 1e-10 * cost_pair);
+  ASSERT_EQ(gradient_merged.size(), gradient_pair.size());
+  double gnorm = 0.0;
+  for (double g : gradient_pair) gnorm = std::max(gnorm, std::abs(g));
+  for (size_t k = 0; k < gradient_pair.size(); ++k) {
+    EXPECT_NEAR(gradient_merged[k], gradient_pair[k], 1e-8 * gnorm) << "entry " << k;
+  }
   expectJacobiansMatch(factor, blocks);
-  Blocks moved = blocks;
-  moved[4] = movedExtrinsicBlock();
-  expectJacobiansMatch(factor, moved);
+  blocks[4] = movedExtrinsicBlock();
+  expectJacobiansMatch(factor, blocks);
 }
 
 TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {

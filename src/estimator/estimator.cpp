@@ -117,7 +117,6 @@ class Estimator::Impl {
     td_[0] = options_.td_s;
     packExtrinsic();
     sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
-    depth_loss_ = std::make_unique<ceres::CauchyLoss>(options_.depth_edge_loss_scale);
   }
 
   std::optional<NavState> addImu(const ImuSample& s);
@@ -157,16 +156,17 @@ class Estimator::Impl {
   void addVisualResiduals(const Landmark& lm, ceres::Problem* problem, ceres::LossFunction* loss,
                           Marginalizer* marginalizer, std::vector<std::unique_ptr<ceres::CostFunction>>* keep);
   /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
-  /// under `loss`, or (option split_depth_edges) a reprojection under `loss` beside the depth
-  /// row under depth_loss_.
+  /// under `loss`, or (option split_depth_edges) the factor that puts its bearing rows under the
+  /// visual Cauchy and its depth row under its own (depth_edge_loss_scale), with no loss outside.
   template <typename Add>
   void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, Add&& add) const {
     if (!options_.split_depth_edges) {
       add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise), loss);
       return;
     }
-    add(new ReprojectionFactor(ao, sigma_normalized_), loss);
-    add(new InverseDepthEdgeFactor(ao, depth_m, options_.depth_noise), depth_loss_.get());
+    add(new RobustDepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise, options_.robust_loss_scale,
+                                  options_.depth_edge_loss_scale),
+        nullptr);
   }
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
@@ -210,7 +210,6 @@ class Estimator::Impl {
   FeatureTracker tracker_;
   KeyframeSelector selector_;
   PoseManifold pose_manifold_;
-  std::unique_ptr<ceres::LossFunction> depth_loss_;  ///< the depth rows' Cauchy (split_depth_edges)
   double sigma_normalized_ = 0.0;
   double td_[1] = {0.0};
 

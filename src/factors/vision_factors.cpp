@@ -6,6 +6,8 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
+
 namespace rgbdvio {
 namespace {
 
@@ -33,6 +35,34 @@ void writePoseJacobian(const Eigen::Matrix<double, R, 6>& J6, double* out) {
 // The anchored chain of the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors take.
 AnchoredChain chainFromBlocks(double const* const* parameters, const AnchoredObservation& obs) {
   return anchoredChain(parameters[0], parameters[1], parameters[4], parameters[2][0], obs, parameters[3][0]);
+}
+
+// Cauchy's ρ(s) = b log(1 + s/b) applied to one part r of a residual as a factor of its rows:
+// r' = f r with f = √(ρ(s)/s), so that ½|r'|² = ½ρ(s); d r'/d r = f I + 2 f'(s) r rᵀ. b = 0:
+// no loss (f = 1). With u = s/b, f² = log(1 + u)/u and d f²/du = (u/(1 + u) − log(1 + u))/u²,
+// which a series gives for small u, where the difference cancels.
+struct RootCauchy {
+  double f = 1.0;
+  double df_ds = 0.0;
+};
+
+RootCauchy rootCauchy(double s, double b) {
+  if (b <= 0.0) return {};
+  const double u = s / b;
+  double f2 = 1.0;
+  double df2_du = -0.5;
+  if (u < 1e-3) {
+    f2 = 1.0 + u * (-0.5 + u * (1.0 / 3.0 - 0.25 * u));
+    df2_du = -0.5 + u * (2.0 / 3.0 + u * (-0.75 + 0.8 * u));
+  } else {
+    const double log1pu = std::log1p(u);
+    f2 = log1pu / u;
+    df2_du = (u / (1.0 + u) - log1pu) / (u * u);
+  }
+  RootCauchy w;
+  w.f = std::sqrt(f2);
+  w.df_ds = df2_du / (2.0 * w.f * b);
+  return w;
 }
 
 }  // namespace
@@ -97,18 +127,43 @@ bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
-InverseDepthEdgeFactor::InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
-                                               const DepthNoiseModel& noise)
-    : obs_(obs), inverse_depth_j_(1.0 / depth_j_m), inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
+                                             const DepthNoiseModel& noise, double bearing_loss_scale,
+                                             double depth_loss_scale)
+    : obs_(obs),
+      inverse_depth_j_(1.0 / depth_j_m),
+      sqrt_info_xy_(1.0 / sigma_normalized),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)),
+      bearing_b_(bearing_loss_scale > 0.0 ? bearing_loss_scale * bearing_loss_scale : 0.0),
+      depth_b_(depth_loss_scale > 0.0 ? depth_loss_scale * depth_loss_scale : 0.0) {}
 
-bool InverseDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const bool need_j = anyJacobian(jacobians, 5);
+bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double td = parameters[3][0];
   const AnchoredChain chain = chainFromBlocks(parameters, obs_);
-  const double z = chain.p_cj.z();
-  residuals[0] = inv_sigma_lambda_ * (inverse_depth_j_ - 1.0 / z);
-  if (!need_j) return true;
-  const Eigen::Matrix<double, 1, 3> dr_dP(0.0, 0.0, inv_sigma_lambda_ / (z * z));
-  writeChainJacobians<1>(chain, dr_dP, Eigen::Matrix<double, 1, 1>::Zero(), jacobians);
+  const Eigen::Vector3d& P = chain.p_cj;
+  const double inv_z = 1.0 / P.z();
+  const Eigen::Vector2d r_xy = sqrt_info_xy_ * (P.head<2>() * inv_z - obs_.rayJ(td).head<2>());
+  const double r_lambda = inv_sigma_lambda_ * (inverse_depth_j_ - inv_z);
+  const RootCauchy w_xy = rootCauchy(r_xy.squaredNorm(), bearing_b_);
+  const RootCauchy w_lambda = rootCauchy(r_lambda * r_lambda, depth_b_);
+  Eigen::Map<Eigen::Vector3d> r(residuals);
+  r.head<2>() = w_xy.f * r_xy;
+  r.z() = w_lambda.f * r_lambda;
+  if (!anyJacobian(jacobians, 5)) return true;
+  // d r' / d r, block-diagonal: f I + 2 f'(s) r rᵀ for each part.
+  const Eigen::Matrix2d W_xy = w_xy.f * Eigen::Matrix2d::Identity() + (2.0 * w_xy.df_ds) * r_xy * r_xy.transpose();
+  const double w_l = w_lambda.f + 2.0 * w_lambda.df_ds * r_lambda * r_lambda;
+  Eigen::Matrix<double, 2, 3> dxy_dP;
+  dxy_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z;
+  Eigen::Matrix3d dr_dP;
+  dr_dP.topRows<2>() = (sqrt_info_xy_ * W_xy) * dxy_dP;
+  dr_dP.row(2) << 0.0, 0.0, w_l * inv_sigma_lambda_ * inv_z * inv_z;
+  // x̄_j = x_j − (t_d − t_ref) ẋ_j enters the bearing rows with a minus sign.
+  Eigen::Vector3d dr_dtd;
+  dr_dtd.head<2>() = W_xy * (sqrt_info_xy_ * obs_.velocity_j);
+  dr_dtd.z() = 0.0;
+  writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
   return true;
 }
 

@@ -55,9 +55,9 @@ struct EstimatorOptions {
   DepthUse far_depth_use = DepthUse::prior;
   /// Depth edges dr_kj for observations with depth in non-anchor keyframes (mode rgbdvio).
   bool use_depth_edges = true;
-  /// dr_kj as two factors, a reprojection and the inverse-depth row, each under its own Cauchy
-  /// loss (the depth row's scale depth_edge_loss_scale), instead of the paper's one 3-d factor
-  /// under one loss, whose weight 1/(1 + s) lets the depth row's noise discount the
+  /// dr_kj with its bearing rows and its inverse-depth row each under its own Cauchy loss (the
+  /// depth row's scale depth_edge_loss_scale; RobustDepthEdgeFactor), instead of the paper's one
+  /// 3-d factor under one loss, whose weight 1/(1 + s) lets the depth row's noise discount the
   /// observation's bearing. Default since 2026-12-14: with depth noise 2 and 4 times the
   /// simulator's the paper's factor costs 23 % and 48 % of ATE, the split 7 % at most (0.931 and
   /// 1.072 against the defaults at the simulator's noise, where the two do not differ

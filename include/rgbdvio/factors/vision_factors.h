@@ -3,8 +3,8 @@
 //   pr_kj  ReprojectionFactor   reprojection into keyframe j of a feature without depth there
 //   dr_k   InverseDepthPrior    (1/Z_k − λ_k)/σ_λ from the anchor's depth measurement
 //   dr_kj  DepthEdgeFactor      Σ^(-1/2)[X_j − X̂_j, Y_j − Ŷ_j, 1/Z_j − 1/Ẑ_j] in keyframe j
-//          InverseDepthEdgeFactor  (1/Z_j − 1/Ẑ_j)/σ_λ alone: with a ReprojectionFactor beside it,
-//                               dr_kj split so that each part has its own robust loss
+//          RobustDepthEdgeFactor  the bearing rows of pr_kj and the row (1/Z_j − 1/Ẑ_j)/σ_λ,
+//                               each part under its own Cauchy loss, applied by the factor
 //          MapPointFactor       reprojection of a fixed world point of the reused map (map
 //                               reuse, estimator/keyframe_map.h) into keyframe j: pose_j only
 // Parameter blocks: pose_i (7), pose_j (7), λ (1), t_d (1), T_b_c (7, the camera-IMU extrinsic
@@ -56,19 +56,30 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> 
   double inv_sigma_lambda_;
 };
 
-/// The depth row of dr_kj on its own, (1/Z_j − 1/Ẑ_j)/σ_λ(Z_j): paired with a
-/// ReprojectionFactor for the same observation, a depth reading that is an outlier (a track
-/// that slid onto another surface, a mixed pixel) is down-weighted without losing the
-/// observation's bearing, which a single robust loss over the 3-vector would also discount.
-class InverseDepthEdgeFactor final : public ceres::SizedCostFunction<1, 7, 7, 1, 1, 7> {
+/// dr_kj with a robust loss for each of its parts: the bearing rows (those of pr_kj) under a
+/// Cauchy of scale `bearing_loss_scale`, the inverse-depth row (1/Z_j − 1/Ẑ_j)/σ_λ(Z_j) under
+/// one of scale `depth_loss_scale`, both in whitened units; a scale ≤ 0 leaves its part
+/// unweighted. A depth reading that is an outlier (a track that slid onto another surface, a
+/// mixed pixel) is then discounted without the observation's bearing, which one loss over the
+/// paper's 3-vector would discount with it. Ceres puts one loss over a whole residual block, so
+/// the factor robustifies its rows itself: r'_g = √(ρ_g(s_g)/s_g) r_g for each part g, s_g =
+/// |r_g|², which makes ½|r'|² = ½ Σ_g ρ_g(s_g), the cost of the two parts under their own losses,
+/// with their gradient; the Jacobians are those of r'. Add it without a loss function. One
+/// factor, not a ReprojectionFactor beside a 1-row depth factor: the landmark is carried
+/// through the poses once.
+class RobustDepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> {
  public:
-  InverseDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const DepthNoiseModel& noise);
+  RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
+                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   AnchoredObservation obs_;
   double inverse_depth_j_;
+  double sqrt_info_xy_;  ///< 1/σ in normalized-plane units
   double inv_sigma_lambda_;
+  double bearing_b_;  ///< Cauchy's b = scale², 0 for none
+  double depth_b_;
 };
 
 /// Σ^(-1/2)(π(T_c_b T_bj_w P_w) − x_j) for a landmark of an earlier visit, held fixed at the
