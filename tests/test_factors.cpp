@@ -11,6 +11,7 @@
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/geometry/so3.h>
 
+#include <ceres/crs_matrix.h>
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
 #include <gtest/gtest.h>
@@ -297,10 +298,11 @@ class DepthRowOfEdge final : public ceres::SizedCostFunction<1, 7, 7, 1, 1, 7> {
 };
 
 // Each part of RobustDepthEdgeFactor under its own Cauchy: at a point where both parts are
-// outliers (s > 1, where Cauchy's weight is far from 1), its cost and gradient must be those of
-// the pair it replaces, a ReprojectionFactor and the depth row of dr_kj, each added to Ceres
-// with its own CauchyLoss; and its Jacobians (of the robustified rows) must match numeric ones.
-TEST(RobustDepthEdgeFactor, CostAndGradientAreThoseOfTheTwoPartsUnderTheirOwnLosses) {
+// outliers (s > 4b, where Cauchy's weight is far from 1), the cost, the gradient and the
+// Gauss-Newton matrix Ceres builds from it must be those of the pair it replaces, a
+// ReprojectionFactor and the depth row of dr_kj, each added to Ceres with its own CauchyLoss.
+// Without losses its rows are the parts' own, and so are its Jacobians, checked numerically.
+TEST(RobustDepthEdgeFactor, CostGradientAndCurvatureAreThoseOfTheTwoPartsUnderTheirOwnLosses) {
   const DepthEdgeScene sc;
   const DepthNoiseModel noise;
   const double sigma = 1.0 / 460.0;
@@ -311,8 +313,12 @@ TEST(RobustDepthEdgeFactor, CostAndGradientAreThoseOfTheTwoPartsUnderTheirOwnLos
   // λ = 0.7, not 1/1.8, and t_d = 6 ms: pixels and σ_λ away from the measurements.
   Blocks blocks = sc.blocks(0.7, 0.006);
 
-  // The reference: the bearing rows and the depth row as two blocks under two losses.
-  const auto cost_and_gradient = [&](bool merged, double* cost, std::vector<double>* gradient) {
+  struct Linearization {
+    double cost = 0.0;
+    std::vector<double> gradient;
+    Eigen::MatrixXd gauss_newton;  // JᵀJ of the robustified residuals, tangent space
+  };
+  const auto linearize = [&](bool merged) {
     PoseManifold manifold;
     ReprojectionFactor reprojection(sc.obs, sigma);
     DepthRowOfEdge depth_row(sc.obs, measured_z, sigma, noise);
@@ -331,36 +337,44 @@ TEST(RobustDepthEdgeFactor, CostAndGradientAreThoseOfTheTwoPartsUnderTheirOwnLos
       problem.AddResidualBlock(&reprojection, new ceres::CauchyLoss(bearing_scale), ptrs);
       problem.AddResidualBlock(&depth_row, new ceres::CauchyLoss(depth_scale), ptrs);
     }
-    ASSERT_TRUE(problem.Evaluate(ceres::Problem::EvaluateOptions(), cost, nullptr, gradient, nullptr));
+    Linearization lin;
+    ceres::CRSMatrix jacobian;
+    EXPECT_TRUE(problem.Evaluate(ceres::Problem::EvaluateOptions(), &lin.cost, nullptr, &lin.gradient, &jacobian));
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(jacobian.num_rows, jacobian.num_cols);
+    for (int row = 0; row < jacobian.num_rows; ++row) {
+      for (int k = jacobian.rows[row]; k < jacobian.rows[row + 1]; ++k) J(row, jacobian.cols[k]) = jacobian.values[k];
+    }
+    lin.gauss_newton = J.transpose() * J;
+    return lin;
   };
-  {  // Both parts well into Cauchy's tail, where its weight is far from 1; without losses the
-     // factor's rows are the parts' own.
+  {  // Both parts well into Cauchy's tail; without losses the factor's rows are the parts' own.
     const std::vector<const double*> ptrs = blockPointers(blocks);
     Eigen::Vector2d r_xy;
     double r_lambda = 0.0;
-    Eigen::Vector3d r_plain;
+    Eigen::Vector4d r_plain;
     ASSERT_TRUE(ReprojectionFactor(sc.obs, sigma).Evaluate(ptrs.data(), r_xy.data(), nullptr));
     ASSERT_TRUE(DepthRowOfEdge(sc.obs, measured_z, sigma, noise).Evaluate(ptrs.data(), &r_lambda, nullptr));
     EXPECT_GT(r_xy.squaredNorm(), 4.0 * bearing_scale * bearing_scale);
     EXPECT_GT(r_lambda * r_lambda, 4.0 * depth_scale * depth_scale);
-    ASSERT_TRUE(RobustDepthEdgeFactor(sc.obs, measured_z, sigma, noise, 0.0, 0.0)
-                    .Evaluate(ptrs.data(), r_plain.data(), nullptr));
-    EXPECT_LT((r_plain - Eigen::Vector3d(r_xy.x(), r_xy.y(), r_lambda)).norm(), 1e-12 * r_plain.norm());
+    const RobustDepthEdgeFactor plain(sc.obs, measured_z, sigma, noise, 0.0, 0.0);
+    ASSERT_TRUE(plain.Evaluate(ptrs.data(), r_plain.data(), nullptr));
+    EXPECT_LT((r_plain - Eigen::Vector4d(r_xy.x(), r_xy.y(), r_lambda, 0.0)).norm(), 1e-12 * r_plain.norm());
+    expectJacobiansMatch(plain, blocks);
+    Blocks moved = blocks;
+    moved[4] = movedExtrinsicBlock();
+    expectJacobiansMatch(plain, moved);
   }
-  double cost_pair = 0.0, cost_merged = 0.0;
-  std::vector<double> gradient_pair, gradient_merged;
-  cost_and_gradient(false, &cost_pair, &gradient_pair);
-  cost_and_gradient(true, &cost_merged, &gradient_merged);
-  EXPECT_NEAR(cost_merged, cost_pair, 1e-10 * cost_pair);
-  ASSERT_EQ(gradient_merged.size(), gradient_pair.size());
+  const Linearization pair = linearize(false);
+  const Linearization merged = linearize(true);
+  EXPECT_NEAR(merged.cost, pair.cost, 1e-10 * pair.cost);
+  ASSERT_EQ(merged.gradient.size(), pair.gradient.size());
   double gnorm = 0.0;
-  for (double g : gradient_pair) gnorm = std::max(gnorm, std::abs(g));
-  for (size_t k = 0; k < gradient_pair.size(); ++k) {
-    EXPECT_NEAR(gradient_merged[k], gradient_pair[k], 1e-8 * gnorm) << "entry " << k;
+  for (double g : pair.gradient) gnorm = std::max(gnorm, std::abs(g));
+  for (size_t k = 0; k < pair.gradient.size(); ++k) {
+    EXPECT_NEAR(merged.gradient[k], pair.gradient[k], 1e-8 * gnorm) << "entry " << k;
   }
-  expectJacobiansMatch(factor, blocks);
-  blocks[4] = movedExtrinsicBlock();
-  expectJacobiansMatch(factor, blocks);
+  ASSERT_EQ(merged.gauss_newton.rows(), pair.gauss_newton.rows());
+  EXPECT_LT((merged.gauss_newton - pair.gauss_newton).norm(), 1e-8 * pair.gauss_newton.norm());
 }
 
 TEST(MapPointFactor, IsTheReprojectionOfAFixedWorldPointAndJacobiansMatch) {

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
 
 namespace rgbdvio {
@@ -37,32 +38,16 @@ AnchoredChain chainFromBlocks(double const* const* parameters, const AnchoredObs
   return anchoredChain(parameters[0], parameters[1], parameters[4], parameters[2][0], obs, parameters[3][0]);
 }
 
-// Cauchy's ρ(s) = b log(1 + s/b) applied to one part r of a residual as a factor of its rows:
-// r' = f r with f = √(ρ(s)/s), so that ½|r'|² = ½ρ(s); d r'/d r = f I + 2 f'(s) r rᵀ. b = 0:
-// no loss (f = 1). With u = s/b, f² = log(1 + u)/u and d f²/du = (u/(1 + u) − log(1 + u))/u²,
-// which a series gives for small u, where the difference cancels.
-struct RootCauchy {
-  double f = 1.0;
-  double df_ds = 0.0;
+// Cauchy's ρ(s) = b log(1 + s/b) and ρ'(s); b = 0: no loss (ρ = s).
+struct Cauchy {
+  double rho = 0.0;
+  double rho1 = 1.0;
 };
 
-RootCauchy rootCauchy(double s, double b) {
-  if (b <= 0.0) return {};
+Cauchy cauchy(double s, double b) {
+  if (b <= 0.0) return {s, 1.0};
   const double u = s / b;
-  double f2 = 1.0;
-  double df2_du = -0.5;
-  if (u < 1e-3) {
-    f2 = 1.0 + u * (-0.5 + u * (1.0 / 3.0 - 0.25 * u));
-    df2_du = -0.5 + u * (2.0 / 3.0 + u * (-0.75 + 0.8 * u));
-  } else {
-    const double log1pu = std::log1p(u);
-    f2 = log1pu / u;
-    df2_du = (u / (1.0 + u) - log1pu) / (u * u);
-  }
-  RootCauchy w;
-  w.f = std::sqrt(f2);
-  w.df_ds = df2_du / (2.0 * w.f * b);
-  return w;
+  return {b * std::log1p(u), 1.0 / (1.0 + u)};
 }
 
 }  // namespace
@@ -144,26 +129,36 @@ bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* re
   const double inv_z = 1.0 / P.z();
   const Eigen::Vector2d r_xy = sqrt_info_xy_ * (P.head<2>() * inv_z - obs_.rayJ(td).head<2>());
   const double r_lambda = inv_sigma_lambda_ * (inverse_depth_j_ - inv_z);
-  const RootCauchy w_xy = rootCauchy(r_xy.squaredNorm(), bearing_b_);
-  const RootCauchy w_lambda = rootCauchy(r_lambda * r_lambda, depth_b_);
-  Eigen::Map<Eigen::Vector3d> r(residuals);
-  r.head<2>() = w_xy.f * r_xy;
-  r.z() = w_lambda.f * r_lambda;
+  const double s_xy = r_xy.squaredNorm();
+  const double s_lambda = r_lambda * r_lambda;
+  const Cauchy c_xy = cauchy(s_xy, bearing_b_);
+  const Cauchy c_lambda = cauchy(s_lambda, depth_b_);
+  const double w_xy = std::sqrt(c_xy.rho1);
+  const double w_lambda = std::sqrt(c_lambda.rho1);
+  // Rows 0-2: the parts reweighted as Ceres reweights a block under Cauchy (√ρ' r, √ρ' J);
+  // row 3: what the cost lacks then, ρ − ρ' s ≥ 0 (ρ concave), as a row without Jacobian.
+  residuals[0] = w_xy * r_xy.x();
+  residuals[1] = w_xy * r_xy.y();
+  residuals[2] = w_lambda * r_lambda;
+  residuals[3] = std::sqrt(std::max(0.0, c_xy.rho - c_xy.rho1 * s_xy + c_lambda.rho - c_lambda.rho1 * s_lambda));
   if (!anyJacobian(jacobians, 5)) return true;
-  // d r' / d r, block-diagonal: f I + 2 f'(s) r rᵀ for each part.
-  const Eigen::Matrix2d W_xy = w_xy.f * Eigen::Matrix2d::Identity() + (2.0 * w_xy.df_ds) * r_xy * r_xy.transpose();
-  const double w_l = w_lambda.f + 2.0 * w_lambda.df_ds * r_lambda * r_lambda;
-  Eigen::Matrix<double, 2, 3> dxy_dP;
-  dxy_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
-      0.0, inv_z, -P.y() * inv_z * inv_z;
   Eigen::Matrix3d dr_dP;
-  dr_dP.topRows<2>() = (sqrt_info_xy_ * W_xy) * dxy_dP;
-  dr_dP.row(2) << 0.0, 0.0, w_l * inv_sigma_lambda_ * inv_z * inv_z;
+  dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z,       //
+      0.0, 0.0, inv_z * inv_z;
+  dr_dP.topRows<2>() *= w_xy * sqrt_info_xy_;
+  dr_dP.row(2) *= w_lambda * inv_sigma_lambda_;
   // x̄_j = x_j − (t_d − t_ref) ẋ_j enters the bearing rows with a minus sign.
-  Eigen::Vector3d dr_dtd;
-  dr_dtd.head<2>() = W_xy * (sqrt_info_xy_ * obs_.velocity_j);
-  dr_dtd.z() = 0.0;
+  const Eigen::Vector3d dr_dtd((w_xy * sqrt_info_xy_) * obs_.velocity_j.x(),
+                               (w_xy * sqrt_info_xy_) * obs_.velocity_j.y(), 0.0);
+  // Ceres' storage is row-major, 4 × (block size): the first three rows are a 3-row Jacobian's
+  // storage, the fourth follows it.
   writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
+  for (int k = 0; k < 5; ++k) {
+    if (jacobians[k] == nullptr) continue;
+    const int n = parameter_block_sizes()[k];
+    std::fill(jacobians[k] + 3 * n, jacobians[k] + 4 * n, 0.0);
+  }
   return true;
 }
 

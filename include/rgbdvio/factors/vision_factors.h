@@ -62,12 +62,13 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> 
 /// unweighted. A depth reading that is an outlier (a track that slid onto another surface, a
 /// mixed pixel) is then discounted without the observation's bearing, which one loss over the
 /// paper's 3-vector would discount with it. Ceres puts one loss over a whole residual block, so
-/// the factor robustifies its rows itself: r'_g = √(ρ_g(s_g)/s_g) r_g for each part g, s_g =
-/// |r_g|², which makes ½|r'|² = ½ Σ_g ρ_g(s_g), the cost of the two parts under their own losses,
-/// with their gradient; the Jacobians are those of r'. Add it without a loss function. One
-/// factor, not a ReprojectionFactor beside a 1-row depth factor: the landmark is carried
-/// through the poses once.
-class RobustDepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> {
+/// the factor applies the two itself, the way Ceres applies Cauchy's to a block (ρ'' < 0:
+/// residual and Jacobian scaled by √ρ'(s)): rows 0-2 are √ρ'_g(s_g) r_g for the parts g, s_g =
+/// |r_g|², with Jacobians √ρ'_g J_g, and row 3 is √(Σ_g ρ_g − ρ'_g s_g), without Jacobian, so
+/// that the cost ½|r|² is ½ Σ_g ρ_g(s_g). Cost, gradient and Gauss-Newton matrix are then those
+/// of the two parts as two blocks under their own losses. Add it without a loss function. One
+/// block instead of two: the landmark is carried through the poses once.
+class RobustDepthEdgeFactor final : public ceres::SizedCostFunction<4, 7, 7, 1, 1, 7> {
  public:
   RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
                         const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
