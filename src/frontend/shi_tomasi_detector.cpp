@@ -70,9 +70,10 @@ void addRow(const int32_t* __restrict in, int n, int32_t* __restrict acc) {
 }
 
 /// The smaller eigenvalue of [a b; b c] times scale_sq, as det / λ_max: no cancellation on weak
-/// corners, unlike (a + c)/2 − √(…). det is exact in double (the block sums are below 2^26 for
-/// blocks up to 7, their products below 2^52); λ_max, in float, is exact up to its square root
-/// for 3×3 blocks (sums below 2^24). λ_max is 0 or at least 1 (integer sums, and b = 0 when
+/// corners, unlike (a + c)/2 − √(…). det is exact in double for blocks up to 7 (the block sums
+/// are below 2^26, their products below 2^52), and rounded beyond, as OpenCV's floats round it;
+/// λ_max, in float, is exact up to its square root for 3×3 blocks (sums below 2^24), the
+/// front end's default. λ_max is 0 or at least 1 (integer sums, and b = 0 when
 /// a = c = 0), so adding 1e-30 changes no λ_max ≥ 1 and gives 0 for a flat block without a
 /// branch (a branch, or std::max, would keep the loop from vectorizing).
 void minEigenvalueRow(const int32_t* __restrict sa, const int32_t* __restrict sb, const int32_t* __restrict sc, int n,
