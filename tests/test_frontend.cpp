@@ -127,6 +127,29 @@ TEST(DepthAssociation, MedianWithinRangeAndRefusedOnEdgesAndHoles) {
   EXPECT_DOUBLE_EQ(associateDepth(depth, {-3.0, 5.0}, o), 0.0);
 }
 
+// A slanted plane z = 2 + 0.01 u + 0.004 v m: the window's median is the depth at the centre
+// pixel; with subpixel_slope the depth at the feature itself, also where readings are missing.
+TEST(DepthAssociation, SubpixelSlopeGivesTheDepthAtTheFeatureOnASlantedSurface) {
+  cv::Mat depth(60, 60, CV_32F);
+  const auto plane = [](double u, double v) { return 2.0 + 0.01 * u + 0.004 * v; };
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) depth.at<float>(v, u) = static_cast<float>(plane(u, v));
+  }
+  DepthAssociationOptions o;
+  const Eigen::Vector2d uv(20.4, 30.3);
+  EXPECT_NEAR(associateDepth(depth, uv, o), plane(20.0, 30.0), 1e-6);  // the centre pixel's
+  o.subpixel_slope = true;
+  EXPECT_NEAR(associateDepth(depth, uv, o), plane(uv.x(), uv.y()), 1e-5);
+  EXPECT_NEAR(associateDepth(depth, {29.6, 10.5}, o), plane(29.6, 10.5), 1e-5);  // rounds up
+  depth.at<float>(29, 18) = 0.0f;  // holes make the window asymmetric
+  depth.at<float>(31, 21) = std::numeric_limits<float>::quiet_NaN();
+  depth.at<float>(28, 22) = 0.0f;
+  EXPECT_NEAR(associateDepth(depth, uv, o), plane(uv.x(), uv.y()), 1e-5);
+  // A single-pixel window has no slope to measure: the reading stands.
+  o.window_radius_px = 0;
+  EXPECT_NEAR(associateDepth(depth, uv, o), plane(20.0, 30.0), 1e-6);
+}
+
 struct SweepStats {
   std::vector<double> errors_px;
   std::vector<int> ages;  ///< track length of each entry of errors_px

@@ -199,6 +199,7 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, tracker.template_epsilon_px),
       RGBDVIO_FIELD(int, tracker.template_max_iterations),
       RGBDVIO_FIELD(double, tracker.ransac_threshold_px),
+      RGBDVIO_FIELD(bool, tracker.depth.subpixel_slope),
       RGBDVIO_FIELD(double, tracker.ransac_confidence),
       RGBDVIO_FIELD(int, tracker.ransac_max_iterations),
       RGBDVIO_FIELD(double, keyframes.min_parallax_px),

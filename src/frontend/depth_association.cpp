@@ -28,6 +28,19 @@ void DepthAssociationOptions::validate() const {
   }
 }
 
+namespace {
+
+// The median of v[0..n) (n > 0; reorders v): for even n the mean of the two central values.
+double medianOf(float* v, int n) {
+  float* mid = v + n / 2;
+  std::nth_element(v, mid, v + n);
+  double median = *mid;
+  if (n % 2 == 0) median = 0.5 * (median + *std::max_element(v, mid));  // the lower half's largest
+  return median;
+}
+
+}  // namespace
+
 double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options) {
   if (depth.empty() || depth.type() != CV_32FC1) return 0.0;
   const int cu = static_cast<int>(std::lround(uv.x()));
@@ -36,7 +49,8 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
   if (cu < 0 || cv_ < 0 || cu >= depth.cols || cv_ >= depth.rows) return 0.0;
 
   constexpr int kMaxSide = 2 * kMaxDepthWindowRadius + 1;
-  std::array<float, kMaxSide * kMaxSide> values;
+  std::array<float, kMaxSide * kMaxSide> values, raw;
+  std::array<std::array<float, 2>, kMaxSide * kMaxSide> offsets;
   int n = 0;
   const float lo = static_cast<float>(options.min_depth_m);
   const float hi = static_cast<float>(options.max_depth_m);
@@ -50,6 +64,8 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
       const float d = row[x];
       // NaN fails both comparisons, so it is skipped with 0 and out-of-range readings.
       if (!(d >= lo && d <= hi)) continue;
+      raw[n] = d;
+      offsets[n] = {static_cast<float>(x - cu), static_cast<float>(y - cv_)};  // from the centre pixel
       values[n++] = d;
       vmin = std::min(vmin, d);
       vmax = std::max(vmax, d);
@@ -58,15 +74,34 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
   // The window counts as (2r+1)² even when clipped by the border, so edge pixels need more support.
   const int full = (2 * r + 1) * (2 * r + 1);
   if (n == 0 || n < options.min_valid_fraction * full) return 0.0;
-  auto mid = values.begin() + n / 2;
-  std::nth_element(values.begin(), mid, values.begin() + n);
-  double median = *mid;
-  if (n % 2 == 0) {
-    // Even count: the mean of the two central values (the lower one is the max of the lower half).
-    const float lower = *std::max_element(values.begin(), mid);
-    median = 0.5 * (median + lower);
-  }
+  double median = medianOf(values.data(), n);
   if ((vmax - vmin) > options.max_relative_spread * median) return 0.0;
+  if (options.subpixel_slope && r > 0) {
+    // The plane z = z0 + gx x + gy y through the readings (least squares, centred sums); the
+    // level is the median of the readings less the slope, robust as the plain median is.
+    double sx = 0.0, sy = 0.0, sz = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, sxz = 0.0, syz = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double x = offsets[k][0], y = offsets[k][1], z = raw[k];
+      sx += x;
+      sy += y;
+      sz += z;
+      sxx += x * x;
+      syy += y * y;
+      sxy += x * y;
+      sxz += x * z;
+      syz += y * z;
+    }
+    const double m = static_cast<double>(n);
+    const double cxx = sxx - sx * sx / m, cyy = syy - sy * sy / m, cxy = sxy - sx * sy / m;
+    const double cxz = sxz - sx * sz / m, cyz = syz - sy * sz / m;
+    const double det = cxx * cyy - cxy * cxy;
+    if (det > 1e-9 * (cxx + cyy) * (cxx + cyy)) {
+      const double gx = (cyy * cxz - cxy * cyz) / det;
+      const double gy = (cxx * cyz - cxy * cxz) / det;
+      for (int k = 0; k < n; ++k) values[k] = static_cast<float>(raw[k] - gx * offsets[k][0] - gy * offsets[k][1]);
+      median = medianOf(values.data(), n) + gx * (uv.x() - cu) + gy * (uv.y() - cv_);
+    }
+  }
   return median;
 }
 

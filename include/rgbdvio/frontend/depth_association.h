@@ -19,6 +19,11 @@ struct DepthAssociationOptions {
   /// Refused when the valid readings spread by more than this fraction of their median
   /// ((max − min) / median): the window straddles a depth edge.
   double max_relative_spread = 0.08;
+  /// The window's median is the depth at its centre pixel, which is up to half a pixel from
+  /// the feature: on a slanted surface (a floor seen at 3 m changes by about 13 mm per pixel)
+  /// that offset is an error of the order of the sensor's noise. true corrects the median by
+  /// the window's least-squares depth slope times the offset.
+  bool subpixel_slope = false;
   void validate() const;
 };
 
