@@ -51,6 +51,10 @@ FAULTS = [
     ("no extrinsic error, calibrated online", ["--estimate-extrinsic"]),
     ("depth scale +1 %", ["--faults", "depth_scale=0.01"]),
     ("depth scale +2 %", ["--faults", "depth_scale=0.02"]),
+    ("depth scale +1 %, estimated", ["--faults", "depth_scale=0.01", "--estimate-depth-scale"]),
+    ("depth scale +2 %, estimated", ["--faults", "depth_scale=0.02", "--estimate-depth-scale"]),
+    ("depth scale -2 %, estimated", ["--faults", "depth_scale=-0.02", "--estimate-depth-scale"]),
+    ("no depth scale error, estimated", ["--estimate-depth-scale"]),
     ("motion blur 6 px", ["--faults", "blur_px=6"]),
 ]
 QUICK_FAULTS = ["none", "frame burst 1 s", "blank wall 3 s (loss)", "time offset 30 ms"]

@@ -92,6 +92,7 @@ struct EstimatorRun {
   std::vector<int64_t> message_t_ns;  ///< frame time of each message
   std::vector<double> td_s;           ///< the time offset in force at each frame
   Transform T_b_c;                    ///< the extrinsic in force at the last frame
+  double depth_scale = 1.0;           ///< the depth scale in force at the last frame
   EstimatorStats stats;
   int64_t first_t_ns = 0;
 };
@@ -134,6 +135,7 @@ EstimatorRun runSequence(EstimatorMode mode, Edit&& edit, Configure&& configure,
     run.statuses.emplace_back(r.t_ns, r.status);
     run.td_s.push_back(r.td_s);
     run.T_b_c = r.T_b_c;
+    run.depth_scale = r.depth_scale;
     if (!r.message.empty()) {
       run.messages.push_back(r.message);
       run.message_t_ns.push_back(r.t_ns);
@@ -449,6 +451,13 @@ TEST(Estimator, RejectsInvalidOptions) {
   o = EstimatorOptions();
   o.window_gauge_sigma_m = -0.001;
   EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
+  o = EstimatorOptions();
+  o.estimate_depth_scale = true;
+  o.split_depth_edges = false;  // the paper's 3-d depth edge has no scale block
+  EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
+  o.split_depth_edges = true;
+  o.depth_scale_sigma = 0.0;
+  EXPECT_THROW(Estimator(PinholeCamera(640, 480, 460, 460, 320, 240), Transform(), o), ConfigError);
   EXPECT_THROW(parseEstimatorMode("vins"), ConfigError);
   EXPECT_EQ(parseEstimatorMode("fixed_depth"), EstimatorMode::fixed_depth);
 }
@@ -506,6 +515,38 @@ TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {
   EXPECT_LT(ate(calibrated), 0.7 * ate(wrong));
   EXPECT_LT(deg(right.T_b_c, truth), 0.2);
   EXPECT_EQ(calibrated.stats.resets, 0);
+}
+
+TEST(Estimator, EstimatesTheDepthCamerasScaleOnline) {
+  // Every depth reading 2 % long, as a depth camera with a stale calibration gives: the IMU's
+  // metric scale then contradicts the depth's. Estimating the scale must find it and track
+  // better than trusting the sensor.
+  constexpr double kScale = 1.02;
+  const auto stretch = [](SensorEvent* ev) {
+    if (ev->kind == SensorEvent::Kind::frame && ev->frame.hasDepth()) {
+      ev->frame.depth = ev->frame.depth * kScale;  // 0 (no reading) stays 0
+    }
+    return true;
+  };
+  const auto keep = [](SensorEvent*) { return true; };
+  const auto estimate = [](EstimatorOptions* o) { o->estimate_depth_scale = true; };
+  const EstimatorRun trusted = runSequence(EstimatorMode::rgbdvio, stretch, [](EstimatorOptions*) {});
+  const EstimatorRun estimated = runSequence(EstimatorMode::rgbdvio, stretch, estimate);
+  // On a right sensor, estimating must not walk away from 1.
+  const EstimatorRun right = runSequence(EstimatorMode::rgbdvio, keep, estimate);
+  std::cout << "depth 2 % long: ATE " << ate(trusted) << " m trusted, " << ate(estimated)
+            << " m estimated (scale " << estimated.depth_scale << "); right sensor: scale " << right.depth_scale
+            << ", ATE " << ate(right) << " m\n";
+  EXPECT_DOUBLE_EQ(trusted.depth_scale, 1.0);  // held without the option
+  // With the depth's scale free the metric comes from the IMU alone, which a 20 s walk observes
+  // to about 1 % (the suite's handheld_loop in no_depth mode: Sim(3) scale 0.989): half the
+  // error, at most, may remain.
+  EXPECT_NEAR(estimated.depth_scale, kScale, 0.01);
+  EXPECT_NEAR(right.depth_scale, 1.0, 0.01);
+  // The suite's handheld_loop: 0.0737 m trusted, 0.0243 m estimated when this was written.
+  EXPECT_LT(ate(estimated), 0.6 * ate(trusted));
+  EXPECT_EQ(estimated.stats.resets, 0);
+  EXPECT_EQ(right.stats.resets, 0);
 }
 
 TEST(Estimator, StaticStartInitializesBeforeAnyMotion) {

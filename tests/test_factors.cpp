@@ -7,6 +7,7 @@
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/pose_prior.h>
+#include <rgbdvio/factors/scalar_prior.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/geometry/so3.h>
@@ -216,11 +217,24 @@ TEST(ReprojectionFactor, ResidualZeroForConsistentGeometryAndJacobiansMatch) {
 
 TEST(InverseDepthPrior, ResidualAndJacobian) {
   const InverseDepthPrior prior(2.0, 0.01);
-  Blocks blocks = {{0.45}};
-  const double* p[] = {blocks[0].data()};
+  Blocks blocks = {{0.45}, {1.0}};
   double r = 0.0;
-  ASSERT_TRUE(prior.Evaluate(p, &r, nullptr));
+  ASSERT_TRUE(prior.Evaluate(blockPointers(blocks).data(), &r, nullptr));
   EXPECT_NEAR(r, (0.5 - 0.45) / 0.01, 1e-12);
+  expectJacobiansMatch(prior, blocks);
+  // A depth camera reading 3 % long: the reading 1/Z is compared with λ / s.
+  blocks[1][0] = 1.03;
+  ASSERT_TRUE(prior.Evaluate(blockPointers(blocks).data(), &r, nullptr));
+  EXPECT_NEAR(r, (0.5 - 0.45 / 1.03) / 0.01, 1e-12);
+  expectJacobiansMatch(prior, blocks);
+}
+
+TEST(ScalarPrior, ResidualAndJacobian) {
+  const ScalarPrior prior(1.0, 0.03);
+  Blocks blocks = {{1.012}};
+  double r = 0.0;
+  ASSERT_TRUE(prior.Evaluate(blockPointers(blocks).data(), &r, nullptr));
+  EXPECT_NEAR(r, 0.012 / 0.03, 1e-12);
   expectJacobiansMatch(prior, blocks);
 }
 
@@ -310,8 +324,10 @@ TEST(RobustDepthEdgeFactor, CostGradientAndCurvatureAreThoseOfTheTwoPartsUnderTh
   const double bearing_scale = 1.0;
   const double depth_scale = 0.7;
   RobustDepthEdgeFactor factor(sc.obs, measured_z, sigma, noise, bearing_scale, depth_scale);
-  // λ = 0.7, not 1/1.8, and t_d = 6 ms: pixels and σ_λ away from the measurements.
+  // λ = 0.7, not 1/1.8, and t_d = 6 ms: pixels and σ_λ away from the measurements. The depth
+  // scale s (the sixth block) is 1 here, held constant, as the reference pair has no such block.
   Blocks blocks = sc.blocks(0.7, 0.006);
+  blocks.push_back({1.0});
 
   struct Linearization {
     double cost = 0.0;
@@ -331,11 +347,14 @@ TEST(RobustDepthEdgeFactor, CostGradientAndCurvatureAreThoseOfTheTwoPartsUnderTh
     problem.AddParameterBlock(ptrs[0], 7, &manifold);
     problem.AddParameterBlock(ptrs[1], 7, &manifold);
     problem.AddParameterBlock(ptrs[4], 7, &manifold);
+    problem.AddParameterBlock(ptrs[5], 1);
+    problem.SetParameterBlockConstant(ptrs[5]);
     if (merged) {
       problem.AddResidualBlock(&factor, nullptr, ptrs);
     } else {
-      problem.AddResidualBlock(&reprojection, new ceres::CauchyLoss(bearing_scale), ptrs);
-      problem.AddResidualBlock(&depth_row, new ceres::CauchyLoss(depth_scale), ptrs);
+      const std::vector<double*> five(ptrs.begin(), ptrs.begin() + 5);
+      problem.AddResidualBlock(&reprojection, new ceres::CauchyLoss(bearing_scale), five);
+      problem.AddResidualBlock(&depth_row, new ceres::CauchyLoss(depth_scale), five);
     }
     Linearization lin;
     ceres::CRSMatrix jacobian;
@@ -363,6 +382,27 @@ TEST(RobustDepthEdgeFactor, CostGradientAndCurvatureAreThoseOfTheTwoPartsUnderTh
     Blocks moved = blocks;
     moved[4] = movedExtrinsicBlock();
     expectJacobiansMatch(plain, moved);
+    // A depth camera reading 2 % long: the depth row compares 1/Z_j with 1/(s Ẑ_j).
+    moved[5][0] = 1.02;
+    Eigen::Vector4d r_scaled;
+    ASSERT_TRUE(plain.Evaluate(blockPointers(moved).data(), r_scaled.data(), nullptr));
+    const Transform T_b_c(Eigen::Quaterniond(poseRotation(moved[4].data())), Eigen::Vector3d(posePosition(moved[4].data())));
+    const Eigen::Vector3d P_j = (sc.T_w_bj * T_b_c).inverse() * ((sc.T_w_bi * T_b_c) * (sc.obs.rayI(0.006) / 0.7));
+    EXPECT_NEAR(r_scaled(2), (1.0 / measured_z - 1.0 / (1.02 * P_j.z())) / noise.sigmaInverseDepth(measured_z),
+                1e-9 * std::abs(r_scaled(2)));
+    expectJacobiansMatch(plain, moved);
+    // Under the losses the scale's column is weighted as the depth row's others (√ρ'): the same
+    // ratio to the plain factor's as λ's column.
+    const auto depthRowJacobians = [&](const RobustDepthEdgeFactor& f) {
+      double r[4], j_lambda[4], j_scale[4];
+      double* jac[6] = {nullptr, nullptr, j_lambda, nullptr, nullptr, j_scale};
+      EXPECT_TRUE(f.Evaluate(blockPointers(moved).data(), r, jac));
+      EXPECT_EQ(j_scale[3], 0.0);
+      return Eigen::Vector2d(j_lambda[2], j_scale[2]);
+    };
+    const Eigen::Vector2d robust = depthRowJacobians(factor), unweighted = depthRowJacobians(plain);
+    EXPECT_LT(robust(0) / unweighted(0), 0.9);  // well into the depth part's tail
+    EXPECT_NEAR(robust(1) / unweighted(1), robust(0) / unweighted(0), 1e-12);
   }
   const Linearization pair = linearize(false);
   const Linearization merged = linearize(true);
@@ -739,15 +779,17 @@ TEST(Marginalization, PriorOnPoseBlocksHasCorrectJacobians) {
   std::vector<double> lambda = {0.4};
   std::vector<double> lambda2 = {0.5};
   std::vector<double> td = {0.0};
+  std::vector<double> depth_scale = {1.0};
   InverseDepthPrior p1(2.4, 0.01);
   Marginalizer m;
   std::vector<double> extrinsic = poseBlock(T_b_c.translation(), T_b_c.rotation());
   m.addResidualBlock(&f1, nullptr, {pi.data(), pj.data(), lambda.data(), td.data(), extrinsic.data()});
   m.addResidualBlock(&f2, nullptr, {pi.data(), pj.data(), lambda2.data(), td.data(), extrinsic.data()});
-  m.addResidualBlock(&p1, nullptr, {lambda.data()});
-  const auto prior = m.marginalize({lambda.data()}, {td.data(), extrinsic.data()});
+  m.addResidualBlock(&p1, nullptr, {lambda.data(), depth_scale.data()});
+  const auto prior = m.marginalize({lambda.data()}, {td.data(), extrinsic.data(), depth_scale.data()});
   ASSERT_NE(prior, nullptr);
-  // f2 does not touch λ and stays out: the prior covers pose_i and pose_j only (t_d, T_b_c constant).
+  // f2 does not touch λ and stays out: the prior covers pose_i and pose_j only (t_d, T_b_c and
+  // the depth scale constant).
   EXPECT_EQ(prior->tangentSize(), 6 + 6);
   EXPECT_EQ(prior->J.rows(), 2);  // one 2-d reprojection linearized: rank 2
   MarginalizationFactor factor(prior);

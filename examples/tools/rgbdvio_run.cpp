@@ -67,6 +67,8 @@ const char* kUsage =
     "                   the points they follow, from the ground truth (the dataset's, or --gt);\n"
     "                   what is left of the error is the back end's (docs/estimator.md)\n"
     "  --estimate-extrinsic  calibrate the camera-IMU extrinsic online (near the given one)\n"
+    "  --estimate-depth-scale  estimate the depth camera's scale online (for a sensor whose depth\n"
+    "                   is off by a percent or more; costs accuracy on a right one: docs/estimator.md)\n"
     "  --threads N      solver threads (default 1)\n"
     "  --options FILE   estimator options from YAML (name: value, dotted or nested names)\n"
     "  --set NAME=VALUE one estimator option, after --options (repeatable), e.g.\n"
@@ -88,8 +90,8 @@ const char* kUsage =
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
     "                   options, from --out, --csv, --json, --timing-csv, --states, --mode,\n"
-    "                   --estimate-td, --estimate-extrinsic, --threads, --options, --set, --faults,\n"
-    "                   --oracle-tracks;\n"
+    "                   --estimate-td, --estimate-extrinsic, --estimate-depth-scale, --threads, --options,\n"
+    "                   --set, --faults, --oracle-tracks;\n"
     "                   --out is then needed per line, not on the command line. The runs take\n"
     "                   turns on one thread (timings are each estimator's own; peak memory is the\n"
     "                   process's)\n"
@@ -111,6 +113,7 @@ struct Arguments {
   bool quiet = false;
   bool estimate_td = false;
   bool estimate_extrinsic = false;
+  bool estimate_depth_scale = false;
   bool print_options = false;
   std::string options_file;
   std::string faults;
@@ -165,6 +168,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->estimate_td = true;
     } else if (s == "--estimate-extrinsic") {
       a->estimate_extrinsic = true;
+    } else if (s == "--estimate-depth-scale") {
+      a->estimate_depth_scale = true;
     } else if (s == "--threads") {
       a->threads = static_cast<int>(parseInt(s, value()));
     } else if (s == "--options") {
@@ -286,7 +291,7 @@ std::string fmt(double v, int digits = 3) {
 // The options one line of a --batch file may set; the rest belong to the whole program.
 bool isPerRunOption(const std::string& flag) {
   static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--states", "--mode",
-                                        "--estimate-td", "--estimate-extrinsic", "--threads", "--options", "--set",
+                                        "--estimate-td", "--estimate-extrinsic", "--estimate-depth-scale", "--threads", "--options", "--set",
                                         "--faults", "--oracle-tracks"};
   for (const char* f : kPerRun) {
     if (flag == f) return true;
@@ -332,6 +337,7 @@ std::vector<Arguments> readBatch(const Arguments& global) {
     merged.mode = run.mode;
     merged.estimate_td = run.estimate_td;
     merged.estimate_extrinsic = run.estimate_extrinsic;
+    merged.estimate_depth_scale = run.estimate_depth_scale;
     merged.threads = run.threads;
     merged.options_file = run.options_file;
     merged.option_assignments = run.option_assignments;
@@ -350,6 +356,7 @@ rgbdvio::EstimatorOptions estimatorOptionsFor(const Arguments& args, const rgbdv
   options.td_s = cal.td_s;
   options.estimate_td = args.estimate_td;
   options.estimate_extrinsic = args.estimate_extrinsic;
+  options.estimate_depth_scale = args.estimate_depth_scale;
   options.min_depth_m = cal.depth.min_depth_m;
   options.max_depth_m = cal.depth.max_depth_m;
   options.near_depth_m = cal.depth.near_depth_m;
@@ -482,6 +489,10 @@ class EstimatorRun {
               << fmt(rpy.x() * 180.0 / M_PI, 2) << ", " << fmt(rpy.y() * 180.0 / M_PI, 2) << ", "
               << fmt(rpy.z() * 180.0 / M_PI, 2) << " deg)\n";
     }
+    if (estimator_->options().estimate_depth_scale) {
+      summary << "depth scale estimated online: " << fmt(depth_scale_last_, 4)
+              << " (readings / true depth; 1 = the sensor is right)\n";
+    }
     std::cout << summary.str();
 
     std::string eval_json;
@@ -526,6 +537,8 @@ class EstimatorRun {
          << ",\n  \"gauge_hold_mean_turn_rad\": "
          << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / static_cast<double>(st.gauge_holds) : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
+         << ",\n  \"depth_scale_estimated\": " << (estimator_->options().estimate_depth_scale ? "true" : "false")
+         << ",\n  \"depth_scale\": " << depth_scale_last_
          << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
          << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
          << ",\n  \"map_points\": " << st.map_points << ",\n  \"mean_map_ms\": " << pmap.mean
@@ -607,6 +620,7 @@ class EstimatorRun {
     last_message_ = r.message;
     last_status_ = rgbdvio::toString(r.status);
     T_b_c_last_ = r.T_b_c;
+    depth_scale_last_ = r.depth_scale;
     if (show_progress_ && frames_ % 300 == 0) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
       std::cerr << "rgbdvio_run: frame " << frames_ << "/" << reader_->frameCount() << "  "
@@ -639,6 +653,7 @@ class EstimatorRun {
   std::string last_status_ = "none";
   rgbdvio::Transform T_b_c_given_;  ///< the calibration the estimator was given
   rgbdvio::Transform T_b_c_last_;   ///< the extrinsic in force at the last frame
+  double depth_scale_last_ = 1.0;   ///< the depth scale in force at the last frame
 };
 
 // The run's stream with its faults, if any, on top of `reader`.

@@ -7,6 +7,7 @@
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/pose_prior.h>
+#include <rgbdvio/factors/scalar_prior.h>
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/frontend/binary_descriptor.h>
@@ -158,15 +159,24 @@ class Estimator::Impl {
   /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
   /// under `loss`, or (option split_depth_edges) the factor that puts its bearing rows under the
   /// visual Cauchy and its depth row under its own (depth_edge_loss_scale), with no loss outside.
+  /// `blocks`: pose_i, pose_j, λ, t_d, T_b_c; add(cost, loss, blocks) gets them with the depth
+  /// scale appended where the factor reads it.
   template <typename Add>
-  void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, Add&& add) const {
+  void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss,
+                    std::vector<double*> blocks, Add&& add) const {
     if (!options_.split_depth_edges) {
-      add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise), loss);
+      add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise), loss, blocks);
       return;
     }
+    blocks.push_back(const_cast<double*>(depth_scale_));
     add(new RobustDepthEdgeFactor(ao, depth_m, sigma_normalized_, options_.depth_noise, options_.robust_loss_scale,
                                   options_.depth_edge_loss_scale),
-        nullptr);
+        nullptr, blocks);
+  }
+  /// The depth scale is a variable: asked for, and in a mode that reads depth into λ.
+  bool depthScaleEstimated() const {
+    return options_.estimate_depth_scale &&
+           (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
   }
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
@@ -212,6 +222,9 @@ class Estimator::Impl {
   PoseManifold pose_manifold_;
   double sigma_normalized_ = 0.0;
   double td_[1] = {0.0};
+  /// The depth camera's scale s (a reading is s times the true depth); constant 1 unless
+  /// estimate_depth_scale.
+  double depth_scale_[1] = {1.0};
 
   // IMU stream
   std::deque<ImuSample> imu_pending_;            ///< accepted samples after the last frame's time
@@ -388,6 +401,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   const int64_t t_state = frame.t_ns + static_cast<int64_t>(std::llround(td_[0] * 1e9));
   result.t_ns = t_state;
   result.td_s = td_[0];
+  result.depth_scale = depth_scale_[0];
 
   if (last_frame_t_ns_ >= 0 && frame.t_ns <= last_frame_t_ns_) {
     ++stats_.frames_rejected;
@@ -614,6 +628,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   }
   for (const auto& [id, lm] : map_.landmarks()) result.num_landmarks += lm.state != LambdaState::unknown ? 1 : 0;
   result.td_s = td_[0];
+  result.depth_scale = depth_scale_[0];
   result.T_b_c = T_b_c_;
   result.message += pending_message_;
   pending_message_.clear();
@@ -650,6 +665,7 @@ void Estimator::Impl::reset(const std::string& why) {
   // one may be what failed.
   T_b_c_ = T_b_c_calibration_;
   packExtrinsic();
+  depth_scale_[0] = 1.0;
 }
 
 EstimatorResult Estimator::Impl::resetAndReport(const std::string& why, Clock::time_point t0, EstimatorResult* result) {
@@ -720,7 +736,8 @@ void Estimator::Impl::applyDepthPolicy(Landmark& lm) const {
       break;
   }
   if (use == DepthUse::ignore) return;
-  lm.inverse_depth = 1.0 / z;
+  if (use == DepthUse::fixed && depthScaleEstimated()) use = DepthUse::prior;  // a fixed λ cannot follow s
+  lm.inverse_depth = depth_scale_[0] / z;
   lm.state = use == DepthUse::fixed ? LambdaState::fixed : LambdaState::free;
   lm.has_depth_prior = use == DepthUse::prior;
 }
@@ -768,7 +785,7 @@ void Estimator::Impl::initializeLandmarks() {
     applyDepthPolicy(lm);
     if (lm.state == LambdaState::unknown && lm.anchor().depth_m > 0.0 && options_.mode != EstimatorMode::no_depth) {
       // Depth ignored by the policy but available: a good starting value for a free λ.
-      lm.inverse_depth = 1.0 / lm.anchor().depth_m;
+      lm.inverse_depth = depth_scale_[0] / lm.anchor().depth_m;
       lm.state = LambdaState::free;
     }
     if (lm.state == LambdaState::unknown) triangulate(lm);
@@ -815,7 +832,7 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
   };
   if (lm.has_depth_prior) {
     add(new InverseDepthPrior(lm.anchor().depth_m, options_.depth_noise.sigmaInverseDepth(lm.anchor().depth_m)),
-        nullptr, {lambda});
+        nullptr, {lambda, const_cast<double*>(depth_scale_)});
   }
   double* pose_i = const_cast<double*>(anchor->pose);
   for (size_t k = 1; k < lm.observations.size(); ++k) {
@@ -825,9 +842,7 @@ void Estimator::Impl::addVisualResiduals(const Landmark& lm, ceres::Problem* pro
     const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
     double* pose_j = const_cast<double*>(kf->pose);
     if (useDepthEdges() && o.depth_m > 0.0) {
-      addDepthEdge(ao, o.depth_m, loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
-        add(cost, l, {pose_i, pose_j, lambda, td_, extrinsic_});
-      });
+      addDepthEdge(ao, o.depth_m, loss, {pose_i, pose_j, lambda, td_, extrinsic_}, add);
     } else {
       add(new ReprojectionFactor(ao, sigma_normalized_), loss, {pose_i, pose_j, lambda, td_, extrinsic_});
     }
@@ -858,6 +873,13 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
                              nullptr, extrinsic_);
   } else {
     problem.SetParameterBlockConstant(extrinsic_);
+  }
+  problem.AddParameterBlock(depth_scale_, 1);
+  if (depthScaleEstimated()) {
+    // As the extrinsic's: in every solve, never marginalized.
+    problem.AddResidualBlock(new ScalarPrior(1.0, options_.depth_scale_sigma), nullptr, depth_scale_);
+  } else {
+    problem.SetParameterBlockConstant(depth_scale_);
   }
   if (!prior_) problem.SetParameterBlockConstant(window_.front()->pose);  // gauge
 
@@ -1037,6 +1059,7 @@ void Estimator::Impl::marginalizeOldest() {
   std::set<const double*> constant;
   if (!options_.estimate_td) constant.insert(td_);
   if (!options_.estimate_extrinsic) constant.insert(extrinsic_);
+  if (!depthScaleEstimated()) constant.insert(depth_scale_);
   if (prior_) {
     keep.emplace_back(new MarginalizationFactor(prior_));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior_->blocks);
@@ -1188,6 +1211,9 @@ std::string Estimator::Impl::detectFailure() const {
       os << "extrinsic estimate " << 1e3 * moved_m << " mm and " << turned_deg << " deg from the calibration";
     }
   }
+  if (depthScaleEstimated() && std::abs(depth_scale_[0] - 1.0) > 5.0 * options_.depth_scale_sigma) {
+    os << "depth scale estimate " << depth_scale_[0];
+  }
   return os.str();
 }
 
@@ -1214,6 +1240,8 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
   problem.SetParameterBlockConstant(td_);
   problem.AddParameterBlock(extrinsic_, kPoseSize, &pose_manifold_);
   problem.SetParameterBlockConstant(extrinsic_);
+  problem.AddParameterBlock(depth_scale_, 1);
+  problem.SetParameterBlockConstant(depth_scale_);
   int used = 0;
   for (const TrackedFeature& f : features.features) {
     Landmark* lm = map_.find(f.id);
@@ -1229,9 +1257,10 @@ NavState Estimator::Impl::refineFrame(const FrameFeatures& features, const NavSt
     problem.SetParameterBlockConstant(&lm->inverse_depth);
     const bool depth = useDepthEdges() && depthInRange(f.depth_m, options_);
     if (depth) {
-      addDepthEdge(ao, f.depth_m, &loss, [&](ceres::CostFunction* cost, ceres::LossFunction* l) {
-        problem.AddResidualBlock(cost, l, pose_i, pose, &lm->inverse_depth, td_, extrinsic_);
-      });
+      addDepthEdge(ao, f.depth_m, &loss, {pose_i, pose, &lm->inverse_depth, td_, extrinsic_},
+                   [&](ceres::CostFunction* cost, ceres::LossFunction* l, const std::vector<double*>& blocks) {
+                     problem.AddResidualBlock(cost, l, blocks);
+                   });
     } else {
       problem.AddResidualBlock(new ReprojectionFactor(ao, sigma_normalized_), &loss, pose_i, pose,
                                &lm->inverse_depth, td_, extrinsic_);

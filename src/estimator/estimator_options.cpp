@@ -73,6 +73,10 @@ void EstimatorOptions::validate() const {
   if (!std::isfinite(td_s) || std::abs(td_s) > 0.5) fail("td_s", "finite and within ±0.5 s");
   if (!(extrinsic_sigma_m > 0.0) || !std::isfinite(extrinsic_sigma_m)) fail("extrinsic_sigma_m", "positive");
   if (!(extrinsic_sigma_deg > 0.0) || !(extrinsic_sigma_deg <= 30.0)) fail("extrinsic_sigma_deg", "within (0, 30]");
+  if (!(depth_scale_sigma > 0.0) || !(depth_scale_sigma <= 0.5)) fail("depth_scale_sigma", "within (0, 0.5]");
+  if (estimate_depth_scale && !split_depth_edges) {
+    fail("split_depth_edges", "true with estimate_depth_scale (the paper's 3-d depth edge has no scale)");
+  }
   if (max_iterations < 1) fail("max_iterations", "at least 1");
   if (!(max_solver_time_s > 0.0)) fail("max_solver_time_s", "positive");
   if (num_threads < 1) fail("num_threads", "at least 1");

@@ -128,6 +128,8 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(double, td_s),
       RGBDVIO_FIELD(bool, estimate_td),
       RGBDVIO_FIELD(bool, estimate_extrinsic),
+      RGBDVIO_FIELD(bool, estimate_depth_scale),
+      RGBDVIO_FIELD(double, depth_scale_sigma),
       RGBDVIO_FIELD(double, extrinsic_sigma_m),
       RGBDVIO_FIELD(double, extrinsic_sigma_deg),
       RGBDVIO_FIELD(bool, marginalize_continuing_landmarks),

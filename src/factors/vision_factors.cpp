@@ -78,8 +78,12 @@ InverseDepthPrior::InverseDepthPrior(double measured_depth_m, double sigma_inver
     : measured_inverse_depth_(1.0 / measured_depth_m), sqrt_info_(1.0 / sigma_inverse_depth) {}
 
 bool InverseDepthPrior::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  residuals[0] = sqrt_info_ * (measured_inverse_depth_ - parameters[0][0]);
-  if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = -sqrt_info_;
+  // In the reading's units: the reading 1/Z against the prediction λ/s, so σ_λ (of the reading)
+  // holds whatever s is; against s λ_m with that σ, shrinking s would shrink every residual.
+  const double lambda = parameters[0][0], inv_s = 1.0 / parameters[1][0];
+  residuals[0] = sqrt_info_ * (measured_inverse_depth_ - lambda * inv_s);
+  if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = -sqrt_info_ * inv_s;
+  if (jacobians != nullptr && jacobians[1] != nullptr) jacobians[1][0] = sqrt_info_ * lambda * inv_s * inv_s;
   return true;
 }
 
@@ -128,7 +132,9 @@ bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* re
   const Eigen::Vector3d& P = chain.p_cj;
   const double inv_z = 1.0 / P.z();
   const Eigen::Vector2d r_xy = sqrt_info_xy_ * (P.head<2>() * inv_z - obs_.rayJ(td).head<2>());
-  const double r_lambda = inv_sigma_lambda_ * (inverse_depth_j_ - inv_z);
+  // In the reading's units (see InverseDepthPrior): 1/Z_j against 1/(s Ẑ_j).
+  const double inv_s = 1.0 / parameters[5][0];
+  const double r_lambda = inv_sigma_lambda_ * (inverse_depth_j_ - inv_z * inv_s);
   const double s_xy = r_xy.squaredNorm();
   const double s_lambda = r_lambda * r_lambda;
   const Cauchy c_xy = cauchy(s_xy, bearing_b_);
@@ -141,11 +147,11 @@ bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* re
   residuals[1] = w_xy * r_xy.y();
   residuals[2] = w_lambda * r_lambda;
   residuals[3] = std::sqrt(std::max(0.0, c_xy.rho - c_xy.rho1 * s_xy + c_lambda.rho - c_lambda.rho1 * s_lambda));
-  if (!anyJacobian(jacobians, 5)) return true;
+  if (!anyJacobian(jacobians, 6)) return true;
   Eigen::Matrix3d dr_dP;
   dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
       0.0, inv_z, -P.y() * inv_z * inv_z,       //
-      0.0, 0.0, inv_z * inv_z;
+      0.0, 0.0, inv_z * inv_z * inv_s;
   dr_dP.topRows<2>() *= w_xy * sqrt_info_xy_;
   dr_dP.row(2) *= w_lambda * inv_sigma_lambda_;
   // x̄_j = x_j − (t_d − t_ref) ẋ_j enters the bearing rows with a minus sign.
@@ -158,6 +164,12 @@ bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* re
     if (jacobians[k] == nullptr) continue;
     const int n = parameter_block_sizes()[k];
     std::fill(jacobians[k] + 3 * n, jacobians[k] + 4 * n, 0.0);
+  }
+  if (jacobians[5] != nullptr) {
+    jacobians[5][0] = 0.0;
+    jacobians[5][1] = 0.0;
+    jacobians[5][2] = w_lambda * inv_sigma_lambda_ * inv_z * inv_s * inv_s;
+    jacobians[5][3] = 0.0;
   }
   return true;
 }

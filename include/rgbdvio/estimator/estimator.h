@@ -51,6 +51,7 @@ struct EstimatorResult {
   int num_landmarks = 0;  ///< landmarks in the window with an estimate
   double td_s = 0.0;      ///< current time offset estimate
   Transform T_b_c;        ///< camera → body extrinsic in force (the online estimate with estimate_extrinsic)
+  double depth_scale = 1.0;  ///< the depth camera's scale in force (reading / true depth; estimate_depth_scale)
   EstimatorTiming timing;
   std::string message;  ///< why a reset happened, why initialization failed, what was skipped
 };

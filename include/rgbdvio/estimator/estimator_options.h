@@ -126,6 +126,16 @@ struct EstimatorOptions {
   /// the ATE over the suite's ten sequences, and more help to fixed_depth than to the full mode.
   bool project_prior_gauge = false;
 
+  // ---- depth camera scale ----
+  /// Estimate the depth camera's scale s online (a reading Z is s times the true depth; depth
+  /// cameras are often off by 1-2 %, which the IMU's metric scale then contradicts), held near
+  /// 1 by a prior of depth_scale_sigma. Every depth λ is then free with its prior dr_k (the
+  /// near policy `fixed` becomes `prior`, as a fixed λ could not follow s). Modes rgbdvio and
+  /// epnp_init, with split_depth_edges. A session that resets starts from s = 1 again; one
+  /// whose estimate leaves five sigmas of 1 resets.
+  bool estimate_depth_scale = false;
+  double depth_scale_sigma = 0.03;
+
   // ---- map reuse ----
   /// Keep the keyframes that leave the window, with their landmarks described (ORB), and tie
   /// a keyframe that returns to a stored place to the landmarks of the first visit
