@@ -132,9 +132,12 @@ struct EstimatorOptions {
   /// 1 by a prior of depth_scale_sigma. Every depth λ is then free with its prior dr_k (the
   /// near policy `fixed` becomes `prior`, as a fixed λ could not follow s). Modes rgbdvio and
   /// epnp_init, with split_depth_edges. A session that resets starts from s = 1 again; one
-  /// whose estimate leaves five sigmas of 1 resets.
+  /// whose estimate leaves five sigmas of 1 resets. Off by default: with s free the metric
+  /// comes from the IMU alone, which costs accuracy on a right sensor (handheld_loop 0.021 m
+  /// against 0.004) and gains it on a wrong one (+2 %: 0.021 against 0.074 m); docs/estimator.md,
+  /// "The depth camera's scale, online".
   bool estimate_depth_scale = false;
-  double depth_scale_sigma = 0.03;
+  double depth_scale_sigma = 0.03;  ///< the prior's σ on s about 1 (1 % measured no better)
 
   // ---- map reuse ----
   /// Keep the keyframes that leave the window, with their landmarks described (ORB), and tie
