@@ -49,28 +49,30 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
   if (cu < 0 || cv_ < 0 || cu >= depth.cols || cv_ >= depth.rows) return 0.0;
 
   constexpr int kMaxSide = 2 * kMaxDepthWindowRadius + 1;
-  std::array<float, kMaxSide * kMaxSide> values, raw;
-  std::array<std::array<float, 2>, kMaxSide * kMaxSide> offsets;
-  int n = 0;
   const float lo = static_cast<float>(options.min_depth_m);
   const float hi = static_cast<float>(options.max_depth_m);
+  // Calls f(d, x, y) for each valid reading d of the window, (x, y) its offset from the centre.
+  const auto forEachReading = [&](auto&& f) {
+    for (int y = cv_ - r; y <= cv_ + r; ++y) {
+      if (y < 0 || y >= depth.rows) continue;
+      const float* row = depth.ptr<float>(y);
+      for (int x = cu - r; x <= cu + r; ++x) {
+        if (x < 0 || x >= depth.cols) continue;
+        const float d = row[x];
+        // NaN fails both comparisons, so it is skipped with 0 and out-of-range readings.
+        if (d >= lo && d <= hi) f(d, x - cu, y - cv_);
+      }
+    }
+  };
+  std::array<float, kMaxSide * kMaxSide> values;
+  int n = 0;
   float vmin = hi;
   float vmax = lo;
-  for (int y = cv_ - r; y <= cv_ + r; ++y) {
-    if (y < 0 || y >= depth.rows) continue;
-    const float* row = depth.ptr<float>(y);
-    for (int x = cu - r; x <= cu + r; ++x) {
-      if (x < 0 || x >= depth.cols) continue;
-      const float d = row[x];
-      // NaN fails both comparisons, so it is skipped with 0 and out-of-range readings.
-      if (!(d >= lo && d <= hi)) continue;
-      raw[n] = d;
-      offsets[n] = {static_cast<float>(x - cu), static_cast<float>(y - cv_)};  // from the centre pixel
-      values[n++] = d;
-      vmin = std::min(vmin, d);
-      vmax = std::max(vmax, d);
-    }
-  }
+  forEachReading([&](float d, int, int) {
+    values[n++] = d;
+    vmin = std::min(vmin, d);
+    vmax = std::max(vmax, d);
+  });
   // The window counts as (2r+1)² even when clipped by the border, so edge pixels need more support.
   const int full = (2 * r + 1) * (2 * r + 1);
   if (n == 0 || n < options.min_valid_fraction * full) return 0.0;
@@ -80,8 +82,8 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
     // The plane z = z0 + gx x + gy y through the readings (least squares, centred sums); the
     // level is the median of the readings less the slope, robust as the plain median is.
     double sx = 0.0, sy = 0.0, sz = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, sxz = 0.0, syz = 0.0;
-    for (int k = 0; k < n; ++k) {
-      const double x = offsets[k][0], y = offsets[k][1], z = raw[k];
+    forEachReading([&](float reading, int dx, int dy) {
+      const double x = dx, y = dy, z = reading;
       sx += x;
       sy += y;
       sz += z;
@@ -90,7 +92,7 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
       sxy += x * y;
       sxz += x * z;
       syz += y * z;
-    }
+    });
     const double m = static_cast<double>(n);
     const double cxx = sxx - sx * sx / m, cyy = syy - sy * sy / m, cxy = sxy - sx * sy / m;
     const double cxz = sxz - sx * sz / m, cyz = syz - sy * sz / m;
@@ -98,7 +100,8 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
     if (det > 1e-9 * (cxx + cyy) * (cxx + cyy)) {
       const double gx = (cyy * cxz - cxy * cyz) / det;
       const double gy = (cxx * cyz - cxy * cxz) / det;
-      for (int k = 0; k < n; ++k) values[k] = static_cast<float>(raw[k] - gx * offsets[k][0] - gy * offsets[k][1]);
+      int k = 0;
+      forEachReading([&](float z, int x, int y) { values[k++] = static_cast<float>(z - gx * x - gy * y); });
       median = medianOf(values.data(), n) + gx * (uv.x() - cu) + gy * (uv.y() - cv_);
     }
   }

@@ -10,12 +10,11 @@
 // Parameter blocks: pose_i (7), pose_j (7), λ (1), t_d (1), T_b_c (7, the camera-IMU extrinsic
 // in the pose layout), and for the factors that read a depth in the inverse-depth form
 // (InverseDepthPrior: λ, s; RobustDepthEdgeFactor: the five, then s) the depth camera's scale
-// s (1): a reading Z is s times the true depth. The depth rows compare the reading with the
-// prediction times s, in the reading's units, where σ_λ is the reading's whatever s is (compared
-// as s/Z with the prediction under the same σ, every residual would shrink with s, and s with
-// it: on handheld_loop to 0.90, true 1). MapPointFactor:
-// pose_j, T_b_c. Hold t_d, T_b_c and s constant when they are not estimated online: Ceres then
-// asks for no Jacobian of them. Jacobians in the tangent convention of state_blocks.h.
+// s (1): a reading Z is s times the true depth, and the depth rows compare the reading with the
+// prediction times s in the reading's units (InverseDepthPrior::Evaluate says why).
+// MapPointFactor: pose_j, T_b_c. Hold t_d, T_b_c and s constant when they are not estimated
+// online: Ceres then asks for no Jacobian of them. Jacobians in the tangent convention of
+// state_blocks.h.
 #pragma once
 
 #include <rgbdvio/factors/anchored_point.h>
