@@ -1,7 +1,10 @@
 // Front-end speed on one core: mean and p99 time per frame, split into detection, tracking,
 // RANSAC and depth, on a synthetic 640×480 RGB-D sequence and on the real EuRoC clip (752×480),
 // or on the first frames of a recorded dataset (any format rgbdvio_run reads), in order and with
-// the gyro's rotation as KLT's first guess, as the estimator runs it.
+// the gyro's rotation as KLT's first guess, as the estimator runs it: with the estimator's
+// tracker options, so the tracks are refined on the frames a KeyframeSelector (default options)
+// takes for keyframes (tracker.defer_template_refinement; the refine row averages over every
+// frame), or on every frame with --set tracker.defer_template_refinement=false.
 //   bench_frontend [--frames N] [--detect-min-missing M] [--template-epsilon PX]
 //                  [--template-max-iterations K] [--set tracker.NAME=VALUE ...] [--no-malloc-tuning]
 //                  [--shared DIR] [--dataset PATH]
@@ -9,8 +12,10 @@
 #include "../tests/test_frontend_scene.h"
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/frontend/feature_tracker.h>
+#include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/dataset_factory.h>
 
@@ -98,6 +103,22 @@ double threadCpuMs() {
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
+/// Tracks `frame` and, with defer_template_refinement, refines its tracks when `selector`
+/// takes it for a keyframe, as the estimator does. R_ckf_ccur: the rotation since the last
+/// keyframe (or null); it is reset on a keyframe.
+FrameFeatures trackLikeTheEstimator(FeatureTracker& tracker, rgbdvio::KeyframeSelector& selector,
+                                    const RgbdFrame& frame, const Eigen::Matrix3d* R_cprev_ccur,
+                                    Eigen::Matrix3d* R_ckf_ccur) {
+  FrameFeatures ff = tracker.track(frame, R_cprev_ccur);
+  if (R_cprev_ccur != nullptr) *R_ckf_ccur = *R_ckf_ccur * *R_cprev_ccur;
+  if (!tracker.options().defer_template_refinement) return ff;
+  if (selector.decide(ff, R_cprev_ccur != nullptr ? R_ckf_ccur : nullptr).is_keyframe) {
+    tracker.refineTracks(frame, &ff);
+    R_ckf_ccur->setIdentity();
+  }
+  return ff;
+}
+
 /// The first `count` frames of a dataset, each with the camera rotation since the previous frame
 /// integrated from the raw gyro (R_cprev_ccur; no bias correction, as before initialization).
 struct RecordedFrames {
@@ -134,10 +155,13 @@ RecordedFrames readRecorded(const std::string& path, int count) {
 /// Tracks the recorded frames once, in order.
 Series runRecorded(const RecordedFrames& recorded, const rgbdvio::FeatureTrackerOptions& options) {
   FeatureTracker tracker(recorded.camera, options);
+  rgbdvio::KeyframeSelector selector(recorded.camera.focalLength());
+  Eigen::Matrix3d R_ckf_ccur = Eigen::Matrix3d::Identity();
   Series s;
   for (size_t i = 0; i < recorded.frames.size(); ++i) {
     const double cpu0 = threadCpuMs();
-    const FrameFeatures ff = tracker.track(recorded.frames[i], i == 0 ? nullptr : &recorded.R_cprev_ccur[i]);
+    const FrameFeatures ff = trackLikeTheEstimator(tracker, selector, recorded.frames[i],
+                                                   i == 0 ? nullptr : &recorded.R_cprev_ccur[i], &R_ckf_ccur);
     const double cpu_ms = threadCpuMs() - cpu0;
     if (i == 0) continue;
     s.add(ff, cpu_ms);
@@ -148,6 +172,8 @@ Series runRecorded(const RecordedFrames& recorded, const rgbdvio::FeatureTracker
 
 /// Plays `frames` forwards then backwards (a continuous motion) until `count` frames were tracked.
 Series run(FeatureTracker& tracker, const std::vector<RgbdFrame>& frames, int count) {
+  rgbdvio::KeyframeSelector selector(tracker.camera().focalLength());
+  Eigen::Matrix3d R_ckf_ccur = Eigen::Matrix3d::Identity();
   Series s;
   const int n = static_cast<int>(frames.size());
   int64_t t_ns = 0;
@@ -157,7 +183,7 @@ Series run(FeatureTracker& tracker, const std::vector<RgbdFrame>& frames, int co
     RgbdFrame f = frames[k];  // shallow: shares the pixel buffers
     f.t_ns = (t_ns += 33'333'333);
     const double cpu0 = threadCpuMs();
-    const FrameFeatures ff = tracker.track(f);
+    const FrameFeatures ff = trackLikeTheEstimator(tracker, selector, f, nullptr, &R_ckf_ccur);
     const double cpu_ms = threadCpuMs() - cpu0;
     if (i == 0) continue;  // the first frame only detects
     s.add(ff, cpu_ms);
@@ -188,7 +214,7 @@ void print(const char* name, const Series& s) {
 
 int main(int argc, char** argv) {
   int count = 300;
-  rgbdvio::FeatureTrackerOptions options;
+  rgbdvio::FeatureTrackerOptions options = rgbdvio::EstimatorOptions{}.tracker;  // the estimator's front end
   bool malloc_tuning = true;
   std::string dataset;
   // ../shared beside the project root (this file is <root>/benchmarks/bench_frontend.cpp).

@@ -226,6 +226,31 @@ TEST(Estimator, PerfectTracksLeaveOnlyTheImuNoise) {
   EXPECT_LT(e_perfect, e_tracked);
 }
 
+TEST(Estimator, RefiningTheKeyframesTracksOnlyKeepsTheirAccuracy) {
+  // tracker.defer_template_refinement: the estimator refines the tracks of its keyframes
+  // against their first patch and leaves the other frames to KLT. The window sees only
+  // keyframes, so it must do about as well as refining every frame, and clearly better than
+  // not refining at all, which is what it would do if the estimator did not ask for it.
+  const auto withRefinement = [](bool refine, bool defer) {
+    return runSequence(
+        EstimatorMode::rgbdvio, [](SensorEvent*) { return true; },
+        [&](EstimatorOptions* o) {
+          o->tracker.refine_against_template = refine;
+          o->tracker.defer_template_refinement = defer;
+        });
+  };
+  const EstimatorRun keyframes = withRefinement(true, true);
+  const EstimatorRun every = withRefinement(true, false);
+  const EstimatorRun none = withRefinement(false, false);
+  ASSERT_GE(keyframes.stats.first_pose_t_ns, 0) << "never initialized";
+  const double e_keyframes = ate(keyframes), e_every = ate(every), e_none = ate(none);
+  std::cout << "ATE refining keyframes only " << e_keyframes << " m, every frame " << e_every << " m, never "
+            << e_none << " m\n";
+  // Measured: 0.0031 m refining every frame, 0.0097 m never (PerfectTracksLeaveOnlyTheImuNoise).
+  EXPECT_LT(e_keyframes, 0.6 * e_none);
+  EXPECT_LT(e_keyframes, 1.5 * e_every);
+}
+
 TEST(Estimator, AblationModesRunAndStayBounded) {
   for (EstimatorMode mode : {EstimatorMode::fixed_depth, EstimatorMode::no_depth, EstimatorMode::epnp_init}) {
     const EstimatorRun run = runSequence(mode);
@@ -442,6 +467,19 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
   EXPECT_GE(lost.stats.resets, 1);
   EXPECT_GE(relocalized.stats.resets, 1);
   EXPECT_LT(ate(relocalized, dir), 0.6 * ate(lost, dir));
+}
+
+TEST(EstimatorOptions, DepthScaleIsEstimatedOnlyInModesThatReadDepthIntoTheWindow) {
+  EstimatorOptions o;
+  EXPECT_FALSE(o.depthScaleEstimated());
+  o.estimate_depth_scale = true;
+  for (const auto& [mode, estimated] : {std::pair<EstimatorMode, bool>{EstimatorMode::rgbdvio, true},
+                                        {EstimatorMode::epnp_init, true},
+                                        {EstimatorMode::fixed_depth, false},
+                                        {EstimatorMode::no_depth, false}}) {
+    o.mode = mode;
+    EXPECT_EQ(o.depthScaleEstimated(), estimated) << toString(mode);
+  }
 }
 
 TEST(Estimator, RejectsInvalidOptions) {

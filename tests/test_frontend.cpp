@@ -153,6 +153,7 @@ TEST(DepthAssociation, SubpixelSlopeGivesTheDepthAtTheFeatureOnASlantedSurface) 
 struct SweepStats {
   std::vector<double> errors_px;
   std::vector<int> ages;  ///< track length of each entry of errors_px
+  std::vector<bool> refined;  ///< whether refineTracks() ran on the frame of each entry
   std::vector<double> depth_errors_m;
   int num_with_depth = 0;
   int num_tracked_obs = 0;
@@ -161,8 +162,9 @@ struct SweepStats {
 };
 
 /// Tracks the two-plane scene along the sweep and compares every feature with its ray-cast truth.
+/// With refine_every > 0, refineTracks() runs on every refine_every-th frame.
 SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_m, bool colour,
-                    const FeatureTrackerOptions& options = {}) {
+                    const FeatureTrackerOptions& options = {}, int refine_every = 0) {
   FeatureTracker tracker(scene.camera, options);
   std::map<uint64_t, Eigen::Vector3d> X_w_of_id;
   std::map<uint64_t, int> last_length;
@@ -173,7 +175,9 @@ SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_
     const Transform T_w_c = sweepPose(k);
     RgbdFrame frame = scene.render(T_w_c, k * kFramePeriodNs, depth_noise_m, 100 + k);
     if (colour) cv::cvtColor(frame.image, frame.image, cv::COLOR_GRAY2BGR);
-    const FrameFeatures ff = tracker.track(frame);
+    FrameFeatures ff = tracker.track(frame);
+    const bool refined = refine_every > 0 && k % refine_every == 0;
+    if (refined) tracker.refineTracks(frame, &ff);
     uint64_t prev_id = 0;
     for (size_t i = 0; i < ff.features.size(); ++i) {
       const TrackedFeature& f = ff.features[i];
@@ -192,6 +196,7 @@ SweepStats runSweep(const PlaneScene& scene, int num_frames, double depth_noise_
           const Eigen::Vector3d X_c = T_w_c.inverse() * it->second;
           s.errors_px.push_back((scene.camera.project(X_c) - f.uv).norm());
           s.ages.push_back(f.track_length);
+          s.refined.push_back(refined);
           ++s.num_tracked_obs;
           if (f.depth_m > 0.0) s.depth_errors_m.push_back(std::abs(f.depth_m - X_c.z()));
         }
@@ -345,6 +350,67 @@ TEST(FeatureTracker, TemplateRefinementKeepsLongTracksFromDrifting) {
   ASSERT_GT(errorsOlderThan(fixed, 30, 61).size(), 1000u);
   EXPECT_LT(fixed_old, 0.5 * plain_old);
   EXPECT_LT(fixed_old, 1.5 * median(errorsOlderThan(fixed, 3, 10)));
+}
+
+TEST(FeatureTracker, DeferredRefinementCorrectsTheFramesItIsAskedFor) {
+  // The estimator refines keyframes only (defer_template_refinement): between two refinements
+  // the tracks follow KLT alone, and each refinement must bring the old tracks back onto their
+  // templates, as refining every frame does.
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTrackerOptions every, deferred, plain_options;
+  deferred.defer_template_refinement = true;
+  plain_options.refine_against_template = false;
+  const SweepStats plain = runSweep(scene, 60, 0.01, false, plain_options);
+  const SweepStats each = runSweep(scene, 60, 0.01, false, every);
+  const SweepStats sparse = runSweep(scene, 60, 0.01, false, deferred, 6);
+  const auto olderThan30 = [](const SweepStats& s, bool refined_only) {
+    std::vector<double> e;
+    for (size_t i = 0; i < s.errors_px.size(); ++i) {
+      if (s.ages[i] >= 30 && (!refined_only || s.refined[i])) e.push_back(s.errors_px[i]);
+    }
+    return e;
+  };
+  const std::vector<double> e_plain = olderThan30(plain, false);
+  const std::vector<double> e_each = olderThan30(each, false);
+  const std::vector<double> e_sparse = olderThan30(sparse, true);
+  const std::vector<double> e_between = olderThan30(sparse, false);
+  std::printf("[ frontend ] tracks 30-60 frames old: median error %.3f px KLT alone, %.3f refined every frame, "
+              "%.3f on the frames refined every 6th (%zu), %.3f over all of that run's frames\n",
+              median(e_plain), median(e_each), median(e_sparse), e_sparse.size(), median(e_between));
+  ASSERT_GT(e_sparse.size(), 150u);
+  EXPECT_LT(median(e_sparse), 0.5 * median(e_plain));
+  EXPECT_LT(median(e_sparse), 1.3 * median(e_each));
+  // Depth is read again at the refined pixel: the bound of the sweep test above holds.
+  EXPECT_LT(quantile(sparse.depth_errors_m, 0.99), 0.015);
+}
+
+TEST(FeatureTracker, RefineTracksRefusesAnotherFramesFeaturesAndIsANoOpUnlessDeferred) {
+  const PlaneScene scene = test::twoPlaneScene();
+  FeatureTrackerOptions deferred;
+  deferred.defer_template_refinement = true;
+  FeatureTracker tracker(scene.camera, deferred);
+  const RgbdFrame f0 = scene.render(sweepPose(0), 0, 0.0, 1);
+  const RgbdFrame f1 = scene.render(sweepPose(1), kFramePeriodNs, 0.0, 2);
+  FrameFeatures first = tracker.track(f0);
+  FrameFeatures second = tracker.track(f1);
+  ASSERT_GT(second.features.size(), 50u);
+  EXPECT_THROW(tracker.refineTracks(f1, &first), InputError);  // an older frame's features
+  EXPECT_THROW(tracker.refineTracks(f0, &second), InputError);  // another frame
+  FrameFeatures edited = second;
+  edited.features.pop_back();
+  EXPECT_THROW(tracker.refineTracks(f1, &edited), InputError);
+  tracker.refineTracks(f1, &second);
+  EXPECT_GT(second.num_refined, 0);
+
+  // Without the option, track() has refined already and refineTracks() changes nothing.
+  FeatureTracker eager(scene.camera);
+  eager.track(f0);
+  FrameFeatures e1 = eager.track(f1);
+  const FrameFeatures before = e1;
+  eager.refineTracks(f1, &e1);
+  ASSERT_EQ(e1.features.size(), before.features.size());
+  for (size_t i = 0; i < e1.features.size(); ++i) EXPECT_EQ(e1.features[i].uv, before.features[i].uv);
+  EXPECT_EQ(e1.num_refined, before.num_refined);
 }
 
 TEST(FeatureTracker, BackwardPassAtFullResolutionOnlyKeepsTheSameGoodTracks) {

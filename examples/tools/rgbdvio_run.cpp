@@ -489,7 +489,7 @@ class EstimatorRun {
               << fmt(rpy.x() * 180.0 / M_PI, 2) << ", " << fmt(rpy.y() * 180.0 / M_PI, 2) << ", "
               << fmt(rpy.z() * 180.0 / M_PI, 2) << " deg)\n";
     }
-    if (estimator_->options().estimate_depth_scale) {
+    if (estimator_->options().depthScaleEstimated()) {
       summary << "depth scale estimated online: " << fmt(depth_scale_last_, 4)
               << " (readings / true depth; 1 = the sensor is right)\n";
     }
@@ -537,7 +537,7 @@ class EstimatorRun {
          << ",\n  \"gauge_hold_mean_turn_rad\": "
          << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / static_cast<double>(st.gauge_holds) : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
-         << ",\n  \"depth_scale_estimated\": " << (estimator_->options().estimate_depth_scale ? "true" : "false")
+         << ",\n  \"depth_scale_estimated\": " << (estimator_->options().depthScaleEstimated() ? "true" : "false")
          << ",\n  \"depth_scale\": " << depth_scale_last_
          << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
          << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes

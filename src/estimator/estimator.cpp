@@ -174,10 +174,7 @@ class Estimator::Impl {
         nullptr, blocks);
   }
   /// The depth scale is a variable: asked for, and in a mode that reads depth into λ.
-  bool depthScaleEstimated() const {
-    return options_.estimate_depth_scale &&
-           (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
-  }
+  bool depthScaleEstimated() const { return options_.depthScaleEstimated(); }
   bool useDepthEdges() const {
     return options_.use_depth_edges &&
            (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
@@ -454,26 +451,28 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
     ++stats_.frames_rejected;
     pending_message_ += "frame at t_ns=" + std::to_string(frame.t_ns) + " has the wrong size; ";
   }
+  RgbdFrame tracked = frame;
   if (image_ok) {
     try {
-      RgbdFrame f = frame;
-      if (f.hasDepth() && (f.depth.cols != f.image.cols || f.depth.rows != f.image.rows)) {
-        f.depth = cv::Mat();
+      if (tracked.hasDepth() && (tracked.depth.cols != tracked.image.cols || tracked.depth.rows != tracked.image.rows)) {
+        tracked.depth = cv::Mat();
         pending_message_ += "depth of the wrong size ignored; ";
       }
-      features = tracker_.track(f, gyro_predicts ? &R_cprev_ccur : nullptr);
-      if (feature_hook_) feature_hook_(t_state, features);
+      features = tracker_.track(tracked, gyro_predicts ? &R_cprev_ccur : nullptr);
     } catch (const Error& e) {
       ++stats_.frames_rejected;
       pending_message_ += std::string(e.what()) + "; ";
       image_ok = false;
     }
   }
+  const KeyframeDecision decision = selector_.decide(features, gyro_predicts ? &R_ckf_ccur : nullptr);
+  // Only keyframes enter the window: with tracker.defer_template_refinement their tracks alone
+  // are refined against their templates (the decision above saw the KLT pixels).
+  if (image_ok && decision.is_keyframe) tracker_.refineTracks(tracked, &features);
+  if (image_ok && feature_hook_) feature_hook_(t_state, features);
   result.timing.frontend_ms = msSince(tf);
   result.num_features = static_cast<int>(features.features.size());
   result.num_features_with_depth = features.num_with_depth;
-
-  const KeyframeDecision decision = selector_.decide(features, gyro_predicts ? &R_ckf_ccur : nullptr);
 
   std::string static_why;
   if (!initialized_ && options_.static_start && options_.mode != EstimatorMode::no_depth && image_ok) {

@@ -200,6 +200,7 @@ const std::vector<OptionField>& registry() {
       RGBDVIO_FIELD(bool, tracker.template_affine),
       RGBDVIO_FIELD(double, tracker.template_epsilon_px),
       RGBDVIO_FIELD(int, tracker.template_max_iterations),
+      RGBDVIO_FIELD(bool, tracker.defer_template_refinement),
       RGBDVIO_FIELD(double, tracker.ransac_threshold_px),
       RGBDVIO_FIELD(bool, tracker.depth.subpixel_slope),
       RGBDVIO_FIELD(double, tracker.ransac_confidence),

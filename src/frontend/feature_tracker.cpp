@@ -193,12 +193,13 @@ void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFea
 // Each KLT result aligned to its track's first patch: the error of one alignment instead of the
 // sum of every frame-to-frame step's. A patch that no longer matches (the view has changed) or
 // a refinement that disagrees with KLT gives the track a new template where it stands.
-void FeatureTracker::refineAgainstTemplates(FrameFeatures& out) {
-  const size_t n = cur_pts_.size();
+void FeatureTracker::refineAgainstTemplates(std::vector<cv::Point2f>& pts, int min_length, FrameFeatures& out) {
+  const size_t n = pts.size();
   if (templates_.size() != n) return;
   const double max_shift2 = options_.template_max_correction_px * options_.template_max_correction_px;
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector2d klt(cur_pts_[i].x, cur_pts_[i].y);
+    if (lengths_[i] < min_length) continue;
+    const Eigen::Vector2d klt(pts[i].x, pts[i].y);
     Eigen::Vector2d here = klt;
     bool renew = !templates_[i].valid();
     if (!renew) {
@@ -208,7 +209,7 @@ void FeatureTracker::refineAgainstTemplates(FrameFeatures& out) {
       if (r.converged && (r.uv - klt).squaredNorm() <= max_shift2 && camera_.isInImage(r.uv, options_.border_px)) {
         here = r.uv;
         template_warps_[i] = r.A;
-        cur_pts_[i] = cv::Point2f(static_cast<float>(here.x()), static_cast<float>(here.y()));
+        pts[i] = cv::Point2f(static_cast<float>(here.x()), static_cast<float>(here.y()));
         ++out.num_refined;
         renew = r.zncc < options_.template_min_zncc;
       } else {
@@ -347,7 +348,7 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
   out.timing.track_ms = msSince(t0);
 
   t0 = Clock::now();
-  if (options_.refine_against_template) refineAgainstTemplates(out);
+  if (options_.refine_against_template && !options_.defer_template_refinement) refineAgainstTemplates(cur_pts_, 1, out);
   out.timing.refine_ms = msSince(t0);
 
   t0 = Clock::now();
@@ -386,9 +387,50 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
   std::swap(prev_pts_, cur_pts_);
   std::swap(prev_xy_, cur_xy_);
   prev_t_ns_ = frame.t_ns;
+  last_dt_s_ = dt_s;
   has_previous_ = true;
   out.timing.total_ms = msSince(t_start);
   return out;
+}
+
+void FeatureTracker::refineTracks(const RgbdFrame& frame, FrameFeatures* features) {
+  if (!options_.refine_against_template || !options_.defer_template_refinement) return;
+  const Clock::time_point t0 = Clock::now();
+  // After track() the last frame's tracks are prev_pts_, in the order of its features.
+  const size_t n = prev_pts_.size();
+  bool same = has_previous_ && features->t_ns == prev_t_ns_ && features->features.size() == n;
+  for (size_t i = 0; same && i < n; ++i) same = features->features[i].id == ids_[i];
+  if (!same) {
+    throw InputError("FeatureTracker::refineTracks: the features are not those track() returned last (t_ns " +
+                     std::to_string(features->t_ns) + ")");
+  }
+  if (frame.t_ns != prev_t_ns_) {
+    throw InputError("FeatureTracker::refineTracks: frame t_ns " + std::to_string(frame.t_ns) +
+                     " is not the last tracked one, " + std::to_string(prev_t_ns_));
+  }
+  // Tracks new in this frame took their template here: nothing to refine.
+  refineAgainstTemplates(prev_pts_, 2, *features);
+  const bool depth = frame.hasDepth() && frame.depth.type() == CV_32FC1 && frame.depth.size() == grey_.size();
+  for (size_t i = 0; i < n; ++i) {
+    TrackedFeature& f = features->features[i];
+    const Eigen::Vector2d uv(prev_pts_[i].x, prev_pts_[i].y);
+    if (uv == f.uv) continue;  // not refined (f.uv holds the same float pixel)
+    prev_xy_[i] = camera_.pixelToNormalized(uv);
+    if (last_dt_s_ > 0.0) {
+      f.velocity_px_s += (uv - f.uv) / last_dt_s_;
+      f.velocity_xy_s += (prev_xy_[i] - f.xy) / last_dt_s_;
+    }
+    f.uv = uv;
+    f.xy = prev_xy_[i];
+    if (depth) {
+      const bool had = f.depth_m > 0.0;
+      f.depth_m = associateDepth(frame.depth, f.uv, options_.depth);
+      features->num_with_depth += (f.depth_m > 0.0 ? 1 : 0) - (had ? 1 : 0);
+    }
+  }
+  const double ms = msSince(t0);
+  features->timing.refine_ms += ms;
+  features->timing.total_ms += ms;
 }
 
 }  // namespace rgbdvio

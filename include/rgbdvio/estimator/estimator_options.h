@@ -36,7 +36,16 @@ struct EstimatorOptions {
   EstimatorMode mode = EstimatorMode::rgbdvio;
   int window_size = 10;  ///< keyframes in the sliding window (the paper's n)
 
-  FeatureTrackerOptions tracker;
+  /// The front end, with one default of its own: the template refinement is deferred to the
+  /// keyframes (tracker.defer_template_refinement), the only frames that enter the window. It
+  /// costs a fifth fewer instructions per frame than refining every frame, and over twenty
+  /// sequences not used to tune the defaults the mean ATE was 0.940× (docs/frontend.md,
+  /// "Refining keyframes only"). FeatureTracker alone still refines every frame.
+  FeatureTrackerOptions tracker = [] {
+    FeatureTrackerOptions o;
+    o.defer_template_refinement = true;
+    return o;
+  }();
   KeyframeSelectorOptions keyframes;
 
   // ---- visual measurement model ----
@@ -200,6 +209,12 @@ struct EstimatorOptions {
 
   /// Throws ConfigError naming the field.
   void validate() const;
+
+  /// estimate_depth_scale in a mode that reads depth into the window (rgbdvio, epnp_init); the
+  /// other modes keep the scale at 1.
+  bool depthScaleEstimated() const {
+    return estimate_depth_scale && (mode == EstimatorMode::rgbdvio || mode == EstimatorMode::epnp_init);
+  }
 };
 
 }  // namespace rgbdvio

@@ -76,6 +76,11 @@ struct FeatureTrackerOptions {
   /// (docs/frontend.md, "The refinement's cost").
   double template_epsilon_px = 0.03;
   int template_max_iterations = 15;
+  /// track() leaves the refinement to refineTracks(), for the caller to ask for it on the
+  /// frames whose observations it keeps: the estimator does on keyframes, the only frames in
+  /// its window. Between two of them the tracks follow KLT alone, and the next refinement
+  /// pulls them back onto their first patch (docs/frontend.md, "Refining keyframes only").
+  bool defer_template_refinement = false;
   // ---- outlier rejection (cv::findFundamentalMat, FM_RANSAC) ----
   double ransac_threshold_px = 1.0;  ///< epipolar distance, pixels of the virtual camera below
   double ransac_confidence = 0.99;
@@ -142,6 +147,14 @@ class FeatureTracker {
   /// timestamp not after the previous frame's.
   FrameFeatures track(const RgbdFrame& frame, const Eigen::Matrix3d* R_cprev_ccur = nullptr);
 
+  /// With defer_template_refinement (else nothing): refines the tracks of the frame track() has
+  /// just returned against their templates, as track() does otherwise. `features` must be that
+  /// result, and `frame` the same frame: the refined features get their new pixel, normalized
+  /// coordinates, velocity and depth (num_with_depth and the refinement's counts and timing
+  /// too), and the next frame's KLT starts from the refined pixels. Throws InputError when
+  /// `features` is not the last frame's.
+  void refineTracks(const RgbdFrame& frame, FrameFeatures* features);
+
   /// Forgets all tracks (the next frame starts afresh); ids keep increasing.
   void reset();
 
@@ -154,7 +167,10 @@ class FeatureTracker {
   void trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out);
   void rejectWithRansac(FrameFeatures& out);
   void thinAndDetect(FrameFeatures& out);
-  void refineAgainstTemplates(FrameFeatures& out);
+  /// Aligns each pts[i] of the grey image (parallel to templates_) whose track is at least
+  /// min_length frames long to its template; a track whose template no longer holds gets a new
+  /// one where it stands.
+  void refineAgainstTemplates(std::vector<cv::Point2f>& pts, int min_length, FrameFeatures& out);
   /// Keeps entries i with keep_[i] != 0 in every per-track array, in order.
   void compact();
 
@@ -175,6 +191,7 @@ class FeatureTracker {
   std::vector<PatchTemplate> templates_;         ///< with refine_against_template, else empty
   std::vector<Eigen::Matrix2d> template_warps_;  ///< each template's last affine deformation
   uint64_t next_id_ = 0;
+  double last_dt_s_ = 0.0;  ///< the last frame's time since the one before (velocities), seconds
 
   // Per-frame work buffers, reserved once.
   cv::Mat grey_;
