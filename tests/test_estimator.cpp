@@ -244,8 +244,8 @@ TEST(Estimator, RefiningTheKeyframesTracksOnlyKeepsTheirAccuracy) {
   const EstimatorRun none = withRefinement(false, false);
   ASSERT_GE(keyframes.stats.first_pose_t_ns, 0) << "never initialized";
   const double e_keyframes = ate(keyframes), e_every = ate(every), e_none = ate(none);
-  std::cout << "ATE refining keyframes only " << e_keyframes << " m, every frame " << e_every << " m, never "
-            << e_none << " m\n";
+  std::cout << "ATE refining keyframes only " << e_keyframes << " m, every frame " << e_every << " m, never " << e_none
+            << " m\n";
   // Measured: 0.0031 m refining every frame, 0.0097 m never (PerfectTracksLeaveOnlyTheImuNoise).
   EXPECT_LT(e_keyframes, 0.6 * e_none);
   EXPECT_LT(e_keyframes, 1.5 * e_every);

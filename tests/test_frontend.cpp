@@ -374,9 +374,10 @@ TEST(FeatureTracker, DeferredRefinementCorrectsTheFramesItIsAskedFor) {
   const std::vector<double> e_each = olderThan30(each, false);
   const std::vector<double> e_sparse = olderThan30(sparse, true);
   const std::vector<double> e_between = olderThan30(sparse, false);
-  std::printf("[ frontend ] tracks 30-60 frames old: median error %.3f px KLT alone, %.3f refined every frame, "
-              "%.3f on the frames refined every 6th (%zu), %.3f over all of that run's frames\n",
-              median(e_plain), median(e_each), median(e_sparse), e_sparse.size(), median(e_between));
+  std::printf(
+      "[ frontend ] tracks 30-60 frames old: median error %.3f px KLT alone, %.3f refined every frame, "
+      "%.3f on the frames refined every 6th (%zu), %.3f over all of that run's frames\n",
+      median(e_plain), median(e_each), median(e_sparse), e_sparse.size(), median(e_between));
   ASSERT_GT(e_sparse.size(), 150u);
   EXPECT_LT(median(e_sparse), 0.5 * median(e_plain));
   EXPECT_LT(median(e_sparse), 1.3 * median(e_each));
@@ -394,7 +395,7 @@ TEST(FeatureTracker, RefineTracksRefusesAnotherFramesFeaturesAndIsANoOpUnlessDef
   FrameFeatures first = tracker.track(f0);
   FrameFeatures second = tracker.track(f1);
   ASSERT_GT(second.features.size(), 50u);
-  EXPECT_THROW(tracker.refineTracks(f1, &first), InputError);  // an older frame's features
+  EXPECT_THROW(tracker.refineTracks(f1, &first), InputError);   // an older frame's features
   EXPECT_THROW(tracker.refineTracks(f0, &second), InputError);  // another frame
   FrameFeatures edited = second;
   edited.features.pop_back();

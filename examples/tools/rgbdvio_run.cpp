@@ -538,10 +538,10 @@ class EstimatorRun {
          << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / static_cast<double>(st.gauge_holds) : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
          << ",\n  \"depth_scale_estimated\": " << (estimator_->options().depthScaleEstimated() ? "true" : "false")
-         << ",\n  \"depth_scale\": " << depth_scale_last_
-         << ",\n  \"map_queries\": " << st.map_queries << ",\n  \"map_recognitions\": " << st.map_recognitions
-         << ",\n  \"map_matches\": " << st.map_matches << ",\n  \"map_keyframes\": " << st.map_keyframes
-         << ",\n  \"map_points\": " << st.map_points << ",\n  \"mean_map_ms\": " << pmap.mean
+         << ",\n  \"depth_scale\": " << depth_scale_last_ << ",\n  \"map_queries\": " << st.map_queries
+         << ",\n  \"map_recognitions\": " << st.map_recognitions << ",\n  \"map_matches\": " << st.map_matches
+         << ",\n  \"map_keyframes\": " << st.map_keyframes << ",\n  \"map_points\": " << st.map_points
+         << ",\n  \"mean_map_ms\": " << pmap.mean
          << ",\n  \"extrinsic_estimated\": " << (estimator_->options().estimate_extrinsic ? "true" : "false")
          << ",\n  \"extrinsic_change_mm\": " << extrinsic_moved_mm
          << ",\n  \"extrinsic_change_deg\": " << extrinsic_turned_deg;

@@ -454,7 +454,8 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   RgbdFrame tracked = frame;
   if (image_ok) {
     try {
-      if (tracked.hasDepth() && (tracked.depth.cols != tracked.image.cols || tracked.depth.rows != tracked.image.rows)) {
+      if (tracked.hasDepth() &&
+          (tracked.depth.cols != tracked.image.cols || tracked.depth.rows != tracked.image.rows)) {
         tracked.depth = cv::Mat();
         pending_message_ += "depth of the wrong size ignored; ";
       }
