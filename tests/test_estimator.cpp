@@ -219,9 +219,10 @@ TEST(Estimator, PerfectTracksLeaveOnlyTheImuNoise) {
   EXPECT_EQ(perfect.stats.resets, 0);
   const double e_perfect = ate(perfect), e_tracked = ate(tracked);
   std::cout << "ATE with perfect tracks " << e_perfect << " m, with the front end's " << e_tracked << " m\n";
-  // Measured over these 20 s of walking: 0.0020 m with perfect tracks, 0.0031 m with the front
-  // end's (0.0097 m before the tracks were refined against their first patch). A biased factor
-  // or a mishandled gauge gives centimetres.
+  // Measured over these 20 s of walking: 0.0028 m with perfect tracks, 0.0037 m with the front
+  // end's (0.0020 and 0.0031 m when every frame's tracks were refined, session 15; 0.0097 m
+  // before the tracks were refined against their first patch). A biased factor or a mishandled
+  // gauge gives centimetres.
   EXPECT_LT(e_perfect, 0.004);
   EXPECT_LT(e_perfect, e_tracked);
 }
@@ -246,7 +247,7 @@ TEST(Estimator, RefiningTheKeyframesTracksOnlyKeepsTheirAccuracy) {
   const double e_keyframes = ate(keyframes), e_every = ate(every), e_none = ate(none);
   std::cout << "ATE refining keyframes only " << e_keyframes << " m, every frame " << e_every << " m, never " << e_none
             << " m\n";
-  // Measured: 0.0031 m refining every frame, 0.0097 m never (PerfectTracksLeaveOnlyTheImuNoise).
+  // Measured: 0.0037 m keyframes only, 0.0030 m every frame, 0.0073 m never.
   EXPECT_LT(e_keyframes, 0.6 * e_none);
   EXPECT_LT(e_keyframes, 1.5 * e_every);
 }
