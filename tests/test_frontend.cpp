@@ -381,7 +381,8 @@ TEST(FeatureTracker, DeferredRefinementCorrectsTheFramesItIsAskedFor) {
   ASSERT_GT(e_sparse.size(), 150u);
   EXPECT_LT(median(e_sparse), 0.5 * median(e_plain));
   EXPECT_LT(median(e_sparse), 1.3 * median(e_each));
-  // Depth is read again at the refined pixel: the bound of the sweep test above holds.
+  // The refined tracks' depth (read again at the refined pixel) keeps the sweep test's bound;
+  // the pixel moves by under one, so this guards against a broken read, not a skipped one.
   EXPECT_LT(quantile(sparse.depth_errors_m, 0.99), 0.015);
 }
 

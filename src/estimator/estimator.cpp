@@ -173,12 +173,7 @@ class Estimator::Impl {
                                   options_.depth_edge_loss_scale),
         nullptr, blocks);
   }
-  /// The depth scale is a variable: asked for, and in a mode that reads depth into λ.
-  bool depthScaleEstimated() const { return options_.depthScaleEstimated(); }
-  bool useDepthEdges() const {
-    return options_.use_depth_edges &&
-           (options_.mode == EstimatorMode::rgbdvio || options_.mode == EstimatorMode::epnp_init);
-  }
+  bool useDepthEdges() const { return options_.use_depth_edges && options_.modeReadsEveryDepth(); }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
   /// Per-axis reprojection errors (px) of the landmarks rejectOutliers keeps, and how many of
   /// those have a free λ: what measureImageNoise reads, gathered in the outlier test's pass.
@@ -736,7 +731,7 @@ void Estimator::Impl::applyDepthPolicy(Landmark& lm) const {
       break;
   }
   if (use == DepthUse::ignore) return;
-  if (use == DepthUse::fixed && depthScaleEstimated()) use = DepthUse::prior;  // a fixed λ cannot follow s
+  if (use == DepthUse::fixed && options_.depthScaleEstimated()) use = DepthUse::prior;  // a fixed λ cannot follow s
   lm.inverse_depth = depth_scale_[0] / z;
   lm.state = use == DepthUse::fixed ? LambdaState::fixed : LambdaState::free;
   lm.has_depth_prior = use == DepthUse::prior;
@@ -875,7 +870,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
     problem.SetParameterBlockConstant(extrinsic_);
   }
   problem.AddParameterBlock(depth_scale_, 1);
-  if (depthScaleEstimated()) {
+  if (options_.depthScaleEstimated()) {
     // As the extrinsic's: in every solve, never marginalized.
     problem.AddResidualBlock(new ScalarPrior(1.0, options_.depth_scale_sigma), nullptr, depth_scale_);
   } else {
@@ -1059,7 +1054,7 @@ void Estimator::Impl::marginalizeOldest() {
   std::set<const double*> constant;
   if (!options_.estimate_td) constant.insert(td_);
   if (!options_.estimate_extrinsic) constant.insert(extrinsic_);
-  if (!depthScaleEstimated()) constant.insert(depth_scale_);
+  if (!options_.depthScaleEstimated()) constant.insert(depth_scale_);
   if (prior_) {
     keep.emplace_back(new MarginalizationFactor(prior_));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior_->blocks);
@@ -1211,7 +1206,7 @@ std::string Estimator::Impl::detectFailure() const {
       os << "extrinsic estimate " << 1e3 * moved_m << " mm and " << turned_deg << " deg from the calibration";
     }
   }
-  if (depthScaleEstimated() && std::abs(depth_scale_[0] - 1.0) > 5.0 * options_.depth_scale_sigma) {
+  if (options_.depthScaleEstimated() && std::abs(depth_scale_[0] - 1.0) > 5.0 * options_.depth_scale_sigma) {
     os << "depth scale estimate " << depth_scale_[0];
   }
   return os.str();

@@ -142,9 +142,9 @@ struct EstimatorOptions {
   /// near policy `fixed` becomes `prior`, as a fixed λ could not follow s). Modes rgbdvio and
   /// epnp_init, with split_depth_edges. A session that resets starts from s = 1 again; one
   /// whose estimate leaves five sigmas of 1 resets. Off by default: with s free the metric
-  /// comes from the IMU alone, which costs accuracy on a right sensor (handheld_loop 0.021 m
-  /// against 0.004) and gains it on a wrong one (+2 %: 0.021 against 0.074 m); docs/estimator.md,
-  /// "The depth camera's scale, online".
+  /// comes from the IMU alone, which costs accuracy on a right sensor (handheld_loop 0.010 m
+  /// against 0.005) and gains it on a wrong one (+2 %: 0.008 against 0.071 m; the suite at
+  /// 0160888, docs/results.md table 5; docs/estimator.md, "The depth camera's scale, online").
   bool estimate_depth_scale = false;
   double depth_scale_sigma = 0.03;  ///< the prior's σ on s about 1 (1 % measured no better)
 
@@ -210,11 +210,11 @@ struct EstimatorOptions {
   /// Throws ConfigError naming the field.
   void validate() const;
 
-  /// estimate_depth_scale in a mode that reads depth into the window (rgbdvio, epnp_init); the
-  /// other modes keep the scale at 1.
-  bool depthScaleEstimated() const {
-    return estimate_depth_scale && (mode == EstimatorMode::rgbdvio || mode == EstimatorMode::epnp_init);
-  }
+  /// The modes that read a depth at every observation into the window (depth edges dr_kj, and
+  /// the depth scale when estimated): rgbdvio and epnp_init.
+  bool modeReadsEveryDepth() const { return mode == EstimatorMode::rgbdvio || mode == EstimatorMode::epnp_init; }
+  /// estimate_depth_scale in such a mode; the other modes keep the scale at 1.
+  bool depthScaleEstimated() const { return estimate_depth_scale && modeReadsEveryDepth(); }
 };
 
 }  // namespace rgbdvio
