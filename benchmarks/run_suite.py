@@ -117,6 +117,19 @@ class Suite:
                 break
         return h.hexdigest()
 
+    def shown_path(self, arg):
+        """A command's argument as the docs show it: ../shared and the repository relative."""
+        if arg.startswith(self.shared):
+            return "../shared" + arg[len(self.shared):]
+        if self.args.sim_config and arg == self.args.sim_config:
+            return os.path.relpath(arg, ROOT)
+        return arg
+
+    def noise_phrase(self):
+        if not self.args.sim_config:
+            return "with the simulator's default realistic noise (docs/simulator.md)"
+        return f"with the simulator's defaults changed by `--config {os.path.relpath(self.args.sim_config, ROOT)}`"
+
     def progress(self, what):
         self.done += 1
         log(f"[{self.done}/{self.total}] {what}  ({time.time() - self.t_start:.0f} s elapsed)")
@@ -167,11 +180,15 @@ class Suite:
             cmd += ["--builtin", seq["builtin"]]
         if seq["duration"]:
             cmd += ["--duration", str(seq["duration"])]
-        key = hashlib.sha1((self.sim_digest + " ".join(cmd[1:])).encode()).hexdigest()[:16]
+        keyed = self.sim_digest + " ".join(cmd[1:])
+        if self.args.sim_config:
+            # The key holds the file's content, not its name: an edited config is a new sequence.
+            cmd += ["--config", self.args.sim_config]
+            keyed += " config " + file_digest(self.args.sim_config)
+        key = hashlib.sha1(keyed.encode()).hexdigest()[:16]
         folder = os.path.join(self.cache, f"{seq['name']}-{key}")
         seq["path"] = folder
-        seq["sim_command"] = "rgbdvio_sim " + " ".join(c if not c.startswith(self.shared) else
-                                                       "../shared" + c[len(self.shared):] for c in cmd[1:])
+        seq["sim_command"] = "rgbdvio_sim " + " ".join(self.shown_path(c) for c in cmd[1:])
         if os.path.exists(os.path.join(folder, ".complete")):
             self.progress(f"sequence {seq['name']}: cached")
             return
@@ -611,7 +628,7 @@ class Report:
                f"that one run; rerun the command to regenerate the whole page. Sequences are simulated by "
                f"`rgbdvio_sim` (seed {self.s.args.seed}) from the real handheld VCU-RVI motion-capture "
                f"trajectories (gravity from VINS-Mono's estimate of the real recording) and the built-in "
-               f"trajectories, with the simulator's default realistic noise (docs/simulator.md).\n",
+               f"trajectories, {self.s.noise_phrase()}.\n",
                "## 1. Accuracy (simulated sequences)\n", self.accuracy(),
                "\nWhat it shows: the ATE RMSE (SE(3) Umeyama alignment, 20 ms association, the protocol of "
                "`evo_ape tum GT EST -a`) of every mode on every sequence. `fixed_depth` is VINS-RGBD's use of "
@@ -663,11 +680,18 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--generate-only", action="store_true", help="only simulate (fill the cache) and stop")
+    ap.add_argument("--sim-config", default=None,
+                    help="rgbdvio_sim --config FILE for every sequence (e.g. benchmarks/sim_configs/*.yaml); "
+                         "use with --cache elsewhere than the default, whose folders the docs' commands glob")
     ap.add_argument("--report-only", action="store_true",
                     help="rewrite results.md from results.json and the cached runs (nothing is run)")
     ap.add_argument("--only", default="", help="comma-separated sequence names (full suite only)")
     args = ap.parse_args()
     args.cache = args.cache or os.path.join(args.build, "bench_cache")
+    if args.sim_config:
+        if not os.path.isfile(args.sim_config):
+            ap.error(f"--sim-config {args.sim_config}: no such file")
+        args.sim_config = os.path.abspath(args.sim_config)
     args.out_dir = args.out_dir or (os.path.join(args.build, "suite_quick") if args.quick else os.path.join(ROOT, "docs"))
     suite = Suite(args)
     return suite.report_only() if args.report_only else suite.main()
