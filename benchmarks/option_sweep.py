@@ -22,6 +22,7 @@ import concurrent.futures
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -91,25 +92,41 @@ def print_paired(rows, names):
               f"{better} of {len(logs)} |")
 
 
+SEQUENCE_KEY = re.compile(r"-[0-9a-f]{16}$")
+
+
 def tabulate(out_dirs, order):
     """Tables from the SEQ.VARIANT.json files earlier sweeps left in out_dirs (one row per
-    sequence; sequences of several sweeps are merged by name, as are their variants)."""
+    sequence; sequences of several sweeps are merged by name, as are their variants).
+
+    An argument GROUP/LABEL=DIR compares sweeps over the same trajectories rendered twice
+    (e.g. with and without depth noise, run_suite.py --sim-config): DIR's rows are keyed by
+    GROUP and the sequence's name without its cache key (run_suite's NAME-KEY folders), and
+    its variant v becomes the column LABEL.v. GROUP tells sets of one name apart (a seed)."""
     results = {}
-    for d in out_dirs:
+    for arg in out_dirs:
+        group, label, d = None, None, arg
+        if "=" in arg and "/" in arg.split("=", 1)[0]:
+            tag, d = arg.split("=", 1)
+            group, label = tag.split("/", 1)
+        if not os.path.isdir(d):
+            sys.exit(f"option_sweep: --tabulate {arg}: {d} is not a folder")
         files = sorted(os.listdir(d))
         for b in [f for f in files if f.endswith(".batch.txt")]:
             seq = b[: -len(".batch.txt")]
+            row = seq if group is None else f"{group}/{SEQUENCE_KEY.sub('', seq)}"
             for f in files:
                 if f.startswith(seq + ".") and f.endswith(".json"):
                     vname = f[len(seq) + 1: -len(".json")]
+                    column = vname if label is None else f"{label}.{vname}"
                     report = json.load(open(os.path.join(d, f)))
-                    results.setdefault(seq, {})[vname] = (report.get("ate_rmse_m"), report.get("mean_ms_per_frame"))
+                    results.setdefault(row, {})[column] = (report.get("ate_rmse_m"), report.get("mean_ms_per_frame"))
     names = list(order)
     for per_seq in results.values():
         for v in per_seq:
             if v not in names:
                 names.append(v)
-    rows = [(seq, {n: results[seq].get(n, (None, None))[0] for n in names}) for seq in results]
+    rows = [(seq, {n: results[seq].get(n, (None, None))[0] for n in names}) for seq in sorted(results)]
     print_table("ATE RMSE [m]", rows, names, "{:.4f}")
     if len(names) > 1:
         print_paired(rows, names)
@@ -123,8 +140,9 @@ def main():
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out-dir", default=None, help="where the trajectories go (default: a temporary folder)")
     ap.add_argument("--tabulate", action="store_true",
-                    help="the arguments are earlier --out-dir folders: tabulate their results, run nothing "
-                         "(--variant NAME= orders the columns; all variants found otherwise)")
+                    help="the arguments are earlier --out-dir folders (or GROUP/LABEL=DIR, see tabulate()): "
+                         "tabulate their results, run nothing (--variant NAME= orders the columns; all "
+                         "variants found otherwise)")
     args = ap.parse_args()
     if args.tabulate:
         tabulate(args.sequences, [v.split("=", 1)[0] for v in args.variant or []])
