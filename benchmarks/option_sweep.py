@@ -120,7 +120,14 @@ def tabulate(out_dirs, order):
                     vname = f[len(seq) + 1: -len(".json")]
                     column = vname if label is None else f"{label}.{vname}"
                     report = json.load(open(os.path.join(d, f)))
-                    results.setdefault(row, {})[column] = (report.get("ate_rmse_m"), report.get("mean_ms_per_frame"))
+                    cell = results.setdefault(row, {})
+                    value = (report.get("ate_rmse_m"), report.get("mean_ms_per_frame"))
+                    # Batches that each repeat a reference variant agree on its ATE; two different
+                    # ATEs in one cell are two sequences under one name (seeds), not one repeated.
+                    if column in cell and cell[column][0] != value[0]:
+                        sys.exit(f"option_sweep: --tabulate: {row}, {column}: two different runs ({d}); "
+                                 "sets of one name (seeds) need GROUP/LABEL=DIR, a GROUP each")
+                    cell[column] = value
     names = list(order)
     for per_seq in results.values():
         for v in per_seq:
