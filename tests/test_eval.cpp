@@ -80,7 +80,8 @@ TEST(OracleTracks, ReplacesTracksByTheTrueProjectionsOfTheirFirstPoint) {
   EXPECT_EQ(first.num_with_depth, 1);
 
   // Half-way the camera is at x = 0.5 m: the point (0.2, −0.1, 2) is seen at (−0.15, −0.05), 2 m
-  // away. The tracker's pixel was 1 px off in u, which the statistics record.
+  // away. The tracker's pixel was 1 px off in u and its depth read 0.1 m long, which the
+  // statistics record.
   FrameFeatures later;
   const Eigen::Vector2d truth(-0.15, -0.05);
   later.features = {feature(1, 2, truth + Eigen::Vector2d(1.0 / 500.0, 0.0), 2.1)};
@@ -92,7 +93,20 @@ TEST(OracleTracks, ReplacesTracksByTheTrueProjectionsOfTheirFirstPoint) {
   ASSERT_FALSE(oracle.trackErrors().empty());
   ASSERT_EQ(oracle.trackErrors()[0].errors_px.size(), 1u);  // tracks 2 frames long
   EXPECT_NEAR(oracle.trackErrors()[0].errors_px[0], 1.0, 1e-4);
-  EXPECT_EQ(oracle.describeTrackErrors().size(), 1u);
+  ASSERT_EQ(oracle.trackErrors()[0].depth_errors_m.size(), 1u);
+  EXPECT_NEAR(oracle.trackErrors()[0].depth_errors_m[0], 0.1, 1e-6);  // signed: the reading was long
+  ASSERT_EQ(oracle.describeTrackErrors().size(), 1u);
+  EXPECT_NE(oracle.describeTrackErrors()[0].find("median |error| 100.00 mm, mean +100.00 mm"), std::string::npos)
+      << oracle.describeTrackErrors()[0];
+
+  // A frame without a depth reading of the point adds a pixel error but no depth error.
+  FrameFeatures no_reading;
+  no_reading.features = {feature(1, 3, truth, 0.0)};
+  oracle.apply(500'000'000, no_reading);
+  ASSERT_EQ(no_reading.features.size(), 1u);
+  EXPECT_EQ(no_reading.num_with_depth, 0);
+  EXPECT_EQ(oracle.trackErrors()[1].errors_px.size(), 1u);  // tracks 3-4 frames long
+  EXPECT_TRUE(oracle.trackErrors()[1].depth_errors_m.empty());
 
   FrameFeatures outside;  // after the ground truth ends: no true pose, no features
   outside.features = {feature(1, 3, truth, 2.0)};

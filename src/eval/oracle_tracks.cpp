@@ -2,6 +2,7 @@
 #include <rgbdvio/eval/oracle_tracks.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -12,7 +13,7 @@ OracleTracks::OracleTracks(Trajectory gt, const PinholeCamera& camera, const Tra
   if (gt_.size() < 2) throw InputError("OracleTracks: the ground truth needs at least two poses");
   for (const auto& [lo, hi] : std::vector<std::pair<int, int>>{{2, 2}, {3, 4}, {5, 9}, {10, 19}, {20, 39}, {40, 79},
                                                                 {80, 1 << 30}}) {
-    bins_.push_back({lo, hi, {}});
+    bins_.push_back({lo, hi, {}, {}});
   }
 }
 
@@ -28,7 +29,22 @@ std::vector<std::string> OracleTracks::describeTrackErrors() const {
     std::snprintf(line, sizeof line, "tracks %d%s frames long: %zu, median error %.3f px, %.1f %% beyond 3 px",
                   b.min_length, b.max_length > 1000 ? "+" : ("-" + std::to_string(b.max_length)).c_str(), e.size(),
                   *mid, 100.0 * static_cast<double>(far) / static_cast<double>(e.size()));
-    lines.emplace_back(line);
+    std::string text = line;
+    if (!b.depth_errors_m.empty()) {
+      std::vector<float> abs_mm;
+      abs_mm.reserve(b.depth_errors_m.size());
+      double sum_mm = 0.0;
+      for (float d : b.depth_errors_m) {
+        abs_mm.push_back(1000.0f * std::abs(d));
+        sum_mm += 1000.0 * d;
+      }
+      const auto dmid = abs_mm.begin() + static_cast<std::ptrdiff_t>(abs_mm.size() / 2);
+      std::nth_element(abs_mm.begin(), dmid, abs_mm.end());
+      std::snprintf(line, sizeof line, "; depth: %zu readings, median |error| %.2f mm, mean %+.2f mm", abs_mm.size(),
+                    *dmid, sum_mm / static_cast<double>(abs_mm.size()));
+      text += line;
+    }
+    lines.push_back(std::move(text));
   }
   return lines;
 }
@@ -75,6 +91,7 @@ void OracleTracks::apply(int64_t t_ns, FrameFeatures& features) {
     for (AgeBin& b : bins_) {
       if (f.track_length >= b.min_length && f.track_length <= b.max_length) {
         b.errors_px.push_back(static_cast<float>((f.uv - uv_true).norm()));
+        if (f.depth_m > 0.0) b.depth_errors_m.push_back(static_cast<float>(f.depth_m - p_c.z()));
       }
     }
     f.uv = uv_true;

@@ -37,13 +37,18 @@ class OracleTracks {
   bool cameraPose(int64_t t_ns, Transform* T_w_c) const;
 
   /// How far the front end's pixels were from the true projections they were replaced with,
-  /// by track length: what the tracker's error grows to along a track.
+  /// by track length: what the tracker's error grows to along a track. Likewise its depth
+  /// readings against the point's depth: the reading at the first sight placed the point, so
+  /// a later error is the difference of two readings' errors (their sensor noise, the pixel
+  /// each was read at, quantization), which is what a depth residual between them sees.
   struct AgeBin {
     int min_length = 0, max_length = 0;  ///< track lengths in the bin, inclusive
     std::vector<float> errors_px;        ///< |uv_tracked − uv_true|
+    std::vector<float> depth_errors_m;   ///< depth read − the point's depth, where one was read
   };
   const std::vector<AgeBin>& trackErrors() const { return bins_; }
-  /// One line per bin: count, median and the share beyond 3 px (occlusions, lost tracks).
+  /// One line per bin: count, median and the share beyond 3 px (occlusions, lost tracks); the
+  /// depth readings' count, median |error| and mean error (a bias) where there were any.
   std::vector<std::string> describeTrackErrors() const;
 
  private:
