@@ -128,7 +128,7 @@ class Suite:
     def noise_phrase(self):
         if not self.args.sim_config:
             return "with the simulator's default realistic noise (docs/simulator.md)"
-        return f"with the simulator's defaults changed by `--config {os.path.relpath(self.args.sim_config, ROOT)}`"
+        return f"with the simulator's defaults changed by `--config {self.shown_path(self.args.sim_config)}`"
 
     def progress(self, what):
         self.done += 1

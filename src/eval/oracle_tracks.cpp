@@ -8,6 +8,17 @@
 
 namespace rgbdvio {
 
+namespace {
+
+// The median (upper for an even count) of v, which it reorders; v is not empty.
+float medianOf(std::vector<float>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
 OracleTracks::OracleTracks(Trajectory gt, const PinholeCamera& camera, const Transform& T_b_c)
     : gt_(std::move(gt)), camera_(camera), T_b_c_(T_b_c) {
   if (gt_.size() < 2) throw InputError("OracleTracks: the ground truth needs at least two poses");
@@ -22,13 +33,12 @@ std::vector<std::string> OracleTracks::describeTrackErrors() const {
   for (const AgeBin& b : bins_) {
     if (b.errors_px.empty()) continue;
     std::vector<float> e = b.errors_px;
-    const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
-    std::nth_element(e.begin(), mid, e.end());
+    const float median_px = medianOf(e);
     const size_t far = static_cast<size_t>(std::count_if(e.begin(), e.end(), [](float v) { return v > 3.0f; }));
     char line[160];
     std::snprintf(line, sizeof line, "tracks %d%s frames long: %zu, median error %.3f px, %.1f %% beyond 3 px",
                   b.min_length, b.max_length > 1000 ? "+" : ("-" + std::to_string(b.max_length)).c_str(), e.size(),
-                  *mid, 100.0 * static_cast<double>(far) / static_cast<double>(e.size()));
+                  median_px, 100.0 * static_cast<double>(far) / static_cast<double>(e.size()));
     std::string text = line;
     if (!b.depth_errors_m.empty()) {
       std::vector<float> abs_mm;
@@ -38,10 +48,9 @@ std::vector<std::string> OracleTracks::describeTrackErrors() const {
         abs_mm.push_back(1000.0f * std::abs(d));
         sum_mm += 1000.0 * d;
       }
-      const auto dmid = abs_mm.begin() + static_cast<std::ptrdiff_t>(abs_mm.size() / 2);
-      std::nth_element(abs_mm.begin(), dmid, abs_mm.end());
-      std::snprintf(line, sizeof line, "; depth: %zu readings, median |error| %.2f mm, mean %+.2f mm", abs_mm.size(),
-                    *dmid, sum_mm / static_cast<double>(abs_mm.size()));
+      const size_t n = abs_mm.size();
+      std::snprintf(line, sizeof line, "; depth: %zu readings, median |error| %.2f mm, mean %+.2f mm", n,
+                    medianOf(abs_mm), sum_mm / static_cast<double>(n));
       text += line;
     }
     lines.push_back(std::move(text));
