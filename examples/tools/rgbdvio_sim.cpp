@@ -6,6 +6,7 @@
 #include <rgbdvio/io/trajectory_io.h>
 #include <rgbdvio/sim/builtin_trajectories.h>
 #include <rgbdvio/sim/gravity.h>
+#include <rgbdvio/sim/recording_converter.h>
 #include <rgbdvio/sim/renderer.h>
 #include <rgbdvio/sim/scene.h>
 #include <rgbdvio/sim/se3_spline.h>
@@ -14,6 +15,7 @@
 #include <rgbdvio/sim/simulate.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -39,6 +41,7 @@ Usage:
   rgbdvio_sim --out DIR [--trajectory GT.tum | --builtin NAME] [--gravity X,Y,Z] [--seed N]
               [--config FILE] [--duration S] [--quiet]
   rgbdvio_sim --gravity-from-peer PEER.csv --trajectory GT.tum
+  rgbdvio_sim --from-recording TUM_DIR --out DIR [--camera NAME|FILE] [--seed N] [--duration S] [--quiet]
 
 Options:
   --out DIR          output folder (cam0/, depth0/, imu0/, state_groundtruth_estimate0/,
@@ -61,6 +64,13 @@ Options:
   --gravity-from-peer PEER
                      print the gravity direction X,Y,Z in the frame of --trajectory, from the
                      Umeyama alignment of the ground truth onto a peer's gravity-aligned estimate
+  --from-recording TUM_DIR
+                     convert a real RGB-D recording in the TUM RGB-D layout (rgb.txt, depth.txt,
+                     groundtruth.txt, optional accelerometer.txt): its images undistorted, depth
+                     paired to colour, an IMU synthesized from the motion capture, gravity from
+                     the accelerometer (docs/datasets.md, "Real recordings")
+  --camera NAME|FILE with --from-recording: the camera, a preset (tum_fr1, tum_fr2, tum_fr3) or
+                     an OpenCV YAML; default: the preset the folder's name implies (freiburgN)
   --help             this text
 
 Exit status: 0 success, 2 bad arguments or configuration, 1 any other error.
@@ -76,6 +86,8 @@ struct Arguments {
   std::string seed;
   std::string duration;
   std::string peer;
+  std::string recording;
+  std::string camera;
   bool quiet = false;
   bool help = false;
 };
@@ -106,6 +118,10 @@ Arguments parse(int argc, char** argv) {
       value(&a.duration);
     } else if (arg == "--gravity-from-peer") {
       value(&a.peer);
+    } else if (arg == "--from-recording") {
+      value(&a.recording);
+    } else if (arg == "--camera") {
+      value(&a.camera);
     } else if (arg == "--quiet") {
       a.quiet = true;
     } else {
@@ -138,6 +154,41 @@ int gravityFromPeerCommand(const Arguments& a) {
   const PeerGravityResult r = gravityFromPeer(gt, peer);
   std::fprintf(stderr, "aligned %zu poses, ATE after alignment %.4f m\n", r.matched, r.alignment_rmse_m);
   std::printf("%.4f,%.4f,%.4f\n", r.gravity_dir_t.x(), r.gravity_dir_t.y(), r.gravity_dir_t.z());
+  return 0;
+}
+
+int convertRecording(const Arguments& a) {
+  if (a.out.empty()) throw UsageError("--out DIR is required");
+  if (!a.trajectory.empty() || !a.builtin.empty() || !a.config.empty() || !a.gravity.empty()) {
+    throw UsageError("--from-recording takes its motion from the recording: drop --trajectory, --builtin, "
+                     "--config and --gravity");
+  }
+  RecordingConversionOptions o;
+  std::string camera = a.camera.empty() ? presetForRecordingFolder(a.recording) : a.camera;
+  if (camera.empty()) {
+    throw UsageError("--camera NAME|FILE is needed: the folder's name implies no preset (tum_fr1, tum_fr2, tum_fr3)");
+  }
+  o.camera = camera.find('.') != std::string::npos ? loadRecordingCamera(camera) : recordingCameraPreset(camera);
+  if (!a.seed.empty()) o.seed = parseSeed(a.seed);
+  if (!a.duration.empty()) o.duration_s = parsePositive(a.duration, "--duration");
+  const RecordingConversionReport r = convertTumRecording(a.recording, a.out, o, a.quiet ? nullptr : &std::cerr);
+  std::fprintf(stderr,
+               "wrote %s: %zu of %zu frames (%zu outside the ground truth, %zu without depth), %zu IMU samples\n"
+               "spline: knot interval %.3f s chosen on held-out poses, residual %.2f mm / %.3f deg RMS\n",
+               a.out.c_str(), r.frames_written, r.colour_frames_listed, r.frames_outside_ground_truth,
+               r.frames_without_depth, r.imu_samples, r.knots.knot_interval_s, 1e3 * r.spline_fit.rms_position_error_m,
+               r.spline_fit.rms_rotation_error_rad * 180.0 / M_PI);
+  if (r.gravity_from_accelerometer) {
+    std::fprintf(stderr,
+                 "gravity: from %zu accelerometer samples, |g| %.3f m/s^2, residual %.3f m/s^2 RMS, accelerometer "
+                 "offset %+.0f ms\n",
+                 r.gravity_fit.samples, r.gravity_fit.gravity_t.norm(), r.gravity_fit.rms_residual_mps2,
+                 1e3 * r.accelerometer_time_offset_s);
+  } else {
+    std::fprintf(stderr, "gravity: assumed along -z of the motion capture (no accelerometer)\n");
+  }
+  std::fprintf(stderr, "stamps: colour period %.2f ms, jitter %.2f ms RMS; depth stamped %.1f ms after colour (median)\n",
+               1e3 * r.colour_frame_period_s, 1e3 * r.colour_stamp_jitter_rms_s, 1e3 * r.median_depth_stamp_offset_s);
   return 0;
 }
 
@@ -190,6 +241,8 @@ int main(int argc, char** argv) {
       printHelp();
       return 0;
     }
+    if (!a.recording.empty()) return convertRecording(a);
+    if (!a.camera.empty()) throw UsageError("--camera goes with --from-recording");
     return a.peer.empty() ? simulate(a) : gravityFromPeerCommand(a);
   } catch (const UsageError& e) {
     std::cerr << "rgbdvio_sim: " << e.what() << " (see --help)\n";

@@ -10,6 +10,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -410,6 +411,49 @@ Se3Spline Se3Spline::fit(const Trajectory& traj, const Se3SplineFitOptions& opti
   rep.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (report != nullptr) *report = rep;
   return spline;
+}
+
+KnotIntervalChoice chooseKnotInterval(const Trajectory& traj, const std::vector<double>& candidates,
+                                      const Se3SplineFitOptions& base) {
+  if (candidates.empty()) throw InputError("chooseKnotInterval: no candidate knot intervals");
+  if (traj.size() < 8) throw InputError("chooseKnotInterval: need at least 8 poses, got " + std::to_string(traj.size()));
+  Trajectory fitted;
+  Trajectory held_out;
+  for (size_t k = 0; k < traj.size(); ++k) (k % 2 == 0 ? fitted : held_out).push_back(traj[k]);
+  KnotIntervalChoice choice;
+  double best = std::numeric_limits<double>::infinity();
+  for (double dt : candidates) {
+    Se3SplineFitOptions options = base;
+    options.knot_interval_s = dt;
+    options.max_gap_s = 2.0 * base.max_gap_s;  // every other pose: gaps double
+    const Se3Spline spline = Se3Spline::fit(fitted, options);
+    KnotIntervalCandidate c;
+    c.knot_interval_s = dt;
+    double sp = 0.0;
+    double sr = 0.0;
+    size_t n = 0;
+    for (const StampedPose& sample : held_out) {
+      const double t = nsToSeconds(sample.t_ns);
+      if (t < spline.startTime() || t > spline.endTime()) continue;
+      const Transform T = spline.pose(t);
+      sp += (T.translation() - sample.T_w_b.translation()).squaredNorm();
+      const double angle = rotationAngle(T.rotation(), sample.T_w_b.rotation());
+      sr += angle * angle;
+      ++n;
+    }
+    if (n == 0) continue;
+    c.held_out_position_rms_m = std::sqrt(sp / static_cast<double>(n));
+    c.held_out_rotation_rms_rad = std::sqrt(sr / static_cast<double>(n));
+    c.score = std::hypot(c.held_out_position_rms_m / base.position_sigma_m,
+                         c.held_out_rotation_rms_rad / base.rotation_sigma_rad);
+    choice.candidates.push_back(c);
+    if (c.score < best) {
+      best = c.score;
+      choice.knot_interval_s = dt;
+    }
+  }
+  if (choice.candidates.empty()) throw InputError("chooseKnotInterval: no held-out pose inside any fit");
+  return choice;
 }
 
 }  // namespace rgbdvio::sim

@@ -115,4 +115,24 @@ class Se3Spline {
   std::vector<Eigen::Vector3d> positions_;
 };
 
+/// One candidate of chooseKnotInterval, with its errors in the units of their names.
+struct KnotIntervalCandidate {
+  double knot_interval_s = 0.0;
+  double held_out_position_rms_m = 0.0;  ///< on the samples the fit did not see
+  double held_out_rotation_rms_rad = 0.0;
+  double score = 0.0;  ///< the two held-out errors over their sigmas, in quadrature
+};
+
+struct KnotIntervalChoice {
+  double knot_interval_s = 0.0;  ///< the candidate of the smallest score
+  std::vector<KnotIntervalCandidate> candidates;
+};
+
+/// The spline's smoothing chosen by its residual against the samples: each candidate knot
+/// interval is fitted to the even-indexed poses and scored on the odd ones. Too short an
+/// interval follows the capture's noise, too long a one cuts the motion; both raise the
+/// held-out error. Throws InputError for no candidates or fewer than 8 poses.
+KnotIntervalChoice chooseKnotInterval(const Trajectory& trajectory, const std::vector<double>& candidates_s,
+                                      const Se3SplineFitOptions& base = {});
+
 }  // namespace rgbdvio::sim

@@ -1,0 +1,219 @@
+// Real recordings into the project's format: the accelerometer's gravity fit and the spline's
+// smoothing on synthetic truths, the TUM pairing, and the converter on the real TUM RGB-D clip.
+#include "shared_data.h"
+
+#include <rgbdvio/error.h>
+#include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/io/dataset_factory.h>
+#include <rgbdvio/io/tum_rgbd_dataset.h>
+#include <rgbdvio/sim/gravity.h>
+#include <rgbdvio/sim/recording_converter.h>
+#include <rgbdvio/sim/se3_spline.h>
+
+#include <opencv2/core.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace rgbdvio::sim {
+namespace {
+
+using test::scratchDir;
+using test::sharedAvailable;
+using test::sharedPath;
+
+// A camera turning about all three axes while it sways: the excitation that separates the
+// accelerometer's mounting from gravity.
+StampedPose swayingPose(double t) {
+  StampedPose p;
+  p.t_ns = secondsToNs(t);
+  const Eigen::Vector3d phi(0.6 * std::sin(1.3 * t), 0.5 * std::sin(0.9 * t + 1.0), 0.7 * std::sin(0.7 * t + 2.0));
+  p.T_w_b = Transform(expQuaternion(phi), Eigen::Vector3d(0.2 * std::sin(t), 0.1 * std::cos(1.7 * t), 0.05 * t));
+  return p;
+}
+
+TEST(AccelerometerGravity, RecoversGravityMountingAndBiasFromARotatingCamera) {
+  Trajectory traj;
+  for (double t = 0.0; t <= 20.0; t += 0.01) traj.push_back(swayingPose(t));
+  const Se3Spline spline = Se3Spline::fit(traj);
+  const Eigen::Vector3d g_t = Eigen::Vector3d(0.3, -9.2, 3.2).normalized() * 9.81;
+  const Eigen::Quaterniond q_c_a = expQuaternion(Eigen::Vector3d(2.0, -0.4, 0.9));
+  const Eigen::Vector3d bias(0.15, -0.08, 0.2);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::vector<AccelerometerObservation> obs;
+  for (double t = 0.5; t <= 19.5; t += 0.02) {
+    const SplineState s = spline.evaluate(t);
+    AccelerometerObservation o;
+    o.q_t_c = s.T_w_b.rotation();
+    o.accel_t = s.a_w;
+    o.specific_force_a = q_c_a.conjugate() * (o.q_t_c.conjugate() * (s.a_w - g_t)) + bias +
+                         Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    obs.push_back(o);
+  }
+  const AccelerometerGravityFit fit = fitAccelerometerGravity(obs);
+  EXPECT_LT((fit.gravity_t - g_t).norm(), 0.02);
+  EXPECT_LT(rotationAngle(fit.q_c_a, q_c_a), 0.2 * M_PI / 180.0);
+  EXPECT_LT((fit.accel_bias - bias).norm(), 0.02);
+  EXPECT_NEAR(fit.rms_residual_mps2, 0.05 * std::sqrt(3.0), 0.01);
+  EXPECT_GT(fit.attitude_spread_deg, 30.0);
+  EXPECT_THROW(fitAccelerometerGravity({obs.begin(), obs.begin() + 5}), InputError);
+}
+
+// Mocap samples of a motion with noise: a knot interval far shorter than the motion's time scale
+// follows the noise, a far longer one cuts the motion.
+Trajectory noisySamples(double freq_hz, double amplitude_m, double noise_m, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, noise_m);
+  Trajectory traj;
+  for (double t = 0.0; t <= 6.0; t += 0.01) {
+    StampedPose p;
+    p.t_ns = secondsToNs(t);
+    const double w = 2.0 * M_PI * freq_hz;
+    p.T_w_b = Transform(expQuaternion(Eigen::Vector3d(0.2 * std::sin(w * t), 0.0, 0.0)),
+                        Eigen::Vector3d(amplitude_m * std::sin(w * t) + n(rng), n(rng), n(rng)));
+    traj.push_back(p);
+  }
+  return traj;
+}
+
+TEST(KnotIntervalChoice, FollowsFastMotionAndSmoothsNoisySlowMotion) {
+  const std::vector<double> candidates = {0.01, 0.02, 0.05, 0.1, 0.2};
+  const KnotIntervalChoice fast = chooseKnotInterval(noisySamples(4.0, 0.05, 1e-4, 1), candidates);
+  EXPECT_LE(fast.knot_interval_s, 0.02);
+  const KnotIntervalChoice slow = chooseKnotInterval(noisySamples(0.2, 0.3, 3e-3, 2), candidates);
+  EXPECT_GE(slow.knot_interval_s, 0.1);
+  ASSERT_EQ(slow.candidates.size(), candidates.size());
+  for (const auto& c : slow.candidates) EXPECT_GT(c.score, 0.0);
+  EXPECT_THROW(chooseKnotInterval(noisySamples(1.0, 0.1, 1e-3, 3), {}), InputError);
+}
+
+TEST(TumPairing, PairsShortestDifferencesFirstAndUsesEachStampOnce) {
+  // b[1] is 2 ns from a[1] and 3 ns from a[0]: a[1] gets it, a[0] falls back to b[0].
+  const std::vector<int64_t> a = {100, 105, 200};
+  const std::vector<int64_t> b = {92, 103, 300};
+  const std::vector<std::ptrdiff_t> p = pairByNearestStamp(a, b, 10);
+  ASSERT_EQ(p.size(), 3u);
+  EXPECT_EQ(p[0], 0);
+  EXPECT_EQ(p[1], 1);
+  EXPECT_EQ(p[2], -1) << "nothing within the tolerance";
+}
+
+TEST(RecordingCamera, PresetsAndFolderNames) {
+  const RecordingCamera fr1 = recordingCameraPreset("tum_fr1");
+  EXPECT_DOUBLE_EQ(fr1.fx, 517.3);
+  EXPECT_DOUBLE_EQ(fr1.distortion[4], 1.1633);
+  EXPECT_EQ(presetForRecordingFolder("/data/rgbd_dataset_freiburg2_desk/"), "tum_fr2");
+  EXPECT_EQ(presetForRecordingFolder("/data/tum-fr3-office"), "tum_fr3");
+  EXPECT_EQ(presetForRecordingFolder("/data/my_recording"), "");
+  EXPECT_EQ(presetForRecordingFolder("/data/freiburg1/fr12_walk"), "") << "the folder's own name, a whole number";
+  try {
+    recordingCameraPreset("kinect");
+    FAIL() << "an unknown preset must throw";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("tum_fr3"), std::string::npos) << e.what();
+  }
+  const std::string dir = scratchDir("recording_camera");
+  test::writeFile(dir + "/cam.yaml", "%YAML:1.0\nimage_width: 640\nimage_height: 480\nfx: 500.0\nfy: 501\n"
+                                     "cx: 320\ncy: 240\nk1: 0.1\ndepth_scale: 1000\n");
+  const RecordingCamera c = loadRecordingCamera(dir + "/cam.yaml");
+  EXPECT_DOUBLE_EQ(c.fy, 501.0);
+  EXPECT_DOUBLE_EQ(c.distortion[0], 0.1);
+  EXPECT_DOUBLE_EQ(c.depth_scale, 1000.0);
+  test::writeFile(dir + "/bad.yaml", "%YAML:1.0\nimage_width: 640\nimage_height: 480\nfx: 500.0\n");
+  EXPECT_THROW(loadRecordingCamera(dir + "/bad.yaml"), ConfigError);
+}
+
+TEST(RecordingConverter, ConvertsTheRealTumClipIntoADatasetTheReadersOpen) {
+  const std::string clip = "data/tum-fr1-rpy-clip";
+  if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
+  const std::string out = scratchDir("recording_converter_tum");
+  RecordingConversionOptions o;
+  o.camera = recordingCameraPreset("tum_fr1");
+  const RecordingConversionReport r = convertTumRecording(sharedPath(clip), out, o);
+
+  EXPECT_EQ(r.colour_frames_listed, 150u);
+  EXPECT_EQ(r.frames_written + r.frames_outside_ground_truth, 150u);
+  EXPECT_GE(r.frames_written, 145u) << "the mocap covers the clip with a second to spare";
+  // The clip's README: about 4 % of the colour frames have no depth within 20 ms.
+  EXPECT_LE(r.frames_without_depth, 15u);
+  // Gravity from the Kinect's accelerometer: its norm is the Earth's to its scale error, and
+  // the capture's z axis points up, as the benchmark's mocap is set up.
+  ASSERT_TRUE(r.gravity_from_accelerometer);
+  EXPECT_NEAR(r.gravity_fit.gravity_t.norm(), 9.81, 0.5);
+  // The Kinect's accelerometer is coarse: 0.2-0.8 m/s² of noise per axis about a 50-sample
+  // moving average on this clip, so the residual's floor is about 1 m/s².
+  EXPECT_LT(r.gravity_fit.rms_residual_mps2, 2.5);
+  EXPECT_GT(r.gravity_fit.attitude_spread_deg, 20.0) << "rpy: the turns that make the mounting observable";
+  EXPECT_LT(std::acos(std::clamp(-r.gravity_dir_mocap.z(), -1.0, 1.0)) * 180.0 / M_PI, 20.0);
+  // The spline's smoothing follows the hand: residual at the capture's millimetre level.
+  EXPECT_LT(r.spline_fit.rms_position_error_m, 3e-3);
+  EXPECT_EQ(r.knots.candidates.size(), o.knot_intervals_s.size());
+  // Colour stamps at 30 Hz with a jitter of a few milliseconds (they alternate 32, 32, 36 ms).
+  EXPECT_NEAR(r.colour_frame_period_s, 1.0 / 30.0, 5e-4);
+  EXPECT_GT(r.colour_stamp_jitter_rms_s, 5e-4);
+  EXPECT_LT(r.colour_stamp_jitter_rms_s, 4e-3);
+
+  DatasetOpenOptions open;
+  const std::unique_ptr<DatasetReader> reader = openDataset(out, open);
+  ASSERT_NE(reader->calibration(), nullptr);
+  const SensorCalibration& cal = *reader->calibration();
+  EXPECT_FALSE(cal.camera.hasDistortion()) << "the images are undistorted";
+  EXPECT_NEAR(cal.camera.fx(), r.undistorted_camera.fx(), 1e-6);
+  EXPECT_DOUBLE_EQ(cal.depth.depth_scale, 5000.0);
+  EXPECT_TRUE(cal.T_b_c.isApprox(Transform::identity()));
+  size_t frames = 0;
+  size_t with_depth = 0;
+  size_t imu = 0;
+  int64_t last_imu = 0;
+  SensorEvent ev;
+  while (reader->next(&ev)) {
+    if (ev.kind == SensorEvent::Kind::imu) {
+      EXPECT_TRUE(ev.imu.gyro.allFinite());
+      last_imu = ev.imu.t_ns;
+      ++imu;
+      continue;
+    }
+    ++frames;
+    EXPECT_EQ(ev.frame.image.type(), CV_8UC3);
+    if (ev.frame.hasDepth()) {
+      ++with_depth;
+      cv::Mat valid = ev.frame.depth > 0.0f;
+      EXPECT_GT(cv::countNonZero(valid), 640 * 480 / 3) << "the Kinect reads most of an office";
+      double lo = 0.0;
+      double hi = 0.0;
+      cv::minMaxLoc(ev.frame.depth, &lo, &hi, nullptr, nullptr, valid);
+      EXPECT_GE(lo, o.camera.min_depth_m - 1e-6);
+      EXPECT_LE(hi, o.camera.max_depth_m + 1e-6);
+    }
+    EXPECT_GE(last_imu, ev.frame.t_ns - secondsToNs(0.01)) << "IMU up to each frame";
+  }
+  EXPECT_EQ(frames, r.frames_written);
+  EXPECT_EQ(with_depth, r.frames_written - r.frames_without_depth);
+  EXPECT_EQ(imu, r.imu_samples);
+  EXPECT_NEAR(static_cast<double>(imu) / 200.0, 1.0 + 150.0 / 30.0, 0.3);
+  const std::optional<Trajectory> gt = reader->groundTruth();
+  ASSERT_TRUE(gt.has_value());
+  EXPECT_GT(gt->size(), 500u) << "the capture's own 100 Hz samples";
+}
+
+TEST(RecordingConverter, NamesWhatIsMissing) {
+  const std::string dir = scratchDir("recording_converter_missing");
+  test::writeFile(dir + "/rgb.txt", "# none\n");
+  test::writeFile(dir + "/depth.txt", "# none\n");
+  RecordingConversionOptions o;
+  o.camera = recordingCameraPreset("tum_fr3");
+  try {
+    convertTumRecording(dir, dir + "/out", o);
+    FAIL() << "no ground truth must throw";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("groundtruth.txt"), std::string::npos) << e.what();
+  }
+  RecordingConversionOptions bad;
+  EXPECT_THROW(convertTumRecording(dir, dir + "/out", bad), ConfigError) << "no camera given";
+}
+
+}  // namespace
+}  // namespace rgbdvio::sim
