@@ -1,5 +1,6 @@
 // One RGB-D camera frame as it enters the front end: the colour (or grey) image and the
-// depth image aligned to it, with the capture time on the IMU clock.
+// depth image aligned to it, with the capture time on the camera clock. The estimator places the
+// frame at IMU time t_ns + td_s (Calibration::td_s, the VINS `td`: t_imu = t_camera + td_s).
 #pragma once
 
 #include <opencv2/core/mat.hpp>
