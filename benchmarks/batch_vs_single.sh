@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # CPU and wall time of three estimator runs over one dataset, as one `rgbdvio_run --batch` and
-# one at a time, and whether their trajectories match (docs/estimator.md, "--batch").
+# one at a time, and whether their trajectories match (docs/estimator.md, "Several runs over one reading").
 #   bash benchmarks/batch_vs_single.sh DATASET [FRAMES] [BUILD_DIR]
 # DATASET: any dataset rgbdvio_run reads, e.g. one written by
 #   build/bin/rgbdvio_sim --out /tmp/seq100 --duration 100 --quiet

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The estimator's speed per sequence, one run at a time (its decoding thread on the second
-core), for the issue's per-sequence target: mean time per frame (front end + back end) on one
+core), for the per-sequence target: mean time per frame (front end + back end) on one
 core. The suite's table 4 runs two jobs at once and so measures contended time; run this on an
 otherwise idle machine, and compare only figures from one run of it (this VM's speed drifts).
 

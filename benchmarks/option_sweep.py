@@ -15,7 +15,7 @@ between variants placed alike, or put a throw-away variant first.
       --variant base= --variant w12="--set window_size=12" [--jobs 2] [--build build]
 
 SEQ_DIR: datasets rgbdvio_run reads (e.g. the suite's build/bench_cache/NAME-KEY folders).
-A variant is NAME=OPTIONS, OPTIONS being options of one run (docs/estimator.md, --batch).
+A variant is NAME=OPTIONS, OPTIONS being options of one run (docs/estimator.md, "Several runs over one reading").
 """
 import argparse
 import concurrent.futures

@@ -494,7 +494,7 @@ class Report:
             "; ".join(imp) + ".\n\n" + self.accuracy_losses() + "\n"
 
     def accuracy_losses(self):
-        """Where the full mode is not the best, and the issue-6 yardstick (ATE <= 0.010 m)."""
+        """Where the full mode is not the best, and the 0.010 m yardstick (ATE <= 0.010 m)."""
         losses, within, ran = [], [], 0
         for s in self.seqs:
             full = self.r[(s["name"], "rgbdvio")].get("ate_rmse_m")
@@ -559,8 +559,8 @@ class Report:
         self.headline["mean_frontend_ms"] = mean(stage["frontend_ms"])
         self.headline["p99_keyframe_optimization_ms"] = pct(stage["optimization_ms"], 0.99)
         verdict = lambda ok: "met" if ok else "**not met**"
-        targets = (f"Against the targets: whole frame mean ≤ 8 ms (issue 6) {verdict(mean(stage['total_ms']) <= 8.0)}; "
-                   f"front end mean ≤ 4 ms and p99 ≤ 10 ms (issue 4) "
+        targets = (f"Against the targets: whole frame mean ≤ 8 ms {verdict(mean(stage['total_ms']) <= 8.0)}; "
+                   f"front end mean ≤ 4 ms and p99 ≤ 10 ms "
                    f"{verdict(mean(stage['frontend_ms']) <= 4.0 and pct(stage['frontend_ms'], 0.99) <= 10.0)} "
                    f"(measured in the suite: two jobs shared the two cores, this run with its decoding thread beside another run or a batch of runs).\n")
         rt = seconds / est if est > 0 else float("nan")

@@ -220,7 +220,7 @@ TEST(Estimator, PerfectTracksLeaveOnlyTheImuNoise) {
   const double e_perfect = ate(perfect), e_tracked = ate(tracked);
   std::cout << "ATE with perfect tracks " << e_perfect << " m, with the front end's " << e_tracked << " m\n";
   // Measured over these 20 s of walking: 0.0028 m with perfect tracks, 0.0037 m with the front
-  // end's (0.0020 and 0.0031 m when every frame's tracks were refined, session 15; 0.0097 m
+  // end's (0.0020 and 0.0031 m with every frame's tracks refined, at `71621b1`; 0.0097 m
   // before the tracks were refined against their first patch). A biased factor or a mishandled
   // gauge gives centimetres.
   EXPECT_LT(e_perfect, 0.004);

@@ -35,7 +35,7 @@ std::vector<fs::path> savedInputs(const std::string& target) {
   std::vector<fs::path> files;
   if (fs::is_directory(dir)) {
     for (const fs::directory_entry& e : fs::directory_iterator(dir)) {
-      // timeout-* hung inside OpenCV's YAML parser; checkYamlLayout() now refuses them first.
+      // timeout-* hang inside OpenCV's YAML parser; checkYamlLayout() refuses them first.
       if (e.is_regular_file() && e.path().extension() != ".md") files.push_back(e.path());
     }
   }

@@ -184,7 +184,7 @@ double integrationErrorAfter60s(double rate_hz) {
 
 TEST(ImuSynthesizer, NoiseFreeImuIntegratesBackOntoTheSpline) {
   // The mid-point rule's error is O(Δt²) (measured: 36 mm at 200 Hz, 1.5 mm at 1 kHz, 0.36 mm
-  // at 2 kHz, ratio 25 per factor 5); the issue's bound (< 1 mm after 60 s) is asserted at
+  // at 2 kHz, ratio 25 per factor 5); the required bound (< 1 mm after 60 s) is asserted at
   // 2 kHz, and 200 Hz to a looser bound that still catches a wrong sign, frame or gravity (any
   // of which gives metres).
   EXPECT_LT(integrationErrorAfter60s(2000.0), 1e-3);
@@ -292,7 +292,7 @@ TEST(Gravity, RecoveredFromVcuRviPeersAgreesWithThePublishedDirection) {
     const double angle_deg = std::acos(std::clamp(r.gravity_dir_t.dot(reference), -1.0, 1.0)) * 180.0 / M_PI;
     std::cout << peer << ": g = " << r.gravity_dir_t.transpose() << " (" << angle_deg << " deg from reference, "
               << r.matched << " matched, ATE " << r.alignment_rmse_m << " m)\n";
-    // The issue states the peers agree to about 1°; the reference is given to two decimals.
+    // The peers agree to about 1°; the reference is given to two decimals.
     EXPECT_LT(angle_deg, 2.0) << peer;
   }
 }

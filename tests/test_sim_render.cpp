@@ -447,7 +447,7 @@ TEST(SimRender, RealTrajectoryRoomHasWallsBeyondTheDepthRange) {
   const SensorCalibration calib = loadVinsConfig(test::sharedPath("data/vcu-rvi/structure_core.yaml"));
   std::vector<Transform> T_w_c;
   for (const StampedPose& p : gt) T_w_c.push_back(p.T_w_b * calib.T_b_c);
-  // Gravity in the ground-truth frame as the peers' alignments give it (issue 3).
+  // Gravity in the ground-truth frame as the peers' alignments give it.
   const Eigen::Vector3d g = Eigen::Vector3d(-0.98, -0.05, -0.19).normalized();
   SceneOptions so;
   so.use_photographs = false;

@@ -1,8 +1,9 @@
 // Renders a few RGB-D frames of the simulator's indoor scene along a trajectory and writes them
 // as PNGs (colour, and depth colour-mapped), e.g. for docs/images/:
-//   rgbdvio_render_preview --trajectory ../shared/data/vcu-rvi/groundtruth/lab_simple1.tum
-//       --calib ../shared/data/vcu-rvi/structure_core.yaml --gravity -0.98,-0.05,-0.19
+//   rgbdvio_render_preview --trajectory $VCU_RVI/groundtruth/lab_simple1.tum
+//       --calib $VCU_RVI/structure_core.yaml --gravity -0.98,-0.05,-0.19
 //       --frames 0,600,1500 --out docs/images
+// ($VCU_RVI: the VCU-RVI benchmark's ground truth and calibration; docs/simulator.md.)
 #include <rgbdvio/error.h>
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/trajectory_io.h>

@@ -38,7 +38,7 @@ bool sampleGrid(const cv::Mat& grey, const Eigen::Vector2d& uv, int half, std::v
 // In fixed point: each row starts at its exact coordinates (16 fractional bits) and steps by A's
 // first column, rounded to 1/65536 px (at most 1e-4 px off at the patch's edge), and the
 // bilinear weights have 11 bits (1/2048 px), far below the refinement's convergence tolerance.
-// This was the front end's largest cost (docs/frontend.md, "The refinement's cost").
+// This was the front end's largest cost (docs/experiments/frontend_tracking.md, "The refinement's cost").
 bool sampleWarped(const cv::Mat& grey, const Eigen::Vector2d& uv, const Eigen::Matrix2d& A, int half,
                   std::vector<float>* out, double* mean, double* stddev) {
   constexpr double kOne = 65536.0;  // 16.16 fixed point

@@ -13,7 +13,7 @@
 
 namespace rgbdvio {
 
-/// The method and its ablations, one switch each (DESIGN.md §3).
+/// The method and its ablations, one switch each (docs/architecture.md, "Ablation modes").
 enum class EstimatorMode {
   rgbdvio,      ///< the paper: near λ from depth, far λ free with a prior, depth edges dr_kj
   fixed_depth,  ///< VINS-RGBD: depth fixes λ where available, no depth residuals
@@ -39,7 +39,7 @@ struct EstimatorOptions {
   /// The front end, with one default of its own: the template refinement is deferred to the
   /// keyframes (tracker.defer_template_refinement), the only frames that enter the window. It
   /// costs a fifth fewer instructions per frame than refining every frame, and over twenty
-  /// sequences not used to tune the defaults the mean ATE was 0.940× (docs/frontend.md,
+  /// sequences not used to tune the defaults the mean ATE was 0.940× (docs/experiments/frontend_tracking.md,
   /// "Refining keyframes only"). FeatureTracker alone still refines every frame.
   FeatureTrackerOptions tracker = [] {
     FeatureTrackerOptions o;
@@ -52,7 +52,7 @@ struct EstimatorOptions {
   /// σ_τ, pixels. The paper's 1.5 px was this project's default until the tracks were refined
   /// against their first patch (tracker.refine_against_template): their error no longer grows
   /// along a track, and 1.0 px lowered the suite's mean ATE by a further sixth (0.843×, better on
-  /// 8 of 10; docs/frontend.md, "Track drift").
+  /// 8 of 10; docs/experiments/frontend_tracking.md, "Track drift").
   double pixel_sigma_px = 1.0;
   DepthNoiseModel depth_noise;
   double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
@@ -70,7 +70,7 @@ struct EstimatorOptions {
   /// observation's bearing. Default since 2026-12-14: with depth noise 2 and 4 times the
   /// simulator's the paper's factor costs 23 % and 48 % of ATE, the split 7 % at most (0.931 and
   /// 1.072 against the defaults at the simulator's noise, where the two do not differ
-  /// measurably: 1.068, 0.924–1.234); docs/estimator.md, "Depth noise and the depth edges'
+  /// measurably: 1.068, 0.924–1.234); docs/experiments/depth_margin.md, "Depth noise and the depth edges'
   /// robust loss".
   bool split_depth_edges = true;
   /// The depth row's Cauchy scale (whitened units). 3 did better where the estimator knows the
@@ -86,7 +86,7 @@ struct EstimatorOptions {
   /// over a gap carries the gap's motion uncertainty, below, so the images place the frames:
   /// with depth they are metric on their own); longer gaps, a gap without usable vision, and
   /// any gap before initialization reset. Measured: 1.5 and 4 s gaps cost 0–2.6 mm of ATE
-  /// (docs/robustness.md); 1 s until 2026-12-14, when a 1.5 s gap reset.
+  /// (docs/robustness.md); with 1 s (the value before 29455f5) a 1.5 s gap resets.
   double imu_max_gap_s = 5.0;
   /// Steps between IMU samples longer than this are gaps (a 200 Hz IMU steps 5 ms, so a few
   /// dropped samples are not a gap; raise it for IMUs slower than about 50 Hz). In a gap the
@@ -122,7 +122,7 @@ struct EstimatorOptions {
   /// back so that the oldest keyframe keeps its position and heading (the directions no
   /// measurement observes). false leaves the solution where the prior put it: on forward walks
   /// that removes a lag of about 5 ms, but the window then drifts (lab_manual2: 0.0186 m against
-  /// 0.0046; docs/estimator.md, "Scale, a forward lag and the window's gauge").
+  /// 0.0046; docs/experiments/scale_and_gauge.md, "Scale, a forward lag and the window's gauge").
   bool hold_window_gauge = true;
   /// > 0: hold them softly instead, by a prior of this many metres and degrees on the oldest
   /// keyframe at its value before the solve (as the map tie does, map_gauge_sigma_*); 5 mm /
@@ -144,7 +144,7 @@ struct EstimatorOptions {
   /// whose estimate leaves five sigmas of 1 resets. Off by default: with s free the metric
   /// comes from the IMU alone, which costs accuracy on a right sensor (handheld_loop 0.010 m
   /// against 0.005) and gains it on a wrong one (+2 %: 0.008 against 0.071 m; the suite at
-  /// 0160888, docs/results.md table 5; docs/estimator.md, "The depth camera's scale, online").
+  /// 0160888, docs/results.md table 5; docs/experiments/scale_and_gauge.md, "The depth camera's scale, online").
   bool estimate_depth_scale = false;
   double depth_scale_sigma = 0.03;  ///< the prior's σ on s about 1 (1 % measured no better)
 
@@ -170,7 +170,7 @@ struct EstimatorOptions {
   int max_iterations = 8;
   /// The window solve's trust-region strategy: Levenberg-Marquardt instead of Ceres' dogleg.
   /// Dogleg's Gauss-Newton steps also move the window along its unobservable position and
-  /// heading (the gauge hold undoes that afterwards); LM's damping moves it less (docs/estimator.md,
+  /// heading (the gauge hold undoes that afterwards); LM's damping moves it less (docs/experiments/scale_and_gauge.md,
   /// "Scale, a forward lag and the window's gauge").
   bool levenberg_marquardt = false;
   /// Wall-clock cap of one window solve: a safety net, not the budget (max_iterations is).

@@ -3,7 +3,7 @@
 // seen (its ray times its measured depth, in the world of the ground truth); in every later
 // frame its pixel, normalized coordinates and depth become that point's projection through the
 // true pose. Measurements then agree with one rigid scene and one trajectory exactly, so what
-// the estimator still gets wrong is its own (docs/estimator.md, "Perfect tracks").
+// the estimator still gets wrong is its own (docs/experiments/depth_margin.md, "Perfect tracks").
 #pragma once
 
 #include <rgbdvio/frontend/feature_tracker.h>

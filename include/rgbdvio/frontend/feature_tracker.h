@@ -29,20 +29,20 @@ struct FeatureTrackerOptions {
   /// corner response over the whole image is the front end's largest cost, and topping up a
   /// few features per frame buys the estimator nothing. 1 = detect whenever one is missing.
   /// 15 rather than 10: on the suite's sequences the detector then runs on about half the
-  /// frames instead of two thirds, at the same mean ATE (docs/frontend.md, "Cheaper tracking").
+  /// frames instead of two thirds, at the same mean ATE (docs/experiments/frontend_tracking.md, "Cheaper tracking").
   int detect_min_missing = 15;
   /// No new corners in a frame whose grey-level standard deviation is below this (a blank wall
   /// or darkness, where corners would be sensor noise); 0 disables the check.
   double min_contrast_stddev = 2.0;
   // ---- tracking (cv::calcOpticalFlowPyrLK) ----
   /// Side of the KLT window, odd. 17 rather than VINS' 21: the front end costs a third less
-  /// and the suite's mean ATE was 10 % lower (docs/frontend.md, "KLT window").
+  /// and the suite's mean ATE was 10 % lower (docs/experiments/frontend_tracking.md, "KLT window").
   int klt_window_px = 17;
   int klt_pyramid_levels = 3;   ///< pyramid levels above full resolution
   int klt_max_iterations = 30;  ///< per level
   /// Stop when the update is below this, pixels. 0.05 rather than 0.01: the template
   /// refinement corrects every track after KLT, so KLT's last hundredths of a pixel are bought
-  /// twice; KLT costs a sixth fewer instructions, at the same accuracy (docs/frontend.md,
+  /// twice; KLT costs a sixth fewer instructions, at the same accuracy (docs/experiments/frontend_tracking.md,
   /// "KLT's tolerance").
   double klt_epsilon = 0.05;
   /// Track back from the current frame; drop a track whose round trip misses by more than this.
@@ -50,7 +50,7 @@ struct FeatureTrackerOptions {
   /// Pyramid levels of the backward pass; −1: as many as the forward pass. The backward pass
   /// starts at the previous pixel, where a good track must return, so it needs no coarse
   /// levels to find a large motion: full resolution alone (0) costs a quarter of the
-  /// forward pass and rejects the same bad tracks (docs/frontend.md, "Cheaper tracking").
+  /// forward pass and rejects the same bad tracks (docs/experiments/frontend_tracking.md, "Cheaper tracking").
   int klt_backward_levels = 0;
   int border_px = 2;  ///< features closer to the image border are dropped
   /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
@@ -59,7 +59,7 @@ struct FeatureTrackerOptions {
   /// Refine every KLT result against the patch the track started with, so that the errors of
   /// frame-to-frame tracking do not add up along the track. On the suite's ten sequences the
   /// tracks' median error after 20-39 frames fell from 0.49 to 0.19 px and the mean ATE by a
-  /// seventh, figure_eight's by half (docs/frontend.md, "Track drift").
+  /// seventh, figure_eight's by half (docs/experiments/frontend_tracking.md, "Track drift").
   bool refine_against_template = true;
   int template_radius_px = 7;  ///< the patch is (2r + 1)² pixels
   /// Below this normalized cross-correlation the patch has changed too much (scale, rotation,
@@ -73,13 +73,13 @@ struct FeatureTrackerOptions {
   /// The alignment has converged when no template pixel moves by more than this in a step;
   /// it gives up (and the track takes a new template) after template_max_iterations steps.
   /// 0.03 px takes 22 % fewer steps than 0.01 px, with the same track errors against the truth
-  /// (docs/frontend.md, "The refinement's cost").
+  /// (docs/experiments/frontend_tracking.md, "The refinement's cost").
   double template_epsilon_px = 0.03;
   int template_max_iterations = 15;
   /// track() leaves the refinement to refineTracks(), for the caller to ask for it on the
   /// frames whose observations it keeps: the estimator does on keyframes, the only frames in
   /// its window. Between two of them the tracks follow KLT alone, and the next refinement
-  /// pulls them back onto their first patch (docs/frontend.md, "Refining keyframes only").
+  /// pulls them back onto their first patch (docs/experiments/frontend_tracking.md, "Refining keyframes only").
   bool defer_template_refinement = false;
   // ---- outlier rejection (cv::findFundamentalMat, FM_RANSAC) ----
   double ransac_threshold_px = 1.0;  ///< epipolar distance, pixels of the virtual camera below

@@ -3,7 +3,7 @@
 // KLT from frame to frame adds a small error at every step, and the errors add up along the
 // track, and translational KLT is biased where the patch grows or shrinks (walking towards a
 // surface): it aligns the patch's edges, so a point off a corner's vertex slides along with the
-// scale change (docs/frontend.md, "Track drift"). A track refined against the patch it started
+// scale change (docs/experiments/frontend_tracking.md, "Track drift"). A track refined against the patch it started
 // with, under an affine warp, keeps the error of one alignment. The refinement is affine
 // Lucas-Kanade in the inverse-compositional form (Baker & Matthews 2004) on zero-mean,
 // unit-variance patches, so an exposure change (gain and offset) does not move it either.

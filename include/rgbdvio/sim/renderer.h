@@ -41,7 +41,7 @@ struct RenderOptions {
 
   // ---- depth ----
   bool depth_noise = true;
-  /// σ_z(z) = a z² + b z + c for z > near_limit, σ_near below (Structure Core fit, DESIGN.md).
+  /// σ_z(z) = a z² + b z + c for z > near_limit, σ_near below (Structure Core fit; docs/architecture.md).
   double depth_sigma_a = 0.00155816;
   double depth_sigma_b = -0.00362021;
   double depth_sigma_c = 0.00452812;

@@ -22,7 +22,7 @@
 namespace rgbdvio::sim {
 
 /// The RGB-D camera and its mounting. Defaults: Structure Core colour stream and T_b_c as in
-/// ../shared/data/vcu-rvi/structure_core.yaml (embedded so the tool runs without it).
+/// the VCU-RVI benchmark's structure_core.yaml (embedded so the tool runs without it).
 struct CameraRigOptions {
   double rate_hz = 30.0;
   int width = 640;

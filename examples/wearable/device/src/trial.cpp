@@ -75,7 +75,7 @@ void applyAction(Action& a, Hand& hand, double t, double dt) {
   if (t + dt >= a.start_s + a.duration_s) a.active = false;
 }
 
-/// Structure Core depth noise (the authors' fit, DESIGN.md), metres.
+/// Structure Core depth noise (the authors' fit, docs/architecture.md), metres.
 double depthSigma(double z) {
   return z > 0.75 ? 0.00155816 * z * z - 0.00362021 * z + 0.00452812 : 0.0007;
 }
