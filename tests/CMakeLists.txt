@@ -60,3 +60,15 @@ if(TARGET rgbdvio_run)
                          PASS_REGULAR_EXPRESSION "states match the trajectory" TIMEOUT 300)
   endif()
 endif()
+
+# rgbdvio_eval with several estimates: known ATEs in the --markdown table, label mismatch,
+# a bad estimate kept in the table, the comparison figure, and the single-estimate output
+# unchanged.
+if(TARGET rgbdvio_eval)
+  add_test(NAME rgbdvio_eval_scores_several_estimates
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rgbdvio_eval_multi_test.sh $<TARGET_FILE:rgbdvio_eval>
+                   ${CMAKE_CURRENT_BINARY_DIR}/tmp/eval_multi
+                   ${CMAKE_CURRENT_SOURCE_DIR}/data/eval_multi/single_expected.txt)
+  set_tests_properties(rgbdvio_eval_scores_several_estimates PROPERTIES
+                       PASS_REGULAR_EXPRESSION "multi-estimate evaluation works" TIMEOUT 120)
+endif()

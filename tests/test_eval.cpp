@@ -3,6 +3,7 @@
 #include <rgbdvio/error.h>
 #include <rgbdvio/eval/alignment.h>
 #include <rgbdvio/eval/association.h>
+#include <rgbdvio/eval/comparison.h>
 #include <rgbdvio/eval/oracle_tracks.h>
 #include <rgbdvio/eval/report.h>
 #include <rgbdvio/eval/trajectory_metrics.h>
@@ -12,7 +13,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
+#include <fstream>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "shared_data.h"
@@ -422,6 +425,202 @@ TEST(Evaluation, ReadsFilesOfBothFormatsAndReportsUnreadableOnes) {
   EXPECT_EQ(f_est, TrajectoryFormat::vins_csv);
   EXPECT_LT(r.ate.position_m.rmse, 1e-6);  // files keep 9 significant digits
   EXPECT_THROW(readTrajectory(dir + "/missing.tum"), DataError);
+}
+
+TEST(Evaluation, DetectsAndReadsTheEurocGroundTruthCsv) {
+  // state_groundtruth_estimate0/data.csv: a '#' header, then t_ns, p, q (w x y z), v, b_w, b_a.
+  const std::string dir = test::scratchDir("eval_euroc");
+  const Trajectory gt = wanderingTrajectory(30, 10);
+  std::ofstream out(dir + "/data.csv");
+  out << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+         "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+         "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+  out.precision(12);
+  for (const StampedPose& s : gt) {
+    NavState state;
+    state.t_ns = s.t_ns;
+    state.p_w_b = s.T_w_b.translation();
+    state.q_w_b = s.T_w_b.rotation();
+    state.v_w_b = Eigen::Vector3d(0.5, -0.25, 0.125);
+    writeEurocStateRow(out, state);
+    out << "\n";
+  }
+  out.close();
+  TrajectoryFormat format{};
+  const Trajectory read = readTrajectory(dir + "/data.csv", &format);
+  EXPECT_EQ(format, TrajectoryFormat::euroc_csv);
+  EXPECT_STREQ(trajectoryFormatName(format), "euroc_csv");
+  ASSERT_EQ(read.size(), gt.size());
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    EXPECT_EQ(read[i].t_ns, gt[i].t_ns);
+    EXPECT_LT((read[i].T_w_b.translation() - gt[i].T_w_b.translation()).norm(), 1e-9);  // 12 digits written
+    EXPECT_LT(read[i].T_w_b.rotation().angularDistance(gt[i].T_w_b.rotation()), 1e-9);
+    EXPECT_NEAR(read[i].v_w_b.x(), 0.5, 1e-12);
+  }
+  // A VINS csv (11 fields) is still read as such.
+  writeVinsCsvTrajectory(dir + "/vins.csv", gt);
+  readTrajectory(dir + "/vins.csv", &format);
+  EXPECT_EQ(format, TrajectoryFormat::vins_csv);
+}
+
+// ---- comparison of several estimates ----------------------------------------------------
+
+/// Two circles (radius 1 m, then 2 m, 40 poses each, z = 0, 10 Hz) and an estimate of them
+/// lifted by z = +a, −a, … on the inner and +b, −b, … on the outer circle, then moved by a rigid
+/// transform. With an even count per circle Σz = Σxz = Σyz = 0, so (as in
+/// Ate.MatchesAHandComputedCase) the best alignment undoes the transform and nothing else:
+/// the errors are exactly a and b and the ATE RMSE is √((a² + b²)/2).
+void twoCircles(double a, double b, const Transform& T_est_gt, Trajectory* gt, Trajectory* est) {
+  const int n = 40;
+  for (int k = 0; k < 2 * n; ++k) {
+    const double r = k < n ? 1.0 : 2.0;
+    const double th = 2.0 * kPi * (k % n) / n;
+    const double z = (k < n ? a : b) * (k % 2 == 0 ? 1.0 : -1.0);
+    const Eigen::Vector3d p_gt(r * std::cos(th), r * std::sin(th), 0.0);
+    const Eigen::Quaterniond q_gt = expQuaternion(Eigen::Vector3d(0.0, 0.0, th));
+    gt->push_back(pose(100000000000LL + k * 100000000LL, p_gt, q_gt));
+    const Transform T_gt_b(q_gt, p_gt + Eigen::Vector3d(0.0, 0.0, z));
+    const Transform T_est_b = T_est_gt * T_gt_b;
+    est->push_back(pose(100000000000LL + k * 100000000LL + 3000000, T_est_b.translation(), T_est_b.rotation()));
+  }
+}
+
+TEST(Comparison, ScoresTwoEstimatesOfOneGroundTruthWithTheirKnownAte) {
+  const std::string dir = test::scratchDir("eval_compare");
+  const double a = 0.1;
+  const double b = 0.3;
+  Trajectory gt;
+  Trajectory est_offset;
+  twoCircles(a, b, someRigidTransform(), &gt, &est_offset);
+  Trajectory unused;
+  Trajectory est_rigid;
+  twoCircles(0.0, 0.0, someRigidTransform().inverse(), &unused, &est_rigid);
+  writeTumTrajectory(dir + "/gt.tum", gt);
+  writeVinsCsvTrajectory(dir + "/rigid.csv", est_rigid);
+  writeTumTrajectory(dir + "/offset.tum", est_offset);
+
+  const Trajectory gt_read = readTrajectory(dir + "/gt.tum");
+  const ComparedEstimate rigid = evaluateEstimateFile(gt_read, dir + "/gt.tum", dir + "/rigid.csv", "rigid");
+  const ComparedEstimate offset = evaluateEstimateFile(gt_read, dir + "/gt.tum", dir + "/offset.tum", "offset");
+  ASSERT_TRUE(rigid.scored) << rigid.error;
+  ASSERT_TRUE(offset.scored) << offset.error;
+  EXPECT_EQ(rigid.format, "vins_csv");
+  EXPECT_EQ(offset.format, "tum");
+  EXPECT_EQ(rigid.poses, 80u);
+  EXPECT_EQ(rigid.result.ate.matched, 80u);
+  EXPECT_EQ(offset.result.ate.matched, 80u);
+  // The files keep 9 decimals, so the positions are exact to ~1e-9 m.
+  EXPECT_LT(rigid.result.ate.position_m.rmse, 1e-7);
+  EXPECT_NEAR(offset.result.ate.position_m.rmse, std::sqrt((a * a + b * b) / 2.0), 1e-7);
+  EXPECT_NEAR(offset.result.ate.position_m.min, a, 1e-7);
+  EXPECT_NEAR(offset.result.ate.position_m.max, b, 1e-7);
+  // Each estimate is aligned on its own: the two alignments are different transforms.
+  EXPECT_GT((rigid.result.ate.alignment.p_gt_est - offset.result.ate.alignment.p_gt_est).norm(), 1.0);
+}
+
+TEST(Comparison, AnEstimateThatCannotBeScoredIsKeptWithItsFileNamed) {
+  const std::string dir = test::scratchDir("eval_compare_bad");
+  Trajectory gt;
+  Trajectory est;
+  twoCircles(0.1, 0.3, someRigidTransform(), &gt, &est);
+  for (StampedPose& s : est) s.t_ns += 1000000000000LL;  // 1000 s later: no overlap
+  writeTumTrajectory(dir + "/late.tum", est);
+  test::writeFile(dir + "/bad.csv", "123,1,2\n");
+
+  const ComparedEstimate missing = evaluateEstimateFile(gt, "gt.tum", dir + "/missing.tum", "m");
+  EXPECT_FALSE(missing.scored);
+  EXPECT_NE(missing.error.find(dir + "/missing.tum: cannot open"), std::string::npos) << missing.error;
+  const ComparedEstimate bad = evaluateEstimateFile(gt, "gt.tum", dir + "/bad.csv", "b");
+  EXPECT_FALSE(bad.scored);
+  EXPECT_NE(bad.error.find(dir + "/bad.csv:1:"), std::string::npos) << bad.error;
+  const ComparedEstimate late = evaluateEstimateFile(gt, "gt.tum", dir + "/late.tum", "l");
+  EXPECT_FALSE(late.scored);
+  EXPECT_EQ(late.poses, 80u);
+  EXPECT_NE(late.error.find("evaluating " + dir + "/late.tum against gt.tum: no time overlap"), std::string::npos)
+      << late.error;
+  // A bad option is the caller's error, not the estimate's.
+  EvaluationOptions bad_options;
+  bad_options.association.max_diff_s = -1.0;
+  EXPECT_THROW(evaluateEstimateFile(gt, "gt.tum", dir + "/late.tum", "l", bad_options), ConfigError);
+}
+
+TEST(Comparison, DefaultLabelIsTheFileNameWithoutFolderAndExtension) {
+  EXPECT_EQ(fileStem("peers/vins-rgbd/lab_simple1.csv"), "lab_simple1");
+  EXPECT_EQ(fileStem("run.2.tum"), "run.2");
+  EXPECT_EQ(fileStem("/tmp/noext"), "noext");
+  EXPECT_EQ(fileStem(".hidden"), ".hidden");
+}
+
+TEST(Comparison, MarkdownTableHasARowPerEstimateWithItsFigures) {
+  Trajectory gt;
+  Trajectory est;
+  twoCircles(0.1, 0.3, someRigidTransform(), &gt, &est);
+  ComparedEstimate offset;
+  offset.label = "vins|rgbd";
+  offset.scored = true;
+  offset.result = evaluateTrajectory(gt, est);
+  ComparedEstimate failed;
+  failed.label = "broken";
+  std::vector<ComparedEstimate> rows = {offset, failed};
+
+  const AteResult& a = offset.result.ate;
+  char expected_row[256];
+  std::snprintf(expected_row, sizeof(expected_row),
+                "| vins\\|rgbd | 0.224 | %.2f | %.2f | %.3f | %.2f | %.3f | %.2f | 80 | 7.9 |",
+                a.rmse_percent_of_length, a.gt_length_m, offset.result.rpe_m.translation_m.rmse,
+                offset.result.rpe_m.rotation_deg.rmse, offset.result.rpe_s.translation_m.rmse,
+                offset.result.rpe_s.rotation_deg.rmse);
+  std::istringstream table(comparisonMarkdown(rows, EvaluationOptions()));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(table, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0],
+            "| estimate | ATE RMSE [m] | ATE [% of GT length] | GT length [m] | RPE/1 m [m] | RPE/1 m [deg] | "
+            "RPE/1 s [m] | RPE/1 s [deg] | matched poses | duration [s] |");
+  EXPECT_EQ(lines[1], "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+  EXPECT_EQ(lines[2], expected_row);
+  EXPECT_EQ(lines[3], "| broken | failed | – | – | – | – | – | – | – | – |");
+  // 39 chords 2 r sin(π/40) on each circle and the step from the last inner pose to (2, 0).
+  const double step = (Eigen::Vector2d(2.0, 0.0) - Eigen::Vector2d(std::cos(kPi / 20.0), -std::sin(kPi / 20.0))).norm();
+  EXPECT_NEAR(a.gt_length_m, 39.0 * 2.0 * std::sin(kPi / 40.0) * 3.0 + step, 1e-9);
+
+  // A disabled RPE mode drops its columns; a segment longer than the path shows "–".
+  EvaluationOptions options;
+  options.rpe_delta_s = 0.0;
+  options.rpe_delta_m = 100.0;
+  offset.result = evaluateTrajectory(gt, est, options);
+  rows = {offset};
+  const std::string short_table = comparisonMarkdown(rows, options);
+  EXPECT_EQ(short_table.substr(0, short_table.find('\n')),
+            "| estimate | ATE RMSE [m] | ATE [% of GT length] | GT length [m] | RPE/100 m [m] | RPE/100 m [deg] | "
+            "matched poses | duration [s] |");
+  EXPECT_NE(short_table.find("| 19.38 | – | – | 80 | 7.9 |"), std::string::npos) << short_table;
+}
+
+TEST(Comparison, PlotOfEveryEstimateIsAReadablePng) {
+  Trajectory gt;
+  Trajectory est;
+  twoCircles(0.1, 0.3, someRigidTransform(), &gt, &est);
+  ComparedEstimate offset;
+  offset.label = "offset";
+  offset.scored = true;
+  offset.result = evaluateTrajectory(gt, est);
+  ComparedEstimate failed;
+  failed.label = "broken";
+  const std::vector<ComparedEstimate> rows = {offset, failed};
+  EvaluationInfo info;
+  info.gt_path = "gt.tum";
+  const std::string dir = test::scratchDir("eval_compare_plot");
+  writeComparisonPlot(dir + "/compare.png", gt, rows, info);
+  const cv::Mat img = cv::imread(dir + "/compare.png");
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 1200);
+  writeComparisonPlot(dir + "/none.png", gt, {failed}, info);  // nothing scored: the ground truth alone
+  EXPECT_FALSE(cv::imread(dir + "/none.png").empty());
+  EXPECT_THROW(writeComparisonPlot(dir + "/no/such/folder/plot.png", gt, rows, info), DataError);
+  EXPECT_THROW(writeComparisonPlot(dir + "/empty.png", Trajectory(), rows, info), InputError);
+  info.plot_axes[1] = 0;
+  EXPECT_THROW(writeComparisonPlot(dir + "/axes.png", gt, rows, info), InputError);
 }
 
 // ---- report -----------------------------------------------------------------------------

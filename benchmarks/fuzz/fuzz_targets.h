@@ -57,7 +57,7 @@ inline void writeBytes(const std::filesystem::path& path, const std::string& tex
 
 // ---- single-file targets: `path` holds the input bytes -------------------------------------
 
-/// Read as detected (TUM or VINS csv), by each explicit reader and as EuRoC ground truth.
+/// Read as detected (TUM, VINS csv or EuRoC csv), by each explicit reader and as EuRoC ground truth.
 inline Outcomes runTrajectory(const std::string& path) {
   Outcomes o;
   attempt(&o, [&] {

@@ -504,7 +504,7 @@ class EstimatorRun {
         rgbdvio::EvaluationInfo info;
         info.gt_path = args_.gt.empty() ? args_.dataset + " (ground truth)" : args_.gt;
         info.est_path = args_.out;
-        info.gt_format = gt_format == rgbdvio::TrajectoryFormat::tum ? "tum" : "vins_csv";
+        info.gt_format = rgbdvio::trajectoryFormatName(gt_format);
         info.est_format = "tum";
         info.gt_poses = gt->size();
         info.est_poses = trajectory_.size();

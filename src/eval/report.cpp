@@ -1,7 +1,9 @@
-// Text, JSON and PNG output of a trajectory evaluation. The figure is drawn with OpenCV only.
+// Text, JSON and PNG output of a trajectory evaluation, and the figure of a comparison of
+// several estimates (eval/comparison.h), which shares the drawing. Figures use OpenCV only.
 #include <rgbdvio/eval/report.h>
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/eval/comparison.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -113,6 +115,11 @@ const cv::Scalar kGtColor(40, 40, 40);
 const cv::Scalar kEstColor(30, 70, 225);  // red-orange (BGR)
 const cv::Scalar kErrColor(175, 95, 10);  // blue (BGR)
 const cv::Scalar kRmseColor(30, 70, 225);
+const cv::Scalar kMarkerColor(40, 160, 40);  // green (BGR)
+// Estimates of a comparison, in order (matplotlib's tab10 without its green, which the
+// start/end markers use; BGR).
+const cv::Scalar kSeriesColors[] = {{180, 119, 31},  {14, 127, 255}, {40, 39, 214},  {189, 103, 148}, {75, 86, 140},
+                                    {194, 119, 227}, {34, 189, 188}, {207, 190, 23}, {127, 127, 127}};
 const int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
 void putText(cv::Mat& img, const std::string& text, cv::Point org, double scale, const cv::Scalar& color,
@@ -139,19 +146,39 @@ void dashedLine(cv::Mat& img, cv::Point a, cv::Point b, const cv::Scalar& color,
   }
 }
 
-void drawTopView(cv::Mat& img, const cv::Rect& panel, const EvaluationResult& result, const EvaluationInfo& info) {
-  const AteResult& ate = result.ate;
-  const int ax = info.plot_axes[0];
-  const int ay = info.plot_axes[1];
+/// One path of the top view and its error over time, with the colours to draw them in.
+struct PlotSeries {
+  const std::vector<Eigen::Vector3d>* points = nullptr;  ///< aligned positions
+  const std::vector<int64_t>* t_ns = nullptr;            ///< stamp of each error
+  const std::vector<double>* errors_m = nullptr;
+  double rmse_m = 0.0;
+  cv::Scalar path_color;
+  cv::Scalar error_color;
+};
+
+/// A legend row: a line sample in a colour, the start/end markers, or text alone (greyed).
+struct LegendRow {
+  enum class Sample { line, markers, none };
+  Sample sample = Sample::line;
+  cv::Scalar color;
+  std::string text;
+};
+
+/// Top view of the ground truth p_gt and of every series in the plane of axes ax, ay: equal
+/// scale on both axes, metre grid, start/end markers of the ground truth, legend, scale bar.
+void drawTopView(cv::Mat& img, const cv::Rect& panel, const std::vector<Eigen::Vector3d>& p_gt,
+                 const std::vector<PlotSeries>& series, int ax, int ay, const std::vector<LegendRow>& legend_rows) {
   double x_min = 1e300, x_max = -1e300, y_min = 1e300, y_max = -1e300;
-  for (const auto* list : {&ate.p_gt, &ate.p_est_aligned}) {
-    for (const Eigen::Vector3d& p : *list) {
+  auto extend = [&](const std::vector<Eigen::Vector3d>& list) {
+    for (const Eigen::Vector3d& p : list) {
       x_min = std::min(x_min, p[ax]);
       x_max = std::max(x_max, p[ax]);
       y_min = std::min(y_min, p[ay]);
       y_max = std::max(y_max, p[ay]);
     }
-  }
+  };
+  extend(p_gt);
+  for (const PlotSeries& s : series) extend(*s.points);
   const double span = std::max({x_max - x_min, y_max - y_min, 1e-3});
   // Equal scale on both axes, 6 % margin inside the panel.
   const double px_per_m = 0.88 * std::min(panel.width / std::max(x_max - x_min, 1e-3 * span),
@@ -187,28 +214,34 @@ void drawTopView(cv::Mat& img, const cv::Rect& panel, const EvaluationResult& re
     for (std::size_t i = 1; i < pts.size(); ++i)
       cv::line(img, toPixel(pts[i - 1]), toPixel(pts[i]), color, thick, cv::LINE_AA);
   };
-  drawPath(ate.p_gt, kGtColor, 2);
-  drawPath(ate.p_est_aligned, kEstColor, 2);
+  drawPath(p_gt, kGtColor, 2);
+  for (const PlotSeries& s : series) drawPath(*s.points, s.path_color, 2);
   // Start (circle) and end (square) of the ground truth.
-  cv::circle(img, toPixel(ate.p_gt.front()), 7, cv::Scalar(40, 160, 40), 2, cv::LINE_AA);
-  const cv::Point end = toPixel(ate.p_gt.back());
-  cv::rectangle(img, end - cv::Point(6, 6), end + cv::Point(6, 6), cv::Scalar(40, 160, 40), 2, cv::LINE_AA);
+  cv::circle(img, toPixel(p_gt.front()), 7, kMarkerColor, 2, cv::LINE_AA);
+  const cv::Point end = toPixel(p_gt.back());
+  cv::rectangle(img, end - cv::Point(6, 6), end + cv::Point(6, 6), kMarkerColor, 2, cv::LINE_AA);
 
-  // Legend, top-left inside the panel.
-  const cv::Rect legend(panel.x + 12, panel.y + 12, 330, 100);
+  // Legend, top-left inside the panel; wider than the default only for long labels.
+  int text_width = 0;
+  for (const LegendRow& row : legend_rows) {
+    int baseline = 0;
+    text_width = std::max(text_width, cv::getTextSize(row.text, kFont, 0.5, 1, &baseline).width);
+  }
+  const int legend_width = std::min(panel.width - 24, std::max(330, text_width + 75));
+  const cv::Rect legend(panel.x + 12, panel.y + 12, legend_width, 28 + 24 * static_cast<int>(legend_rows.size()));
   cv::rectangle(img, legend, cv::Scalar(255, 255, 255), cv::FILLED);
   cv::rectangle(img, legend, kAxisText, 1);
   int ly = legend.y + 22;
-  cv::line(img, {legend.x + 10, ly - 5}, {legend.x + 50, ly - 5}, kGtColor, 2, cv::LINE_AA);
-  putText(img, "ground truth", {legend.x + 60, ly}, 0.5, kBlack);
-  ly += 24;
-  cv::line(img, {legend.x + 10, ly - 5}, {legend.x + 50, ly - 5}, kEstColor, 2, cv::LINE_AA);
-  putText(img, format("estimate, %s-aligned", info.options.sim3 ? "Sim(3)" : "SE(3)"), {legend.x + 60, ly}, 0.5,
-          kBlack);
-  ly += 24;
-  cv::circle(img, {legend.x + 22, ly - 5}, 6, cv::Scalar(40, 160, 40), 2, cv::LINE_AA);
-  cv::rectangle(img, cv::Point(legend.x + 33, ly - 10), cv::Point(legend.x + 43, ly), cv::Scalar(40, 160, 40), 2);
-  putText(img, "start / end of ground truth", {legend.x + 60, ly}, 0.5, kBlack);
+  for (const LegendRow& row : legend_rows) {
+    if (row.sample == LegendRow::Sample::line) {
+      cv::line(img, {legend.x + 10, ly - 5}, {legend.x + 50, ly - 5}, row.color, 2, cv::LINE_AA);
+    } else if (row.sample == LegendRow::Sample::markers) {
+      cv::circle(img, {legend.x + 22, ly - 5}, 6, kMarkerColor, 2, cv::LINE_AA);
+      cv::rectangle(img, cv::Point(legend.x + 33, ly - 10), cv::Point(legend.x + 43, ly), kMarkerColor, 2);
+    }
+    putText(img, row.text, {legend.x + 60, ly}, 0.5, row.sample == LegendRow::Sample::none ? kAxisText : kBlack);
+    ly += 24;
+  }
 
   // Scale bar, bottom-right inside the panel: a 1-2-5 length close to a fifth of the width.
   const double bar_m = niceFloor(0.2 * panel.width / px_per_m);
@@ -222,12 +255,18 @@ void drawTopView(cv::Mat& img, const cv::Rect& panel, const EvaluationResult& re
   putTextAligned(img, format("%g m", bar_m), {(b0.x + b1.x) / 2, b0.y - 12}, 0.55, kBlack, true);
 }
 
-void drawErrorPanel(cv::Mat& img, const cv::Rect& panel, const EvaluationResult& result) {
-  const AteResult& ate = result.ate;
-  const double t0 = nsToSeconds(ate.t_ns.front());
-  const double duration = std::max(ate.duration_s, 1e-3);
-  const double y_step = niceStep(std::max(ate.position_m.max, 1e-6) / 4.0);
-  const double y_top = std::max(1.0, std::ceil(ate.position_m.max / y_step)) * y_step;
+/// Position error of every series over time since t0_ns, each RMSE as a dashed line. With
+/// rmse_label (one series) the RMSE is also written above the panel.
+void drawErrorPanel(cv::Mat& img, const cv::Rect& panel, const std::vector<PlotSeries>& series, int64_t t0_ns,
+                    double duration_s, bool rmse_label) {
+  const double t0 = nsToSeconds(t0_ns);
+  const double duration = std::max(duration_s, 1e-3);
+  double e_max = 0.0;
+  for (const PlotSeries& s : series) {
+    for (double e : *s.errors_m) e_max = std::max(e_max, e);
+  }
+  const double y_step = niceStep(std::max(e_max, 1e-6) / 4.0);
+  const double y_top = std::max(1.0, std::ceil(e_max / y_step)) * y_step;
   const double t_step = niceStep(duration / 10.0);
   auto toPixel = [&](double t, double e) {
     return cv::Point(cvRound(panel.x + (t - t0) / duration * panel.width),
@@ -244,20 +283,44 @@ void drawErrorPanel(cv::Mat& img, const cv::Rect& panel, const EvaluationResult&
     putTextAligned(img, tickLabel(t, t_step), {u, panel.y + panel.height + 18}, 0.45, kAxisText, true);
   }
   cv::rectangle(img, panel, kAxisText, 1);
-  for (std::size_t i = 1; i < ate.errors_m.size(); ++i) {
-    cv::line(img, toPixel(nsToSeconds(ate.t_ns[i - 1]), ate.errors_m[i - 1]),
-             toPixel(nsToSeconds(ate.t_ns[i]), ate.errors_m[i]), kErrColor, 2, cv::LINE_AA);
+  for (const PlotSeries& s : series) {
+    const std::vector<int64_t>& t_ns = *s.t_ns;
+    const std::vector<double>& errors = *s.errors_m;
+    for (std::size_t i = 1; i < errors.size(); ++i) {
+      cv::line(img, toPixel(nsToSeconds(t_ns[i - 1]), errors[i - 1]), toPixel(nsToSeconds(t_ns[i]), errors[i]),
+               s.error_color, 2, cv::LINE_AA);
+    }
   }
-  const int v_rmse = toPixel(t0, ate.position_m.rmse).y;
-  dashedLine(img, {panel.x, v_rmse}, {panel.x + panel.width, v_rmse}, kRmseColor, 2);
-  // The RMSE label sits above the panel, beside a dashed sample, so that it hides no data.
-  const int label_y = panel.y - 8;
-  dashedLine(img, {panel.x + panel.width - 190, label_y - 5}, {panel.x + panel.width - 130, label_y - 5}, kRmseColor,
-             2);
-  putText(img, format("RMSE %.3f m", ate.position_m.rmse), {panel.x + panel.width - 120, label_y}, 0.5, kRmseColor);
+  for (const PlotSeries& s : series) {
+    const int v_rmse = toPixel(t0, s.rmse_m).y;
+    dashedLine(img, {panel.x, v_rmse}, {panel.x + panel.width, v_rmse}, rmse_label ? kRmseColor : s.path_color, 2);
+  }
+  if (rmse_label && series.size() == 1) {
+    // The RMSE label sits above the panel, beside a dashed sample, so that it hides no data.
+    const int label_y = panel.y - 8;
+    dashedLine(img, {panel.x + panel.width - 190, label_y - 5}, {panel.x + panel.width - 130, label_y - 5}, kRmseColor,
+               2);
+    putText(img, format("RMSE %.3f m", series.front().rmse_m), {panel.x + panel.width - 120, label_y}, 0.5, kRmseColor);
+  }
   putText(img, "position error [m]", {panel.x - 60, panel.y - 8}, 0.55, kBlack);
-  putTextAligned(img, "time since first matched pose [s]", {panel.x + panel.width / 2, panel.y + panel.height + 40},
-                 0.55, kBlack, true);
+  const char* time_axis = rmse_label ? "time since first matched pose [s]" : "time since the earliest matched pose [s]";
+  putTextAligned(img, time_axis, {panel.x + panel.width / 2, panel.y + panel.height + 40}, 0.55, kBlack, true);
+}
+
+void checkPlotAxes(const char* who, const int plot_axes[2]) {
+  if (plot_axes[0] < 0 || plot_axes[0] > 2 || plot_axes[1] < 0 || plot_axes[1] > 2 || plot_axes[0] == plot_axes[1]) {
+    throw InputError(std::string(who) + ": plot_axes must be two different indices among 0 (x), 1 (y), 2 (z)");
+  }
+}
+
+void writePng(const std::string& png_path, const cv::Mat& img) {
+  bool ok = false;
+  try {
+    ok = cv::imwrite(png_path, img);
+  } catch (const cv::Exception& e) {
+    throw DataError(png_path + ": cannot write the PNG (" + e.what() + ")");
+  }
+  if (!ok) throw DataError(png_path + ": cannot write the PNG");
 }
 
 /// The file name with its parent folder ("vins-mono/lab_simple1.csv"): peers' files share names.
@@ -335,10 +398,7 @@ std::string evaluationJson(const EvaluationResult& r, const EvaluationInfo& info
 }
 
 void writeEvaluationPlot(const std::string& png_path, const EvaluationResult& result, const EvaluationInfo& info) {
-  if (info.plot_axes[0] < 0 || info.plot_axes[0] > 2 || info.plot_axes[1] < 0 || info.plot_axes[1] > 2 ||
-      info.plot_axes[0] == info.plot_axes[1]) {
-    throw InputError("writeEvaluationPlot: plot_axes must be two different indices among 0 (x), 1 (y), 2 (z)");
-  }
+  checkPlotAxes("writeEvaluationPlot", info.plot_axes);
   const int width = 1200;
   const cv::Rect top(90, 80, 1080, 720);
   const cv::Rect bottom(90, 880, 1080, 220);
@@ -351,15 +411,79 @@ void writeEvaluationPlot(const std::string& png_path, const EvaluationResult& re
                  a.position_m.rmse, a.rmse_percent_of_length, a.gt_length_m, a.position_m.median, a.position_m.max,
                  a.matched, a.duration_s),
           {90, 56}, 0.55, kAxisText, 1);
-  drawTopView(img, top, result, info);
-  drawErrorPanel(img, bottom, result);
-  bool ok = false;
-  try {
-    ok = cv::imwrite(png_path, img);
-  } catch (const cv::Exception& e) {
-    throw DataError(png_path + ": cannot write the PNG (" + e.what() + ")");
+  PlotSeries s;
+  s.points = &a.p_est_aligned;
+  s.t_ns = &a.t_ns;
+  s.errors_m = &a.errors_m;
+  s.rmse_m = a.position_m.rmse;
+  s.path_color = kEstColor;
+  s.error_color = kErrColor;
+  const std::vector<LegendRow> legend = {
+      {LegendRow::Sample::line, kGtColor, "ground truth"},
+      {LegendRow::Sample::line, kEstColor, format("estimate, %s-aligned", info.options.sim3 ? "Sim(3)" : "SE(3)")},
+      {LegendRow::Sample::markers, kMarkerColor, "start / end of ground truth"}};
+  drawTopView(img, top, a.p_gt, {s}, info.plot_axes[0], info.plot_axes[1], legend);
+  drawErrorPanel(img, bottom, {s}, a.t_ns.front(), a.duration_s, true);
+  writePng(png_path, img);
+}
+
+void writeComparisonPlot(const std::string& png_path, const Trajectory& gt,
+                         const std::vector<ComparedEstimate>& estimates, const EvaluationInfo& info) {
+  checkPlotAxes("writeComparisonPlot", info.plot_axes);
+  if (gt.empty()) throw InputError("writeComparisonPlot: empty ground truth");
+  // The whole ground truth: each estimate is matched to its own part of it.
+  std::vector<Eigen::Vector3d> p_gt;
+  p_gt.reserve(gt.size());
+  for (const StampedPose& s : gt) p_gt.push_back(s.T_w_b.translation());
+
+  std::vector<PlotSeries> series;
+  std::vector<LegendRow> legend = {{LegendRow::Sample::line, kGtColor, "ground truth"}};
+  const std::size_t n_colors = sizeof(kSeriesColors) / sizeof(kSeriesColors[0]);
+  int64_t t_first = 0, t_last = 0;
+  std::size_t scored = 0;
+  for (std::size_t i = 0; i < estimates.size(); ++i) {
+    const ComparedEstimate& e = estimates[i];
+    const cv::Scalar& color = kSeriesColors[i % n_colors];
+    if (!e.scored) {
+      // Listed, so that a failed estimate does not silently vanish from the figure either.
+      legend.push_back({LegendRow::Sample::none, color, e.label + ": not scored"});
+      continue;
+    }
+    const AteResult& a = e.result.ate;
+    PlotSeries s;
+    s.points = &a.p_est_aligned;
+    s.t_ns = &a.t_ns;
+    s.errors_m = &a.errors_m;
+    s.rmse_m = a.position_m.rmse;
+    s.path_color = color;
+    s.error_color = color;
+    series.push_back(s);
+    legend.push_back({LegendRow::Sample::line, color, format("%s: ATE %.3f m", e.label.c_str(), s.rmse_m)});
+    t_first = scored == 0 ? a.t_ns.front() : std::min(t_first, a.t_ns.front());
+    t_last = scored == 0 ? a.t_ns.back() : std::max(t_last, a.t_ns.back());
+    ++scored;
   }
-  if (!ok) throw DataError(png_path + ": cannot write the PNG");
+  legend.push_back({LegendRow::Sample::markers, kMarkerColor, "start / end of ground truth"});
+  if (scored == 0) {  // an empty error panel over the ground truth's time span
+    t_first = gt.front().t_ns;
+    t_last = gt.back().t_ns;
+  }
+
+  const int width = 1200;
+  const cv::Rect top(90, 80, 1080, 720);
+  const cv::Rect bottom(90, 880, 1080, 220);
+  cv::Mat img(1170, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  putText(img,
+          format("%zu estimate%s vs %s", estimates.size(), estimates.size() == 1 ? "" : "s",
+                 shortName(info.gt_path).c_str()),
+          {90, 30}, 0.65, kBlack, 1);
+  putText(img,
+          format("each %s-aligned to the ground truth on its own (Umeyama on positions); %zu of %zu scored",
+                 info.options.sim3 ? "Sim(3)" : "SE(3)", scored, estimates.size()),
+          {90, 56}, 0.55, kAxisText, 1);
+  drawTopView(img, top, p_gt, series, info.plot_axes[0], info.plot_axes[1], legend);
+  drawErrorPanel(img, bottom, series, t_first, nsToSeconds(t_last - t_first), false);
+  writePng(png_path, img);
 }
 
 }  // namespace rgbdvio

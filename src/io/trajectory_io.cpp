@@ -2,6 +2,7 @@
 
 #include <rgbdvio/error.h>
 #include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/io/asl_dataset.h>
 
 #include <cerrno>
 #include <cmath>
@@ -166,6 +167,18 @@ Trajectory readVinsCsvTrajectory(const std::string& path) {
   return traj;
 }
 
+const char* trajectoryFormatName(TrajectoryFormat format) {
+  switch (format) {
+    case TrajectoryFormat::tum:
+      return "tum";
+    case TrajectoryFormat::vins_csv:
+      return "vins_csv";
+    case TrajectoryFormat::euroc_csv:
+      return "euroc_csv";
+  }
+  return "unknown";
+}
+
 Trajectory readTrajectory(const std::string& path, TrajectoryFormat* detected) {
   std::ifstream in = openForReading(path);
   std::string line;
@@ -174,12 +187,23 @@ Trajectory readTrajectory(const std::string& path, TrajectoryFormat* detected) {
     if (isSkippable(line)) continue;
     const size_t comma = line.find(',');
     if (comma != std::string::npos && line.substr(0, comma).find('.') == std::string::npos) {
-      format = TrajectoryFormat::vins_csv;
+      // VINS writes at most 11 fields; EuRoC's ground truth adds the two biases (17 fields).
+      std::vector<std::string> fields;
+      parseNumbers(line, ',', &fields);
+      format = fields.size() > 11 ? TrajectoryFormat::euroc_csv : TrajectoryFormat::vins_csv;
     }
     break;
   }
   if (detected != nullptr) *detected = format;
-  return format == TrajectoryFormat::vins_csv ? readVinsCsvTrajectory(path) : readTumTrajectory(path);
+  switch (format) {
+    case TrajectoryFormat::vins_csv:
+      return readVinsCsvTrajectory(path);
+    case TrajectoryFormat::euroc_csv:
+      return readEurocGroundTruthCsv(path);
+    case TrajectoryFormat::tum:
+      break;
+  }
+  return readTumTrajectory(path);
 }
 
 void writeTumTrajectory(const std::string& path, const Trajectory& traj) {

@@ -13,7 +13,7 @@ namespace rgbdvio {
 struct EvaluationInfo {
   std::string gt_path;
   std::string est_path;
-  std::string gt_format;  ///< "tum" or "vins_csv"
+  std::string gt_format;  ///< trajectoryFormatName: "tum", "vins_csv" or "euroc_csv"
   std::string est_format;
   std::size_t gt_poses = 0;
   std::size_t est_poses = 0;

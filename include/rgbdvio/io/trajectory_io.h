@@ -1,5 +1,6 @@
-// Trajectory files: TUM (`t tx ty tz qx qy qz qw`, seconds) and the VINS csv output
-// (`t_ns, px, py, pz, qw, qx, qy, qz, vx, vy, vz,`), read, written and told apart.
+// Trajectory files: TUM (`t tx ty tz qx qy qz qw`, seconds), the VINS csv output
+// (`t_ns, px, py, pz, qw, qx, qy, qz, vx, vy, vz,`) and EuRoC's state ground truth
+// (`t_ns, p, q (w x y z), v, b_w, b_a`), read, written and told apart.
 #pragma once
 
 #include <rgbdvio/geometry/transform.h>
@@ -24,7 +25,10 @@ struct StampedPose {
 
 using Trajectory = std::vector<StampedPose>;
 
-enum class TrajectoryFormat { tum, vins_csv };
+enum class TrajectoryFormat { tum, vins_csv, euroc_csv };
+
+/// "tum", "vins_csv" or "euroc_csv": the name printed by the evaluator and in its JSON.
+const char* trajectoryFormatName(TrajectoryFormat format);
 
 /// Reads a TUM file. Lines starting with '#' and blank lines are skipped. Throws DataError
 /// naming the file and line for a malformed row, a non-unit quaternion (|q| off by > 1e-3) or
@@ -34,8 +38,10 @@ Trajectory readTumTrajectory(const std::string& path);
 /// Reads a VINS csv file (a trailing comma is allowed; velocity columns optional). Same errors.
 Trajectory readVinsCsvTrajectory(const std::string& path);
 
-/// Detects the format from the first data row (comma-separated with an integer nanosecond
-/// stamp → VINS csv, else TUM) and reads it.
+/// Detects the format from the first data row and reads it: comma-separated with an integer
+/// nanosecond stamp is VINS csv (8 or 11 fields) or, with more than 11 fields, EuRoC's state
+/// ground truth (state_groundtruth_estimate0/data.csv, read by readEurocGroundTruthCsv in
+/// io/asl_dataset.h); anything else is TUM.
 Trajectory readTrajectory(const std::string& path, TrajectoryFormat* detected = nullptr);
 
 /// Writes TUM with nanosecond-exact seconds (9 decimals) and 9-digit poses.
