@@ -2,6 +2,7 @@
 // broken files give a ConfigError naming the file and the field.
 #include "shared_data.h"
 
+#include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/io/calibration.h>
 
 #include <gtest/gtest.h>
@@ -117,6 +118,30 @@ TEST(Calibration, AccelerometerUnitsFromTheFile) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("imu_accel_unit"), std::string::npos) << e.what();
   }
+}
+
+TEST(Calibration, RollingShutterAndDepthTimingFromTheFile) {
+  const std::string dir = scratchDir("calibration_rolling_shutter");
+  EXPECT_DOUBLE_EQ(loadVinsConfig((writeFile(dir + "/none.yaml", kValidVins), dir + "/none.yaml")).rolling_shutter_tr_s,
+                   0.0);
+  writeFile(dir + "/rs.yaml",
+            std::string(kValidVins) + "rolling_shutter: 1\nrolling_shutter_tr: 0.03\ndepth_td: -0.02\n");
+  const SensorCalibration rs = loadVinsConfig(dir + "/rs.yaml");
+  EXPECT_DOUBLE_EQ(rs.rolling_shutter_tr_s, 0.03);
+  EXPECT_DOUBLE_EQ(rs.depth_td_s, -0.02);
+  const EstimatorOptions o = EstimatorOptions::fromCalibration(rs);
+  EXPECT_DOUBLE_EQ(o.rolling_shutter_readout_s, 0.03);
+  EXPECT_DOUBLE_EQ(o.tracker.rolling_shutter_readout_s, 0.03);
+  EXPECT_DOUBLE_EQ(o.tracker.depth_time_offset_s, -0.02);
+  EXPECT_DOUBLE_EQ(o.imu_noise.gyro_noise_density, rs.imu_noise.gyro_noise_density);
+  EXPECT_DOUBLE_EQ(o.tracker.depth.max_depth_m, rs.depth.max_depth_m);
+  // VINS writes the readout even for a global shutter: rolling_shutter: 0 switches it off.
+  writeFile(dir + "/gs.yaml", std::string(kValidVins) + "rolling_shutter: 0\nrolling_shutter_tr: 0.03\n");
+  EXPECT_DOUBLE_EQ(loadVinsConfig(dir + "/gs.yaml").rolling_shutter_tr_s, 0.0);
+  writeFile(dir + "/bad.yaml", std::string(kValidVins) + "rolling_shutter: 2\n");
+  EXPECT_THROW(loadVinsConfig(dir + "/bad.yaml"), ConfigError);
+  writeFile(dir + "/neg.yaml", std::string(kValidVins) + "rolling_shutter_tr: -0.01\n");
+  EXPECT_THROW(loadVinsConfig(dir + "/neg.yaml"), ConfigError);
 }
 
 TEST(Calibration, BrokenFilesNameTheFileAndField) {

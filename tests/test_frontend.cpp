@@ -8,6 +8,7 @@
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/frontend/patch_template.h>
+#include <rgbdvio/frontend/rolling_shutter.h>
 #include <rgbdvio/geometry/so3.h>
 
 #include <opencv2/calib3d.hpp>
@@ -710,6 +711,65 @@ TEST(KeyframeSelector, StillCameraGetsAKeyframeEveryMaxInterval) {
   EXPECT_EQ(count, 1);
   o.max_interval_s = -1.0;
   EXPECT_THROW(KeyframeSelector(460.0, o), ConfigError);
+}
+
+// A camera turning in place: no parallax after de-rotation, while its features leave the image
+// and new ones replace them. Once fewer than half of the keyframe's features are left, the next
+// keyframe must come, before the window loses every track it shares with the last one.
+TEST(KeyframeSelector, KeyframeWhenMostOfTheLastKeyframesFeaturesAreGone) {
+  const auto frameWithIds = [](uint64_t first, uint64_t count, int64_t t_ns) {
+    FrameFeatures ff;
+    ff.t_ns = t_ns;
+    for (uint64_t id = first; id < first + count; ++id) {
+      TrackedFeature f;
+      f.id = id;
+      f.xy = Eigen::Vector2d(0.001 * static_cast<double>(id % 40), 0.001 * static_cast<double>(id / 40));
+      ff.features.push_back(f);
+    }
+    ff.num_tracked = static_cast<int>(count);
+    return ff;
+  };
+  KeyframeSelectorOptions o;
+  KeyframeSelector selector(460.0, o);
+  ASSERT_TRUE(selector.decide(frameWithIds(0, 100, 0)).is_keyframe);
+  // 60 of the 100 still tracked (40 replaced by new ids): no keyframe yet.
+  EXPECT_FALSE(selector.decide(frameWithIds(40, 100, kFramePeriodNs)).is_keyframe);
+  // 45 of them left: below half.
+  const KeyframeDecision d = selector.decide(frameWithIds(55, 100, 2 * kFramePeriodNs));
+  EXPECT_TRUE(d.is_keyframe);
+  EXPECT_EQ(d.reason, KeyframeReason::few_common);
+  EXPECT_EQ(d.num_common, 45);
+
+  o.min_common_fraction = 0.0;  // the absolute count alone (min_common = 10) would wait
+  KeyframeSelector absolute(460.0, o);
+  absolute.decide(frameWithIds(0, 100, 0));
+  EXPECT_FALSE(absolute.decide(frameWithIds(55, 100, kFramePeriodNs)).is_keyframe);
+  o.min_common_fraction = 1.5;
+  EXPECT_THROW(KeyframeSelector(460.0, o), ConfigError);
+}
+
+// Row v of a rolling-shutter image is seen t_r (v/H − 1/2) after the middle row: a feature moving
+// at ẋ is moved back by ẋ times that, the middle row stays, a new feature (no velocity) stays.
+TEST(RollingShutter, MovesEachTrackToTheMiddleRowsTime) {
+  FrameFeatures ff;
+  TrackedFeature top;
+  top.uv = Eigen::Vector2d(100.0, 0.0);
+  top.xy = Eigen::Vector2d(0.1, -0.4);
+  top.velocity_xy_s = Eigen::Vector2d(2.0, 0.0);
+  TrackedFeature middle = top;
+  middle.uv.y() = 240.0;
+  TrackedFeature fresh = top;
+  fresh.velocity_xy_s.setZero();
+  ff.features = {top, middle, fresh};
+  compensateRollingShutter(&ff, 480, 0.03);
+  // Row 0 is exposed 15 ms before the middle: the feature was then 0.03 behind where it will be.
+  EXPECT_NEAR(ff.features[0].xy.x(), 0.1 + 2.0 * 0.015, 1e-12);
+  EXPECT_DOUBLE_EQ(ff.features[1].xy.x(), 0.1);
+  EXPECT_DOUBLE_EQ(ff.features[2].xy.x(), 0.1);
+  EXPECT_DOUBLE_EQ(rollingShutterRowTime(480.0, 480, 0.03), 0.015);
+  FrameFeatures same = ff;
+  compensateRollingShutter(&same, 480, 0.0);
+  EXPECT_EQ(same.features[0].xy, ff.features[0].xy) << "a global shutter changes nothing";
 }
 
 }  // namespace

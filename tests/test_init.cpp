@@ -262,6 +262,28 @@ TEST(VisualInertialAlignment, RejectsStructureScaledBy1_3) {
   EXPECT_NEAR(r.free_scale, 1.0 / 1.3, 0.05) << "the check must see the corruption, not noise";
 }
 
+// A camera turning in place: the IMU cannot tell the scale (the free estimate is noise), so
+// the check must not fail; the depth gives the scale. A moving window scaled by 1.3 is still
+// refused (RejectsStructureScaledBy1_3), and so is this one when the check is forced.
+TEST(VisualInertialAlignment, ScaleCheckPassesWhenTheWindowCannotObserveTheScale) {
+  WindowOptions wo;
+  wo.motion_amplitude = 0.002;
+  wo.imu_noise = true;
+  wo.seed = 5;
+  SyntheticWindow w = makeWindow(wo);
+  const VisualInertialAlignmentResult r =
+      alignVisualInertial(trueCameraPosesInC0(w), w.preintegrations, w.T_b_c, {}, initOptions().alignment);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_LT(compare(r.states, w).gravity_deg, 1.0);
+  VisualInertialAlignmentOptions forced = initOptions().alignment;
+  forced.min_scale_check_translation_m = 0.0;
+  forced.free_lever_arm_in_check = false;
+  const VisualInertialAlignmentResult f =
+      alignVisualInertial(trueCameraPosesInC0(w), w.preintegrations, w.T_b_c, {}, forced);
+  EXPECT_FALSE(f.ok && std::abs(f.free_scale - 1.0) < forced.max_scale_error)
+      << "forced, the check sees a scale of noise: " << f.free_scale << " ± " << f.free_scale_std;
+}
+
 TEST(VisualInertialAlignment, RejectsWrongRotations) {
   SyntheticWindow w = makeWindow({});
   std::vector<Transform> poses = trueCameraPosesInC0(w);

@@ -116,12 +116,14 @@ TEST(RecordingCamera, PresetsAndFolderNames) {
     EXPECT_NE(std::string(e.what()).find("tum_fr3"), std::string::npos) << e.what();
   }
   const std::string dir = scratchDir("recording_camera");
-  test::writeFile(dir + "/cam.yaml", "%YAML:1.0\nimage_width: 640\nimage_height: 480\nfx: 500.0\nfy: 501\n"
-                                     "cx: 320\ncy: 240\nk1: 0.1\ndepth_scale: 1000\n");
+  test::writeFile(dir + "/cam.yaml",
+                  "%YAML:1.0\nimage_width: 640\nimage_height: 480\nfx: 500.0\nfy: 501\n"
+                  "cx: 320\ncy: 240\nk1: 0.1\ndepth_scale: 1000\nrolling_shutter_tr: 0.02\n");
   const RecordingCamera c = loadRecordingCamera(dir + "/cam.yaml");
   EXPECT_DOUBLE_EQ(c.fy, 501.0);
   EXPECT_DOUBLE_EQ(c.distortion[0], 0.1);
   EXPECT_DOUBLE_EQ(c.depth_scale, 1000.0);
+  EXPECT_DOUBLE_EQ(c.rolling_shutter_tr_s, 0.02);
   test::writeFile(dir + "/bad.yaml", "%YAML:1.0\nimage_width: 640\nimage_height: 480\nfx: 500.0\n");
   EXPECT_THROW(loadRecordingCamera(dir + "/bad.yaml"), ConfigError);
 }
@@ -164,6 +166,8 @@ TEST(RecordingConverter, ConvertsTheRealTumClipIntoADatasetTheReadersOpen) {
   EXPECT_NEAR(cal.camera.fx(), r.undistorted_camera.fx(), 1e-6);
   EXPECT_DOUBLE_EQ(cal.depth.depth_scale, 5000.0);
   EXPECT_TRUE(cal.T_b_c.isApprox(Transform::identity()));
+  EXPECT_DOUBLE_EQ(cal.rolling_shutter_tr_s, o.camera.rolling_shutter_tr_s);
+  EXPECT_GT(cal.rolling_shutter_tr_s, 0.0) << "the Kinect's colour camera has a rolling shutter";
   size_t frames = 0;
   size_t with_depth = 0;
   size_t imu = 0;

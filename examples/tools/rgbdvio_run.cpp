@@ -96,6 +96,8 @@ const char* kUsage =
     "                   --out is then needed per line, not on the command line. The runs take\n"
     "                   turns on one thread (timings are each estimator's own; peak memory is the\n"
     "                   process's)\n"
+    "  --verbose        print each new message of the estimator (why an initialization attempt\n"
+    "                   failed, what it skipped), not only resets\n"
     "  --quiet          no progress lines\n"
     "  -h, --help       show this help\n"
     "\n"
@@ -112,6 +114,7 @@ struct Arguments {
   bool no_gt = false;
   bool oracle_tracks = false;
   bool quiet = false;
+  bool verbose = false;  ///< every new message of the estimator (initialization failures, skips)
   bool estimate_td = false;
   bool estimate_extrinsic = false;
   bool estimate_depth_scale = false;
@@ -195,6 +198,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->sim_seed = value();
     } else if (s == "--batch") {
       a->batch = value();
+    } else if (s == "--verbose") {
+      a->verbose = true;
     } else if (s == "--quiet") {
       a->quiet = true;
     } else if (!s.empty() && s[0] == '-') {
@@ -350,19 +355,11 @@ std::vector<Arguments> readBatch(const Arguments& global) {
 }
 
 rgbdvio::EstimatorOptions estimatorOptionsFor(const Arguments& args, const rgbdvio::SensorCalibration& cal) {
-  rgbdvio::EstimatorOptions options;
+  rgbdvio::EstimatorOptions options = rgbdvio::EstimatorOptions::fromCalibration(cal);
   options.mode = args.mode;
-  options.imu_noise = cal.imu_noise;
-  options.g_norm = cal.g_norm;
-  options.td_s = cal.td_s;
   options.estimate_td = args.estimate_td;
   options.estimate_extrinsic = args.estimate_extrinsic;
   options.estimate_depth_scale = args.estimate_depth_scale;
-  options.min_depth_m = cal.depth.min_depth_m;
-  options.max_depth_m = cal.depth.max_depth_m;
-  options.near_depth_m = cal.depth.near_depth_m;
-  options.tracker.depth.min_depth_m = cal.depth.min_depth_m;
-  options.tracker.depth.max_depth_m = cal.depth.max_depth_m;
   options.num_threads = args.threads;
   if (!args.options_file.empty()) rgbdvio::loadEstimatorOptions(args.options_file, &options);
   for (const std::string& a : args.option_assignments) rgbdvio::setEstimatorOptionAssignment(&options, a);
@@ -397,7 +394,7 @@ class EstimatorRun {
       timing_log_.open(args_.timing_csv);
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
       timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
-                     "features,features_with_depth,resident_mb,td_ms,map_ms\n";
+                     "features,features_with_depth,resident_mb,td_ms,map_ms,imu_chi2\n";
     }
     if (!args_.states_csv.empty()) {
       states_log_.open(args_.states_csv);
@@ -594,8 +591,8 @@ class EstimatorRun {
                   << rgbdvio::toString(r.status) << "," << (r.is_keyframe ? 1 : 0) << "," << fmt(r.timing.total_ms)
                   << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
                   << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
-                  << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << ","
-                  << fmt(1e3 * r.td_s) << "," << fmt(r.timing.map_ms) << "\n";
+                  << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << "," << fmt(1e3 * r.td_s)
+                  << "," << fmt(r.timing.map_ms) << "," << fmt(r.imu_chi2) << "\n";
     }
     if (states_log_.is_open() && r.has_pose) {
       rgbdvio::writeEurocStateRow(states_log_, r.state);
@@ -614,7 +611,8 @@ class EstimatorRun {
       p.v_w_b = r.state.v_w_b;
       if (trajectory_.empty() || p.t_ns > trajectory_.back().t_ns) trajectory_.push_back(p);
     }
-    if (!r.message.empty() && r.message.find("reset") != std::string::npos && !args_.quiet) {
+    const bool report = args_.verbose ? r.message != last_message_ : r.message.find("reset") != std::string::npos;
+    if (!r.message.empty() && report && !args_.quiet) {
       std::cerr << "rgbdvio_run: " << (args_.batch_name.empty() ? "" : args_.batch_name + ": ")
                 << "t=" << fmt(1e-9 * static_cast<double>(r.t_ns)) << " s: " << r.message << "\n";
     }

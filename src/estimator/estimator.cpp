@@ -2,8 +2,8 @@
 
 #include <rgbdvio/estimator/feature_map.h>
 #include <rgbdvio/estimator/keyframe_map.h>
-#include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/heading_position_prior.h>
+#include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/pose_prior.h>
@@ -11,6 +11,7 @@
 #include <rgbdvio/factors/state_blocks.h>
 #include <rgbdvio/factors/vision_factors.h>
 #include <rgbdvio/frontend/binary_descriptor.h>
+#include <rgbdvio/frontend/rolling_shutter.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/imu/preintegration.h>
 #include <rgbdvio/init/epnp_ransac.h>
@@ -28,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -117,6 +119,7 @@ class Estimator::Impl {
     options_.validate();
     td_[0] = options_.td_s;
     packExtrinsic();
+    pixel_sigma_px_ = options_.pixel_sigma_px;
     sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
   }
 
@@ -190,6 +193,8 @@ class Estimator::Impl {
   void matchToMap(Keyframe& kf);
   StoredKeyframe storedKeyframe(const Keyframe& kf) const;
   std::string detectFailure() const;
+  double imuChi2PerDof() const;
+
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
                        const std::shared_ptr<Preintegration>& preint, int* num_used);
   int countUsableLandmarks(const FrameFeatures& features) const;
@@ -212,7 +217,8 @@ class Estimator::Impl {
   FeatureTracker tracker_;
   KeyframeSelector selector_;
   PoseManifold pose_manifold_;
-  double sigma_normalized_ = 0.0;
+  double pixel_sigma_px_ = 1.0;    ///< σ_τ in force (adapt_pixel_sigma), pixels
+  double sigma_normalized_ = 0.0;  ///< the same over the focal length
   double td_[1] = {0.0};
   /// The depth camera's scale s (a reading is s times the true depth); constant 1 unless
   /// estimate_depth_scale.
@@ -465,6 +471,7 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
   // Only keyframes enter the window: with tracker.defer_template_refinement their tracks alone
   // are refined against their templates (the decision above saw the KLT pixels).
   if (image_ok && decision.is_keyframe) tracker_.refineTracks(tracked, &features);
+  if (image_ok) compensateRollingShutter(&features, camera_.height(), options_.rolling_shutter_readout_s);
   if (image_ok && feature_hook_) feature_hook_(t_state, features);
   result.timing.frontend_ms = msSince(tf);
   result.num_features = static_cast<int>(features.features.size());
@@ -586,6 +593,8 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         matchToMap(*window_.back());
         result.timing.map_ms += msSince(tm);
       }
+      result.imu_chi2 = imuChi2PerDof();
+
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -961,7 +970,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 void Estimator::Impl::rejectOutliers(KeptReprojections* kept) {
   std::vector<uint64_t> bad;
   const double f = camera_.focalLength();
-  const double max_err = 3.0 * options_.pixel_sigma_px / f * 1.5;  // ≈ 4.5σ
+  const double max_err = 3.0 * pixel_sigma_px_ / f * 1.5;  // ≈ 4.5σ
   std::vector<double> errors_px;  // this landmark's, for `kept`
   for (auto& [id, lm] : map_.landmarks()) {
     if (lm.state == LambdaState::unknown) continue;
@@ -1017,6 +1026,13 @@ void Estimator::Impl::measureImageNoise(KeptReprojections& kept) {
   const double measured = 1.4826 * *mid * std::sqrt(n / (n - absorbed));
   double& smoothed = stats_.measured_pixel_sigma_px;
   smoothed = smoothed > 0.0 ? smoothed + 0.2 * (measured - smoothed) : measured;
+  if (options_.adapt_pixel_sigma && smoothed > options_.pixel_sigma_px) {
+    pixel_sigma_px_ = smoothed;
+    sigma_normalized_ = smoothed / camera_.focalLength();
+  } else {
+    pixel_sigma_px_ = options_.pixel_sigma_px;
+    sigma_normalized_ = options_.pixel_sigma_px / camera_.focalLength();
+  }
 }
 
 // The window's position and heading are the gauge: a shift t and a turn ψ about the vertical
@@ -1184,6 +1200,24 @@ StoredKeyframe Estimator::Impl::storedKeyframe(const Keyframe& kf) const {
   return s;
 }
 
+double Estimator::Impl::imuChi2PerDof() const {
+  const Eigen::Vector3d g = gravityVector(options_.g_norm);
+  double chi2 = 0.0;
+  int factors = 0;
+  for (size_t k = 1; k < window_.size(); ++k) {
+    const Keyframe& a = *window_[k - 1];
+    const Keyframe& b = *window_[k];
+    if (!b.preint || b.preint->deltaTime() > 10.0) continue;
+    const ImuFactor factor(b.preint, g);
+    const double* blocks[4] = {a.pose, a.speed_bias, b.pose, b.speed_bias};
+    Eigen::Matrix<double, 15, 1> r;
+    if (!factor.Evaluate(blocks, r.data(), nullptr)) continue;
+    chi2 += r.squaredNorm();
+    ++factors;
+  }
+  return factors > 0 ? chi2 / (15.0 * factors) : 0.0;
+}
+
 std::string Estimator::Impl::detectFailure() const {
   const NavState s = window_.back()->state();
   std::ostringstream os;
@@ -1198,6 +1232,7 @@ std::string Estimator::Impl::detectFailure() const {
     if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
   }
   if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
+
   if (options_.estimate_extrinsic) {
     // Five sigmas of the calibration's prior: the online extrinsic has run away.
     const double moved_m = (T_b_c_.translation() - T_b_c_calibration_.translation()).norm();

@@ -85,11 +85,31 @@ void EstimatorOptions::validate() const {
   }
   if (min_tracked_landmarks < 1) fail("min_tracked_landmarks", "at least 1");
   if (!(max_imu_only_s > 0.0)) fail("max_imu_only_s", "positive");
+  if (!(rolling_shutter_readout_s >= 0.0 && rolling_shutter_readout_s < 1.0)) {
+    fail("rolling_shutter_readout_s", "a readout time in [0, 1) s");
+  }
+
   static_init.validate();
   tracker.validate();
   keyframes.validate();
   imu_noise.validate();
   depth_noise.validate();
+}
+
+EstimatorOptions EstimatorOptions::fromCalibration(const SensorCalibration& cal) {
+  EstimatorOptions o;
+  o.imu_noise = cal.imu_noise;
+  o.g_norm = cal.g_norm;
+  o.td_s = cal.td_s;
+  o.rolling_shutter_readout_s = cal.rolling_shutter_tr_s;
+  o.tracker.rolling_shutter_readout_s = cal.rolling_shutter_tr_s;
+  o.tracker.depth_time_offset_s = cal.depth_td_s;
+  o.min_depth_m = cal.depth.min_depth_m;
+  o.max_depth_m = cal.depth.max_depth_m;
+  o.near_depth_m = cal.depth.near_depth_m;
+  o.tracker.depth.min_depth_m = cal.depth.min_depth_m;
+  o.tracker.depth.max_depth_m = cal.depth.max_depth_m;
+  return o;
 }
 
 }  // namespace rgbdvio

@@ -1,6 +1,7 @@
 // KLT feature tracker with forward-backward check and fundamental-matrix RANSAC (see feature_tracker.h).
 #include <rgbdvio/error.h>
 #include <rgbdvio/frontend/feature_tracker.h>
+#include <rgbdvio/frontend/rolling_shutter.h>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -32,6 +33,10 @@ constexpr int kMinRansacPoints = 8;
 }  // namespace
 
 void FeatureTrackerOptions::validate() const {
+  require(std::isfinite(depth_time_offset_s) && std::abs(depth_time_offset_s) < 1.0, "depth_time_offset_s",
+          "a finite offset below 1 s, got " + std::to_string(depth_time_offset_s));
+  require(rolling_shutter_readout_s >= 0.0 && rolling_shutter_readout_s < 1.0, "rolling_shutter_readout_s",
+          "in [0, 1) s, got " + std::to_string(rolling_shutter_readout_s));
   require(max_features > 0, "max_features", "> 0, got " + std::to_string(max_features));
   require(min_distance_px >= 0.0 && std::isfinite(min_distance_px), "min_distance_px",
           ">= 0, got " + std::to_string(min_distance_px));
@@ -375,7 +380,7 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
       f.velocity_xy_s = (f.xy - prev_xy_[i]) / dt_s;
     }
     if (frame.hasDepth()) {
-      f.depth_m = associateDepth(frame.depth, f.uv, options_.depth);
+      f.depth_m = associateDepth(frame.depth, depthPixel(f), options_.depth);
       if (f.depth_m > 0.0) ++out.num_with_depth;
     }
     out.features.push_back(f);
@@ -424,13 +429,20 @@ void FeatureTracker::refineTracks(const RgbdFrame& frame, FrameFeatures* feature
     f.xy = prev_xy_[i];
     if (depth) {
       const bool had = f.depth_m > 0.0;
-      f.depth_m = associateDepth(frame.depth, f.uv, options_.depth);
+      f.depth_m = associateDepth(frame.depth, depthPixel(f), options_.depth);
       features->num_with_depth += (f.depth_m > 0.0 ? 1 : 0) - (had ? 1 : 0);
     }
   }
   const double ms = msSince(t0);
   features->timing.refine_ms += ms;
   features->timing.total_ms += ms;
+}
+
+Eigen::Vector2d FeatureTracker::depthPixel(const TrackedFeature& f) const {
+  if (options_.depth_time_offset_s == 0.0 && options_.rolling_shutter_readout_s == 0.0) return f.uv;
+  const double dt = options_.depth_time_offset_s -
+                    rollingShutterRowTime(f.uv.y(), camera_.height(), options_.rolling_shutter_readout_s);
+  return f.uv + f.velocity_px_s * dt;
 }
 
 }  // namespace rgbdvio

@@ -19,6 +19,10 @@ void KeyframeSelectorOptions::validate() const {
   if (!(max_interval_s >= 0.0) || !std::isfinite(max_interval_s)) {
     throw ConfigError("KeyframeSelectorOptions.max_interval_s: expected >= 0, got " + std::to_string(max_interval_s));
   }
+  if (!(min_common_fraction >= 0.0 && min_common_fraction <= 1.0)) {
+    throw ConfigError("KeyframeSelectorOptions.min_common_fraction: expected 0..1, got " +
+                      std::to_string(min_common_fraction));
+  }
   if (min_common < 1) {
     throw ConfigError("KeyframeSelectorOptions.min_common: expected >= 1, got " + std::to_string(min_common));
   }
@@ -55,7 +59,8 @@ KeyframeDecision KeyframeSelector::decide(const FrameFeatures& frame, const Eige
     d.mean_parallax_px = d.num_common > 0 ? focal_length_px_ * sum / d.num_common : 0.0;
     if (frame.num_tracked < options_.min_tracked) {
       d.reason = KeyframeReason::few_tracked;
-    } else if (d.num_common < options_.min_common) {
+    } else if (d.num_common < options_.min_common ||
+               d.num_common < options_.min_common_fraction * static_cast<double>(kf_ids_.size())) {
       d.reason = KeyframeReason::few_common;
     } else if (d.mean_parallax_px >= options_.min_parallax_px) {
       d.reason = KeyframeReason::parallax;

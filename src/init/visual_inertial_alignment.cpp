@@ -31,17 +31,21 @@ struct LinearSystem {
   Eigen::VectorXd b;
 };
 
-// Unknowns [v_0 … v_{N−1} (camera-0 frame), gravity (3 or 2), s (if free)]. Per interval k (T):
+// Unknowns [v_0 … v_{N−1} (camera-0 frame), gravity (3 or 2), s (if free), δp_c_b (if free)].
+// Per interval k (T):
 //   s (pc_{k+1} − pc_k) + (Rc_{k+1} − Rc_k) p_c_b − v_k T − ½ g T² = R_k Δp_k
 //   v_{k+1} − v_k − g T = R_k Δv_k
-// with R_k = R_c0_bk = Rc_k R_c_b (body positions p_k = s pc_k + Rc_k p_c_b).
+// with R_k = R_c0_bk = Rc_k R_c_b (body positions p_k = s pc_k + Rc_k p_c_b). A free lever arm
+// adds (Rc_{k+1} − Rc_k) δp_c_b to the position rows: a camera that turns moves its centre
+// by the calibration's translation error, which would otherwise read as a wrong scale.
 LinearSystem buildSystem(const std::vector<Transform>& T_c0_c, const std::vector<Preintegration>& pre,
-                         const Transform& T_b_c, const GravityModel& gm, bool free_scale) {
+                         const Transform& T_b_c, const GravityModel& gm, bool free_scale, bool free_lever_arm = false) {
   const int N = static_cast<int>(T_c0_c.size());
   const int ng = gm.tangent ? 2 : 3;
-  const int nx = 3 * N + ng + (free_scale ? 1 : 0);
+  const int nx = 3 * N + ng + (free_scale ? 1 : 0) + (free_lever_arm ? 3 : 0);
   const int ig = 3 * N;
   const int is = 3 * N + ng;
+  const int il = is + (free_scale ? 1 : 0);
   LinearSystem s;
   s.A = Eigen::MatrixXd::Zero(6 * (N - 1), nx);
   s.b = Eigen::VectorXd::Zero(6 * (N - 1));
@@ -68,6 +72,7 @@ LinearSystem buildSystem(const std::vector<Transform>& T_c0_c, const std::vector
     } else {
       rhs_p -= dpc;
     }
+    if (free_lever_arm) s.A.block<3, 3>(r, il) = Rc1 - Rc0;
     s.b.segment<3>(r) = rhs_p;
     // Velocity rows.
     s.A.block<3, 3>(r + 3, 3 * (k + 1)) = Eigen::Matrix3d::Identity();
@@ -107,6 +112,10 @@ void VisualInertialAlignmentOptions::validate() const {
   positive(max_gyro_bias, "max_gyro_bias");
   positive(max_gravity_norm_error, "max_gravity_norm_error");
   positive(max_scale_error, "max_scale_error");
+  if (!(min_scale_check_translation_m >= 0.0) || !std::isfinite(min_scale_check_translation_m)) {
+    throw ConfigError("VisualInertialAlignmentOptions: min_scale_check_translation_m must be finite and >= 0, got " +
+                      std::to_string(min_scale_check_translation_m));
+  }
   positive(max_residual_rms, "max_residual_rms");
   positive(max_rotation_residual_deg, "max_rotation_residual_deg");
   if (gyro_bias_iterations < 1) throw ConfigError("VisualInertialAlignmentOptions: gyro_bias_iterations must be >= 1");
@@ -197,23 +206,39 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
   VisualInertialAlignmentResult res;
   res.rotation_residual_deg = rot_rms_deg;
   {
-    const LinearSystem s = buildSystem(T_c0_c, pre, T_b_c, GravityModel{}, true);
+    const LinearSystem s = buildSystem(T_c0_c, pre, T_b_c, GravityModel{}, true, o.free_lever_arm_in_check);
     const Eigen::VectorXd x = s.A.colPivHouseholderQr().solve(s.b);
     res.free_gravity_norm = x.segment<3>(3 * N).norm();
     res.free_scale = x(3 * N + 3);
+    // σ_s from (AᵀA)⁻¹ scaled by the residual's variance per degree of freedom.
+    const Eigen::Index dof = s.A.rows() - s.A.cols();
+    if (dof > 0) {
+      const double sigma2 = (s.A * x - s.b).squaredNorm() / static_cast<double>(dof);
+      const Eigen::MatrixXd AtA = s.A.transpose() * s.A;
+      const Eigen::VectorXd e_s = Eigen::VectorXd::Unit(s.A.cols(), 3 * N + 3);
+      res.free_scale_std = std::sqrt(std::max(0.0, sigma2 * AtA.ldlt().solve(e_s)(3 * N + 3)));
+    }
   }
   const auto healthFail = [&](InitFailure f, const std::string& msg) {
     VisualInertialAlignmentResult r = failWith(f, msg);
     r.free_scale = res.free_scale;
     r.free_gravity_norm = res.free_gravity_norm;
+    r.free_scale_std = res.free_scale_std;
     r.rotation_residual_deg = res.rotation_residual_deg;
     r.gyro_bias = bg;
     return r;
   };
-  if (!std::isfinite(res.free_scale) || std::abs(res.free_scale - 1.0) > o.max_scale_error) {
-    return healthFail(InitFailure::scale_check_failed, "free scale estimate " + std::to_string(res.free_scale) +
-                                                           " differs from 1 by more than " +
-                                                           std::to_string(o.max_scale_error));
+  const double scale_error = std::abs(res.free_scale - 1.0);
+  double mean_translation = 0.0;
+  for (int k = 0; k + 1 < N; ++k) mean_translation += (T_c0_c[k + 1].translation() - T_c0_c[k].translation()).norm();
+  mean_translation /= static_cast<double>(N - 1);
+  const bool scale_testable = mean_translation >= o.min_scale_check_translation_m;
+  if (scale_testable && (!std::isfinite(res.free_scale) ||
+                         (scale_error > o.max_scale_error && !(scale_error <= 3.0 * res.free_scale_std)))) {
+    return healthFail(InitFailure::scale_check_failed,
+                      "free scale estimate " + std::to_string(res.free_scale) + " ± " +
+                          std::to_string(res.free_scale_std) + " differs from 1 by more than " +
+                          std::to_string(o.max_scale_error) + " and three standard deviations");
   }
   if (!std::isfinite(res.free_gravity_norm) || std::abs(res.free_gravity_norm - o.g_norm) > o.max_gravity_norm_error) {
     return healthFail(InitFailure::gravity_norm_check_failed,

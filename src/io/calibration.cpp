@@ -168,6 +168,21 @@ SensorCalibration loadVinsConfig(const std::string& path) {
     cal.g_norm = readRealOr(root, "g_norm", cal.g_norm, path);
     if (!(cal.g_norm > 0.0)) throw ConfigError(path + ": field 'g_norm' must be positive");
     cal.td_s = readRealOr(root, "td", cal.td_s, path);
+    const double tr = readRealOr(root, "rolling_shutter_tr", 0.0, path);
+    const double rolling = readRealOr(root, "rolling_shutter", tr != 0.0 ? 1.0 : 0.0, path);
+    if (rolling != 0.0 && rolling != 1.0) {
+      throw ConfigError(path + ": field 'rolling_shutter' must be 0 or 1, got " + std::to_string(rolling));
+    }
+    if (!(tr >= 0.0 && tr < 1.0)) {
+      throw ConfigError(path + ": field 'rolling_shutter_tr' must be a readout time in [0, 1) s, got " +
+                        std::to_string(tr));
+    }
+    cal.rolling_shutter_tr_s = rolling != 0.0 ? tr : 0.0;
+    cal.depth_td_s = readRealOr(root, "depth_td", 0.0, path);
+    if (!(std::abs(cal.depth_td_s) < 1.0)) {
+      throw ConfigError(path + ": field 'depth_td' must be below 1 s in magnitude, got " +
+                        std::to_string(cal.depth_td_s));
+    }
     const cv::FileNode unit = root["imu_accel_unit"];
     if (!unit.empty() && !unit.isNone()) {
       const std::string u = unit.isString() ? static_cast<std::string>(unit) : "";

@@ -76,8 +76,8 @@ void stampTiming(const std::vector<int64_t>& t_ns, double* period_s, double* jit
   std::vector<double> spans;
   constexpr size_t kSpan = 10;
   for (size_t k = 0; k + kSpan < t_ns.size(); ++k) spans.push_back(nsToSeconds(t_ns[k + kSpan] - t_ns[k]) / kSpan);
-  *period_s = spans.empty() ? nsToSeconds(t_ns.back() - t_ns.front()) / static_cast<double>(t_ns.size() - 1)
-                            : median(spans);
+  *period_s =
+      spans.empty() ? nsToSeconds(t_ns.back() - t_ns.front()) / static_cast<double>(t_ns.size() - 1) : median(spans);
   double ss = 0.0;
   size_t n = 0;
   for (size_t k = 1; k + 1 < t_ns.size(); ++k) {
@@ -92,14 +92,19 @@ void stampTiming(const std::vector<int64_t>& t_ns, double* period_s, double* jit
 void writeCalibrationYaml(const fs::path& path, const PinholeCamera& cam, const RecordingConversionOptions& o) {
   cv::FileStorage f(path.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
   if (!f.isOpened()) throw DataError(path.string() + ": cannot open for writing");
-  f.writeComment("A real recording converted by rgbdvio_sim --from-recording (VINS-style layout: loadVinsConfig reads "
-                 "it). The images are undistorted; the IMU is synthesized in the colour camera's frame.");
-  f << "model_type" << "PINHOLE";
+  f.writeComment(
+      "A real recording converted by rgbdvio_sim --from-recording (VINS-style layout: loadVinsConfig reads "
+      "it). The images are undistorted; the IMU is synthesized in the colour camera's frame.");
+  f << "model_type"
+    << "PINHOLE";
   f << "camera_name" << o.camera.name;
   f << "image_width" << cam.width() << "image_height" << cam.height();
-  f << "distortion_parameters" << "{" << "k1" << 0.0 << "k2" << 0.0 << "p1" << 0.0 << "p2" << 0.0 << "}";
-  f << "projection_parameters" << "{" << "fx" << cam.fx() << "fy" << cam.fy() << "cx" << cam.cx() << "cy" << cam.cy()
-    << "}";
+  f << "distortion_parameters"
+    << "{"
+    << "k1" << 0.0 << "k2" << 0.0 << "p1" << 0.0 << "p2" << 0.0 << "}";
+  f << "projection_parameters"
+    << "{"
+    << "fx" << cam.fx() << "fy" << cam.fy() << "cx" << cam.cx() << "cy" << cam.cy() << "}";
   f.writeComment("T_b_c: camera -> IMU body (the synthesized IMU's axes are the camera's)");
   f << "extrinsicRotation" << cvMatrix(Eigen::Matrix3d::Identity());
   f << "extrinsicTranslation" << cv::Mat(cv::Mat::zeros(3, 1, CV_64F));
@@ -110,8 +115,12 @@ void writeCalibrationYaml(const fs::path& path, const PinholeCamera& cam, const 
     << o.imu.noise.accel_random_walk << "gyr_w" << o.imu.noise.gyro_random_walk;
   f << "g_norm" << o.imu.g_norm;
   f << "td" << 0.0;
+  f << "rolling_shutter" << (o.camera.rolling_shutter_tr_s > 0.0 ? 1 : 0) << "rolling_shutter_tr"
+    << o.camera.rolling_shutter_tr_s;
+  f << "depth_td" << o.camera.depth_td_s;
   f << "imu_rate_hz" << o.imu.rate_hz;
-  f << "imu_accel_unit" << "m/s^2";
+  f << "imu_accel_unit"
+    << "m/s^2";
 }
 
 void writeVector(cv::FileStorage& f, const char* name, const Eigen::Vector3d& v) {
@@ -195,19 +204,31 @@ void RecordingCamera::validate() const {
   positive(depth_scale, "depth_scale");
   positive(min_depth_m, "min_depth_m");
   positive(max_depth_m, "max_depth_m");
-  if (max_depth_m <= min_depth_m) throw ConfigError("recording camera '" + name + "': max_depth_m must exceed min_depth_m");
+  if (max_depth_m <= min_depth_m)
+    throw ConfigError("recording camera '" + name + "': max_depth_m must exceed min_depth_m");
+  if (!(rolling_shutter_tr_s >= 0.0 && rolling_shutter_tr_s < 1.0) || !(std::abs(depth_td_s) < 1.0)) {
+    throw ConfigError("recording camera '" + name + "': rolling_shutter_tr must be in [0, 1) s, depth_td below 1 s");
+  }
   for (double d : distortion) {
     if (!std::isfinite(d)) throw ConfigError("recording camera '" + name + "': a distortion coefficient is not finite");
   }
 }
 
-std::vector<std::string> recordingCameraNames() { return {"tum_fr1", "tum_fr2", "tum_fr3"}; }
+std::vector<std::string> recordingCameraNames() {
+  return {"tum_fr1", "tum_fr2", "tum_fr3"};
+}
 
 RecordingCamera recordingCameraPreset(const std::string& name) {
   // The TUM RGB-D benchmark's published colour calibrations (its "file formats" page); fr3's
   // images were undistorted by the benchmark, so it has no distortion.
-  if (name == "tum_fr1") return tumCamera(name, 517.3, 516.5, 318.6, 255.3, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633});
-  if (name == "tum_fr2") return tumCamera(name, 520.9, 521.0, 325.1, 249.7, {0.2312, -0.7849, -0.0033, -0.0001, 0.9172});
+  if (name == "tum_fr1") {
+    RecordingCamera c = tumCamera(name, 517.3, 516.5, 318.6, 255.3, {0.2624, -0.9531, -0.0054, 0.0026, 1.1633});
+    // Measured on rgbd_dataset_freiburg1_rpy by sweeping the readout (docs/datasets.md).
+    c.rolling_shutter_tr_s = 0.03;
+    return c;
+  }
+  if (name == "tum_fr2")
+    return tumCamera(name, 520.9, 521.0, 325.1, 249.7, {0.2312, -0.7849, -0.0033, -0.0001, 0.9172});
   if (name == "tum_fr3") return tumCamera(name, 535.4, 539.2, 320.1, 247.6, {0.0, 0.0, 0.0, 0.0, 0.0});
   std::string known;
   for (const auto& n : recordingCameraNames()) known += (known.empty() ? "" : ", ") + n;
@@ -246,6 +267,8 @@ RecordingCamera loadRecordingCamera(const std::string& path) {
   c.depth_scale = optional("depth_scale", c.depth_scale);
   c.min_depth_m = optional("min_depth_m", c.min_depth_m);
   c.max_depth_m = optional("max_depth_m", c.max_depth_m);
+  c.rolling_shutter_tr_s = optional("rolling_shutter_tr", 0.0);
+  c.depth_td_s = optional("depth_td", 0.0);
   try {
     c.validate();
   } catch (const ConfigError& e) {
@@ -400,8 +423,8 @@ RecordingConversionReport convertTumRecording(const std::string& dir, const std:
   const RecordingCamera& c = o.camera;
   const cv::Size size(c.width, c.height);
   const cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0.0, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0);
-  const cv::Mat D = (cv::Mat_<double>(1, 5) << c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3],
-                     c.distortion[4]);
+  const cv::Mat D =
+      (cv::Mat_<double>(1, 5) << c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]);
   const bool distorted = std::any_of(c.distortion.begin(), c.distortion.end(), [](double d) { return d != 0.0; });
   const cv::Mat K_new = distorted ? cv::getOptimalNewCameraMatrix(K, D, size, 0.0, size) : K.clone();
   rep.undistorted_camera = PinholeCamera(c.width, c.height, K_new.at<double>(0, 0), K_new.at<double>(1, 1),
@@ -462,7 +485,8 @@ RecordingConversionReport convertTumRecording(const std::string& dir, const std:
   cv::FileStorage meta(meta_path.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
   if (!meta.isOpened()) throw DataError(meta_path.string() + ": cannot open for writing");
   meta.writeComment("rgbdvio_sim --from-recording: a real recording, its IMU synthesized from the motion capture");
-  meta << "format" << "rgbdvio-asl-rgbd 1";
+  meta << "format"
+       << "rgbdvio-asl-rgbd 1";
   meta << "source" << ("recording " + fs::absolute(in).lexically_normal().string());
   meta << "camera" << c.name;
   meta << "seed" << std::to_string(o.seed);
@@ -473,21 +497,28 @@ RecordingConversionReport convertTumRecording(const std::string& dir, const std:
   meta << "median_depth_stamp_offset_s" << rep.median_depth_stamp_offset_s;
   meta << "colour_frame_period_s" << rep.colour_frame_period_s << "colour_stamp_jitter_rms_s"
        << rep.colour_stamp_jitter_rms_s;
-  meta << "gravity" << "{" << "source" << (rep.gravity_from_accelerometer ? "accelerometer" : "given");
+  meta << "gravity"
+       << "{"
+       << "source" << (rep.gravity_from_accelerometer ? "accelerometer" : "given");
   writeVector(meta, "direction_mocap", rep.gravity_dir_mocap);
   if (rep.gravity_from_accelerometer) {
     const AccelerometerGravityFit& g = rep.gravity_fit;
     writeVector(meta, "fitted_gravity_mocap", g.gravity_t);
-    meta << "q_c_a_wxyz" << "[:" << g.q_c_a.w() << g.q_c_a.x() << g.q_c_a.y() << g.q_c_a.z() << "]";
+    meta << "q_c_a_wxyz"
+         << "[:" << g.q_c_a.w() << g.q_c_a.x() << g.q_c_a.y() << g.q_c_a.z() << "]";
     writeVector(meta, "accelerometer_bias", g.accel_bias);
     meta << "accelerometer_time_offset_s" << rep.accelerometer_time_offset_s;
     meta << "samples" << static_cast<int>(g.samples) << "rms_residual_mps2" << g.rms_residual_mps2
          << "attitude_spread_deg" << g.attitude_spread_deg;
   }
   meta << "}";
-  meta << "spline_fit" << "{" << "knot_interval_s" << rep.knots.knot_interval_s << "candidates" << "[";
+  meta << "spline_fit"
+       << "{"
+       << "knot_interval_s" << rep.knots.knot_interval_s << "candidates"
+       << "[";
   for (const KnotIntervalCandidate& k : rep.knots.candidates) {
-    meta << "{" << "knot_interval_s" << k.knot_interval_s << "held_out_position_rms_m" << k.held_out_position_rms_m
+    meta << "{"
+         << "knot_interval_s" << k.knot_interval_s << "held_out_position_rms_m" << k.held_out_position_rms_m
          << "held_out_rotation_rms_rad" << k.held_out_rotation_rms_rad << "score" << k.score << "}";
   }
   meta << "]";
@@ -499,8 +530,10 @@ RecordingConversionReport convertTumRecording(const std::string& dir, const std:
   const Eigen::Vector3d ba0 = imu.accel_bias.empty() ? Eigen::Vector3d::Zero() : imu.accel_bias.front();
   writeVector(meta, "initial_gyro_bias", bg0);
   writeVector(meta, "initial_accel_bias", ba0);
-  meta << "undistorted_camera" << "{" << "fx" << rep.undistorted_camera.fx() << "fy" << rep.undistorted_camera.fy()
-       << "cx" << rep.undistorted_camera.cx() << "cy" << rep.undistorted_camera.cy() << "}";
+  meta << "undistorted_camera"
+       << "{"
+       << "fx" << rep.undistorted_camera.fx() << "fy" << rep.undistorted_camera.fy() << "cx"
+       << rep.undistorted_camera.cx() << "cy" << rep.undistorted_camera.cy() << "}";
   meta.release();
   return rep;
 }

@@ -258,15 +258,7 @@ int main(int argc, char** argv) {
     const rgbdvio::SensorCalibration* cal = reader->calibration();
     if (cal == nullptr) throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration");
 
-    rgbdvio::EstimatorOptions eo;
-    eo.imu_noise = cal->imu_noise;
-    eo.g_norm = cal->g_norm;
-    eo.td_s = cal->td_s;
-    eo.min_depth_m = cal->depth.min_depth_m;
-    eo.max_depth_m = cal->depth.max_depth_m;
-    eo.near_depth_m = cal->depth.near_depth_m;
-    eo.tracker.depth.min_depth_m = cal->depth.min_depth_m;
-    eo.tracker.depth.max_depth_m = cal->depth.max_depth_m;
+    const rgbdvio::EstimatorOptions eo = rgbdvio::EstimatorOptions::fromCalibration(*cal);
     rgbdvio::Estimator estimator(cal->camera, cal->T_b_c, eo);
 
     wroma::GuidanceOptions go;

@@ -52,6 +52,10 @@ struct EstimatorResult {
   double td_s = 0.0;      ///< current time offset estimate
   Transform T_b_c;        ///< camera → body extrinsic in force (the online estimate with estimate_extrinsic)
   double depth_scale = 1.0;  ///< the depth camera's scale in force (reading / true depth; estimate_depth_scale)
+  /// After a keyframe's solve: the window's IMU residuals, whitened, squared and averaged per
+  /// degree of freedom (about 1 when the motion agrees with the IMU's noise model; 0 on other
+  /// frames). A diagnostic of the IMU's weight against vision, in rgbdvio_run --timing-csv.
+  double imu_chi2 = 0.0;
   EstimatorTiming timing;
   std::string message;  ///< why a reset happened, why initialization failed, what was skipped
 };

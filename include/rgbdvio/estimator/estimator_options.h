@@ -8,6 +8,7 @@
 #include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/imu/imu_noise.h>
 #include <rgbdvio/init/static_init.h>
+#include <rgbdvio/io/calibration.h>
 
 #include <string>
 
@@ -54,6 +55,14 @@ struct EstimatorOptions {
   /// along a track, and 1.0 px lowered the suite's mean ATE by a further sixth (0.843×, better on
   /// 8 of 10; docs/experiments/frontend_tracking.md, "Track drift").
   double pixel_sigma_px = 1.0;
+  /// The σ_τ in force is max(pixel_sigma_px, the image noise the window's tracks show), in the
+  /// factors and the outlier gate alike: pixel_sigma_px is a floor, not a claim about the
+  /// camera. Rendered images track to a few tenths of a pixel, so this changes nothing on the
+  /// simulator; a real Kinect's tracks show 1.6-2.6 px (docs/estimator.md, "Image noise").
+  bool adapt_pixel_sigma = true;
+  /// Rolling-shutter readout time (SensorCalibration::rolling_shutter_tr_s): each track is moved
+  /// along its image velocity to the middle row's time (frontend/rolling_shutter.h). 0: off.
+  double rolling_shutter_readout_s = 0.0;
   DepthNoiseModel depth_noise;
   double min_depth_m = 0.3;  ///< depth readings outside [min, max] are ignored
   double max_depth_m = 5.0;
@@ -209,6 +218,10 @@ struct EstimatorOptions {
 
   /// Throws ConfigError naming the field.
   void validate() const;
+
+  /// The defaults with what a calibration says of the sensor: IMU noise, |g|, the time offset,
+  /// the rolling shutter and the depth's valid range (estimator and tracker alike).
+  static EstimatorOptions fromCalibration(const SensorCalibration& calibration);
 
   /// The modes that read a depth at every observation into the window (depth edges dr_kj, and
   /// the depth scale when estimated): rgbdvio and epnp_init.

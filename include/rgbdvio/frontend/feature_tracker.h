@@ -90,6 +90,12 @@ struct FeatureTrackerOptions {
   double ransac_virtual_focal_px = 0.0;
   // ---- depth ----
   DepthAssociationOptions depth;
+  /// When the depth image was captured, relative to the colour frame's stamp (negative:
+  /// earlier), and the colour camera's rolling-shutter readout (rolling_shutter.h). A feature's
+  /// depth is read where the feature was at the depth's capture time, uv + u̇ (t_depth − t_row):
+  /// while the camera turns at 1 rad/s a 20 ms offset is 10 px at f = 517 px, across edges.
+  double depth_time_offset_s = 0.0;
+  double rolling_shutter_readout_s = 0.0;
 
   /// Throws ConfigError naming the field and the expected range.
   void validate() const;
@@ -171,6 +177,8 @@ class FeatureTracker {
   /// min_length frames long to its template; a track whose template no longer holds gets a new
   /// one where it stands.
   void refineAgainstTemplates(std::vector<cv::Point2f>& pts, int min_length, FrameFeatures& out);
+  /// Where the depth image saw the feature (depth_time_offset_s, rolling_shutter_readout_s).
+  Eigen::Vector2d depthPixel(const TrackedFeature& f) const;
   /// Keeps entries i with keep_[i] != 0 in every per-track array, in order.
   void compact();
 

@@ -19,6 +19,11 @@ struct KeyframeSelectorOptions {
   /// Fewer features shared with the last keyframe than this → keyframe (the parallax would rest
   /// on too few points to mean anything).
   int min_common = 10;
+  /// Fewer than this fraction of the last keyframe's features still tracked → keyframe. The
+  /// parallax is measured after de-rotation, so while the camera turns in place it stays small
+  /// as the features leave the image; without this rule a real camera's tracks, which last a
+  /// few frames under blur, all die between two keyframes and the window falls apart.
+  double min_common_fraction = 0.5;
   /// Longer than this since the last keyframe → keyframe (0 = never). Without parallax — the
   /// device held still — the window would otherwise never be optimized, and the IMU alone
   /// would carry the state (biases unestimated) for as long as the stillness lasts.

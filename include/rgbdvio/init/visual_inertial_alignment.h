@@ -24,7 +24,20 @@ struct VisualInertialAlignmentOptions {
   /// visual rotations must agree with the gyroscope.
   double max_rotation_residual_deg = 1.0;
   double max_gravity_norm_error = 1.0;  ///< m/s², of the free (unconstrained) gravity estimate
-  double max_scale_error = 0.1;         ///< |s − 1| of the free scale estimate
+  /// |s − 1| of the free scale estimate. The check fails only when s is also more than
+  /// three of its standard deviations from 1: with depth the scale is known, and the check is
+  /// of the IMU's consistency with it, which a window of little acceleration (a camera turning
+  /// in place) cannot test; its free scale is then noise, not a failure.
+  double max_scale_error = 0.1;
+  /// The scale check solves for a correction of the extrinsic's translation too: a lever arm
+  /// a few centimetres off (a real rig's hand-eye calibration) makes a turning camera's free
+  /// scale collapse towards 0 while the depth's scale is right.
+  bool free_lever_arm_in_check = true;
+  /// The scale check needs the camera to move: below this mean translation between keyframes
+  /// (m) the structure's translations are mostly their own noise, and the least-squares scale
+  /// of noisy regressors is pulled towards 0 however right the depth's scale is (a camera
+  /// turning in place: 0.00 ± 0.02 on a real Kinect recording). The check is then skipped.
+  double min_scale_check_translation_m = 0.02;
   int gravity_refine_iterations = 4;    ///< tangent-space iterations on the sphere
   /// RMS of the position/velocity equations after the refinement (m and m/s alike).
   double max_residual_rms = 0.05;
@@ -43,6 +56,7 @@ struct VisualInertialAlignmentResult {
   Transform T_w_c0;                                      ///< maps the SfM frame (camera 0) into W
   double free_scale = 0.0;                               ///< scale estimated freely (health check; the state uses 1)
   double free_gravity_norm = 0.0;                        ///< |g| estimated freely
+  double free_scale_std = 0.0;  ///< standard deviation of free_scale (least squares, residual-scaled)
   double residual_rms = 0.0;
   double rotation_residual_deg = 0.0;  ///< RMS after the gyro bias
 };

@@ -27,6 +27,12 @@ struct SensorCalibration {
   DepthSensorParams depth;
   double g_norm = 9.81;  ///< magnitude of gravity, m/s²
   double td_s = 0.0;     ///< time offset (VINS `td`): t_imu = t_camera + td_s, seconds
+  /// Rolling-shutter readout time (VINS `rolling_shutter_tr`, with `rolling_shutter: 1`): row v
+  /// is exposed t_r (v / height − 1/2) after the middle row. 0: a global shutter.
+  double rolling_shutter_tr_s = 0.0;
+  /// When the depth image is captured relative to the colour frame it is paired with
+  /// (`depth_td`, seconds; negative: earlier).
+  double depth_td_s = 0.0;
   /// Multiplies the accelerometer values of the dataset's files to give m/s²: 1, or −g for
   /// files in g units with inverted sign (`imu_accel_unit: inverted_g`, `imu_accel_g_unit`).
   double accel_scale = 1.0;
@@ -38,6 +44,7 @@ struct SensorCalibration {
 /// (3×1) giving T_b_c, acc_n, gyr_n, acc_w, gyr_w (taken as continuous-time densities, as the
 /// VINS family uses them). Optional with the defaults above: distortion_parameters,
 /// depth_scale, min_depth_range, max_depth_range, valid_depth_range, g_norm, td,
+/// rolling_shutter (0/1) with rolling_shutter_tr, depth_td,
 /// imu_accel_unit ("m/s^2" or "inverted_g") with imu_accel_g_unit (default 9.8).
 /// Throws ConfigError naming the file and the field on anything missing or malformed.
 SensorCalibration loadVinsConfig(const std::string& path);

@@ -34,16 +34,22 @@ struct RecordingCamera {
   double depth_scale = 5000.0;  ///< uint16 units per metre
   double min_depth_m = 0.5;     ///< closer readings are dropped (Kinect v1: none below ~0.5 m)
   double max_depth_m = 5.0;
+  /// The colour sensor's rolling-shutter readout (calibration.yaml's rolling_shutter_tr) and
+  /// when the depth is captured relative to the colour (depth_td, negative: earlier).
+  double rolling_shutter_tr_s = 0.0;
+  double depth_td_s = 0.0;
   void validate() const;  ///< throws ConfigError naming the field
 };
 
 /// Names of the built-in cameras: tum_fr1, tum_fr2, tum_fr3 (the TUM RGB-D benchmark's
-/// published colour calibrations of its three Kinects).
+/// published colour calibrations of its three sensors). tum_fr1's readout of 30 ms is measured
+/// here (docs/datasets.md, "Real recordings"); the others' are not, and are left at 0.
 std::vector<std::string> recordingCameraNames();
 /// Throws ConfigError naming the known presets for an unknown name.
 RecordingCamera recordingCameraPreset(const std::string& name);
 /// An OpenCV YAML with image_width, image_height, fx, fy, cx, cy, optional k1 k2 p1 p2 k3,
-/// depth_scale, min_depth_m, max_depth_m (docs/datasets.md). Throws ConfigError.
+/// depth_scale, min_depth_m, max_depth_m, rolling_shutter_tr, depth_td (docs/datasets.md).
+/// Throws ConfigError.
 RecordingCamera loadRecordingCamera(const std::string& path);
 /// The preset a TUM folder's name implies ("..._freiburg1_..." → tum_fr1), or "".
 std::string presetForRecordingFolder(const std::string& dir);
@@ -88,11 +94,11 @@ struct RecordingConversionReport {
   KnotIntervalChoice knots;
   Se3SplineFitReport spline_fit;
   bool gravity_from_accelerometer = false;
-  AccelerometerGravityFit gravity_fit;         ///< when gravity_from_accelerometer
+  AccelerometerGravityFit gravity_fit;  ///< when gravity_from_accelerometer
   /// The accelerometer's stamps are this late: t_true = t_stamp + offset (fitted with gravity).
   double accelerometer_time_offset_s = 0.0;
   Eigen::Vector3d gravity_dir_mocap = Eigen::Vector3d::Zero();  ///< unit
-  PinholeCamera undistorted_camera;            ///< the camera of the written images
+  PinholeCamera undistorted_camera;                             ///< the camera of the written images
 };
 
 /// Converts the TUM-layout recording in `dir` (rgb.txt, depth.txt, groundtruth.txt, optional
