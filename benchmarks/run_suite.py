@@ -618,6 +618,18 @@ class Report:
         return (f", of which {self.run_info['generation_s']:.0f} s went to simulating {made} of the {total} "
                 f"sequences{cached}")
 
+    def real_recording(self):
+        """The table benchmarks/real_recording.py last wrote (docs/real_recording.json), with its
+        own command and commit: it is measured apart from this suite."""
+        path = os.path.join(ROOT, "docs", "real_recording.json")
+        if not os.path.exists(path):
+            return "Not measured: run `/usr/bin/python3 benchmarks/real_recording.py TUM_DIR` (docs/datasets.md).\n"
+        from real_recording import table_markdown
+        report = json.load(open(path))
+        return (f"`{report['recording']}` converted by `rgbdvio_sim --from-recording`, measured by "
+                f"`{report['command']}` at commit `{report['commit']}` on {report['date']} "
+                f"([details](real_recording.md)):\n\n" + table_markdown(report) + "\n")
+
     def markdown(self):
         q = self.s.args.quick
         cmd = "/usr/bin/python3 benchmarks/run_suite.py" + (" --quick" if q else "")
@@ -633,7 +645,8 @@ class Report:
                "\nWhat it shows: the ATE RMSE (SE(3) Umeyama alignment, 20 ms association, the protocol of "
                "`evo_ape tum GT EST -a`) of every mode on every sequence. `fixed_depth` is VINS-RGBD's use of "
                "depth, `no_depth` monocular VIO after an RGB-D initialization, `epnp_init` the full method "
-               "initialized by EPnP. Where a mode loses, the row says so; one seed per sequence.\n"]
+               "initialized by EPnP. Where a mode loses, the row says so; one seed per sequence. The same "
+               "modes on real camera images are in section 6.\n"]
         if "ate_bars" in self.figs:
             out.append(f"\n![ATE per sequence and mode]({self.rel(self.figs['ate_bars'])})\n")
         traj = [k for k in self.figs if k.startswith("trajectory_")]
@@ -665,6 +678,7 @@ class Report:
                 "included (the new session is tied to the old one by dead reckoning), so a loss shows as a "
                 "large ATE. Exact commands: `rgbdvio_run SEQ --faults SPEC` with the specs in "
                 "`benchmarks/run_suite.py` (FAULTS).\n",
+                "\n## 6. A real recording (real colour and depth, every mode)\n", self.real_recording(),
                 "\n## Sequences\n", "| sequence | command |", "|---|---|"]
         out += [f"| {s['name']} | `{s['sim_command']}` |" for s in self.seqs]
         return "\n".join(out) + "\n"
