@@ -360,6 +360,9 @@ class Suite:
             r = results.get((s["name"], "rgbdvio"))
             if r and r.get("poses", 0) >= 3:
                 png = os.path.join(self.fig_dir, f"trajectory_{s['name']}.png")
+                if not os.path.exists(r["trajectory"]) and os.path.exists(png):
+                    figs["trajectory_" + s["name"]] = png  # --report-only without the cache: the run's own figure
+                    continue
                 code, _, _, _ = run([os.path.join(self.bin, "rgbdvio_eval"), os.path.join(s["path"], "groundtruth.tum"),
                                      r["trajectory"], "--plot", png])
                 if code == 0:
@@ -391,7 +394,10 @@ class Suite:
         totals = []
         for n in names:
             totals += [row["total_ms"] for row in read_timing(results[(n, "rgbdvio")].get("timing_csv"))]
-        if totals:
+        hist_png = os.path.join(self.fig_dir, "frame_time_hist.png")
+        if not totals and os.path.exists(hist_png):
+            figs["frame_time_hist"] = hist_png  # --report-only without the cache: the run's own figure
+        elif totals:
             fig, ax = plt.subplots(figsize=(6, 3.5))
             ax.hist(totals, bins=80, range=(0, max(60.0, min(max(totals), 150.0))))
             ax.set_xlabel("time per frame [ms] (rgbdvio mode, all sequences)")
