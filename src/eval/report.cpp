@@ -156,6 +156,18 @@ struct PlotSeries {
   cv::Scalar error_color;
 };
 
+/// The series of one evaluated estimate, drawn in its path and error colours.
+PlotSeries plotSeries(const AteResult& a, const cv::Scalar& path_color, const cv::Scalar& error_color) {
+  PlotSeries s;
+  s.points = &a.p_est_aligned;
+  s.t_ns = &a.t_ns;
+  s.errors_m = &a.errors_m;
+  s.rmse_m = a.position_m.rmse;
+  s.path_color = path_color;
+  s.error_color = error_color;
+  return s;
+}
+
 /// A legend row: a line sample in a colour, the start/end markers, or text alone (greyed).
 struct LegendRow {
   enum class Sample { line, markers, none };
@@ -411,13 +423,7 @@ void writeEvaluationPlot(const std::string& png_path, const EvaluationResult& re
                  a.position_m.rmse, a.rmse_percent_of_length, a.gt_length_m, a.position_m.median, a.position_m.max,
                  a.matched, a.duration_s),
           {90, 56}, 0.55, kAxisText, 1);
-  PlotSeries s;
-  s.points = &a.p_est_aligned;
-  s.t_ns = &a.t_ns;
-  s.errors_m = &a.errors_m;
-  s.rmse_m = a.position_m.rmse;
-  s.path_color = kEstColor;
-  s.error_color = kErrColor;
+  const PlotSeries s = plotSeries(a, kEstColor, kErrColor);
   const std::vector<LegendRow> legend = {
       {LegendRow::Sample::line, kGtColor, "ground truth"},
       {LegendRow::Sample::line, kEstColor, format("estimate, %s-aligned", info.options.sim3 ? "Sim(3)" : "SE(3)")},
@@ -450,13 +456,7 @@ void writeComparisonPlot(const std::string& png_path, const Trajectory& gt,
       continue;
     }
     const AteResult& a = e.result.ate;
-    PlotSeries s;
-    s.points = &a.p_est_aligned;
-    s.t_ns = &a.t_ns;
-    s.errors_m = &a.errors_m;
-    s.rmse_m = a.position_m.rmse;
-    s.path_color = color;
-    s.error_color = color;
+    const PlotSeries s = plotSeries(a, color, color);
     series.push_back(s);
     legend.push_back({LegendRow::Sample::line, color, format("%s: ATE %.3f m", e.label.c_str(), s.rmse_m)});
     t_first = scored == 0 ? a.t_ns.front() : std::min(t_first, a.t_ns.front());

@@ -1,5 +1,7 @@
 #include <rgbdvio/sim/recording_converter.h>
 
+#include "dataset_files.h"
+
 #include <rgbdvio/error.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/imu_csv.h>
@@ -25,6 +27,8 @@ namespace rgbdvio::sim {
 namespace {
 
 namespace fs = std::filesystem;
+using detail::makeDir;
+using detail::openOut;
 
 RecordingCamera tumCamera(const std::string& name, double fx, double fy, double cx, double cy,
                           std::array<double, 5> d) {
@@ -36,19 +40,6 @@ RecordingCamera tumCamera(const std::string& name, double fx, double fy, double 
   c.cy = cy;
   c.distortion = d;
   return c;
-}
-
-void makeDir(const fs::path& p) {
-  std::error_code ec;
-  fs::create_directories(p, ec);
-  if (ec || !fs::is_directory(p)) throw DataError(p.string() + ": cannot create the folder (" + ec.message() + ")");
-}
-
-std::ofstream openOut(const fs::path& p) {
-  std::ofstream out(p);
-  if (!out) throw DataError(p.string() + ": cannot open for writing");
-  out.precision(9);
-  return out;
 }
 
 cv::Mat cvMatrix(const Eigen::Matrix3d& m) {
@@ -390,25 +381,7 @@ RecordingConversionReport convertTumRecording(const std::string& dir, const std:
   const SynthesizedImu imu = synth.generate(imu_start_ns, imu_end_ns, o.seed);
   rep.imu_samples = imu.measured.size();
   writeEurocImuCsv((root / "imu0/data.csv").string(), imu.measured);
-  {
-    std::ofstream gt = openOut(root / "state_groundtruth_estimate0/data.csv");
-    gt << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
-          "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
-          "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
-    for (size_t k = 0; k < imu.measured.size(); ++k) {
-      const SplineState s = spline.evaluate(nsToSeconds(imu.measured[k].t_ns));
-      NavState x;
-      x.t_ns = imu.measured[k].t_ns;
-      x.p_w_b = s.T_w_b.translation();
-      x.q_w_b = canonicalQuaternion(s.T_w_b.rotation());
-      x.v_w_b = s.v_w;
-      x.gyro_bias = imu.gyro_bias[k];
-      x.accel_bias = imu.accel_bias[k];
-      writeEurocStateRow(gt, x);
-      gt << '\n';
-    }
-    if (!gt) throw DataError((root / "state_groundtruth_estimate0/data.csv").string() + ": write failed");
-  }
+  detail::writeStateGroundTruth(root / "state_groundtruth_estimate0/data.csv", spline, imu);
   // The evaluation's truth is the capture itself, not the spline through it.
   Trajectory mocap_w;
   for (const StampedPose& sp : mocap_m) {

@@ -1,5 +1,7 @@
 #include <rgbdvio/sim/sequence_writer.h>
 
+#include "dataset_files.h"
+
 #include <rgbdvio/error.h>
 #include <rgbdvio/io/imu_csv.h>
 #include <rgbdvio/io/trajectory_io.h>
@@ -28,6 +30,8 @@ namespace rgbdvio::sim {
 namespace {
 
 namespace fs = std::filesystem;
+using detail::makeDir;
+using detail::openOut;
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) {
@@ -39,19 +43,6 @@ double threadCpuSeconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
-void makeDir(const fs::path& p) {
-  std::error_code ec;
-  fs::create_directories(p, ec);
-  if (ec || !fs::is_directory(p)) throw DataError(p.string() + ": cannot create the folder (" + ec.message() + ")");
-}
-
-std::ofstream openOut(const fs::path& p) {
-  std::ofstream out(p);
-  if (!out) throw DataError(p.string() + ": cannot open for writing");
-  out.precision(9);
-  return out;
 }
 
 double processCpuSeconds() {
@@ -287,34 +278,8 @@ SequenceSummary writeSequence(const std::string& out_dir, const SimConfig& cfg, 
   sum.imu_samples = imu.measured.size();
   writeEurocImuCsv((root / "imu0/data.csv").string(),
                    seq.accel_in_inverted_g ? toInvertedGUnits(imu.measured, seq.g_unit) : imu.measured);
-  {
-    std::ofstream gt = openOut(root / "state_groundtruth_estimate0/data.csv");
-    gt << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
-          "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
-          "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
-    Trajectory tum;
-    tum.reserve(imu.measured.size());
-    for (size_t k = 0; k < imu.measured.size(); ++k) {
-      const int64_t t_ns = imu.measured[k].t_ns;
-      const SplineState s = spline.evaluate(nsToSeconds(t_ns));
-      NavState x;
-      x.t_ns = t_ns;
-      x.p_w_b = s.T_w_b.translation();
-      x.q_w_b = canonicalQuaternion(s.T_w_b.rotation());
-      x.v_w_b = s.v_w;
-      x.gyro_bias = imu.gyro_bias[k];
-      x.accel_bias = imu.accel_bias[k];
-      writeEurocStateRow(gt, x);
-      gt << '\n';
-      StampedPose sp;
-      sp.t_ns = t_ns;
-      sp.T_w_b = x.T_w_b();
-      sp.v_w_b = s.v_w;
-      tum.push_back(sp);
-    }
-    if (!gt) throw DataError((root / "state_groundtruth_estimate0/data.csv").string() + ": write failed");
-    writeTumTrajectory((root / "groundtruth.tum").string(), tum);
-  }
+  writeTumTrajectory((root / "groundtruth.tum").string(),
+                     detail::writeStateGroundTruth(root / "state_groundtruth_estimate0/data.csv", spline, imu));
   writeCalibration(root / "calibration.yaml", cfg);
 
   // ---- camera frames: true time t_f = t_begin + (f + 1)/rate, stamped t_f − td ----
