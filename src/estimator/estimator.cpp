@@ -29,7 +29,6 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <limits>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -74,6 +73,11 @@ struct Keyframe {
     return Transform(Eigen::Quaterniond(poseRotation(pose)), Eigen::Vector3d(posePosition(pose)));
   }
 };
+
+/// Keyframes further apart than this get no IMU factor (only across a long outage: keyframes
+/// otherwise come at least every keyframes.max_interval_s): the preintegration's first-order
+/// bias correction and its covariance do not hold over so long an interval.
+constexpr double kMaxImuFactorInterval_s = 10.0;
 
 ImuSample heldSample(const ImuSample& s, int64_t t_ns) {
   ImuSample h = s;
@@ -194,7 +198,6 @@ class Estimator::Impl {
   StoredKeyframe storedKeyframe(const Keyframe& kf) const;
   std::string detectFailure() const;
   double imuChi2PerDof() const;
-
   NavState refineFrame(const FrameFeatures& features, const NavState& predicted,
                        const std::shared_ptr<Preintegration>& preint, int* num_used);
   int countUsableLandmarks(const FrameFeatures& features) const;
@@ -594,7 +597,6 @@ EstimatorResult Estimator::Impl::addFrame(const RgbdFrame& frame) {
         result.timing.map_ms += msSince(tm);
       }
       result.imu_chi2 = imuChi2PerDof();
-
       const std::string failure = detectFailure();
       if (!failure.empty()) {
         latest_ = window_.back()->state();
@@ -891,7 +893,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   for (size_t k = 1; k < window_.size(); ++k) {
     Keyframe& a = *window_[k - 1];
     Keyframe& b = *window_[k];
-    if (!b.preint || b.preint->deltaTime() > 10.0) continue;
+    if (!b.preint || b.preint->deltaTime() > kMaxImuFactorInterval_s) continue;
     const NavState sa = a.state();
     if ((sa.accel_bias - b.preint->linearizationAccelBias()).norm() > options_.repropagate_accel_bias ||
         (sa.gyro_bias - b.preint->linearizationGyroBias()).norm() > options_.repropagate_gyro_bias) {
@@ -1075,7 +1077,7 @@ void Estimator::Impl::marginalizeOldest() {
     keep.emplace_back(new MarginalizationFactor(prior_));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior_->blocks);
   }
-  if (k1.preint && k1.preint->deltaTime() <= 10.0) {
+  if (k1.preint && k1.preint->deltaTime() <= kMaxImuFactorInterval_s) {
     keep.emplace_back(new ImuFactor(k1.preint, gravityVector(options_.g_norm)));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, {k0.pose, k0.speed_bias, k1.pose, k1.speed_bias});
   }
@@ -1207,7 +1209,7 @@ double Estimator::Impl::imuChi2PerDof() const {
   for (size_t k = 1; k < window_.size(); ++k) {
     const Keyframe& a = *window_[k - 1];
     const Keyframe& b = *window_[k];
-    if (!b.preint || b.preint->deltaTime() > 10.0) continue;
+    if (!b.preint || b.preint->deltaTime() > kMaxImuFactorInterval_s) continue;
     const ImuFactor factor(b.preint, g);
     const double* blocks[4] = {a.pose, a.speed_bias, b.pose, b.speed_bias};
     Eigen::Matrix<double, 15, 1> r;
@@ -1232,7 +1234,6 @@ std::string Estimator::Impl::detectFailure() const {
     if (turn > options_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
   }
   if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
-
   if (options_.estimate_extrinsic) {
     // Five sigmas of the calibration's prior: the online extrinsic has run away.
     const double moved_m = (T_b_c_.translation() - T_b_c_calibration_.translation()).norm();
