@@ -57,8 +57,8 @@ struct EstimatorOptions {
   double pixel_sigma_px = 1.0;
   /// The σ_τ in force is max(pixel_sigma_px, the image noise the window's tracks show), in the
   /// factors and the outlier gate alike: pixel_sigma_px is a floor, not a claim about the
-  /// camera. Rendered images track to a few tenths of a pixel, so this changes nothing on the
-  /// simulator; a real Kinect's tracks show 1.6-2.6 px (docs/estimator.md, "Image noise").
+  /// camera. Rendered images track to a few tenths of a pixel, below the floor, so it rarely acts on the
+  /// simulator; a real Kinect's tracks show 3.5-4.6 px (docs/estimator.md, "Real cameras").
   bool adapt_pixel_sigma = true;
   /// Rolling-shutter readout time (SensorCalibration::rolling_shutter_tr_s): each track is moved
   /// along its image velocity to the middle row's time (frontend/rolling_shutter.h). 0: off.

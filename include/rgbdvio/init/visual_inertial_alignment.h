@@ -36,7 +36,7 @@ struct VisualInertialAlignmentOptions {
   /// The scale check needs the camera to move: below this mean translation between keyframes
   /// (m) the structure's translations are mostly their own noise, and the least-squares scale
   /// of noisy regressors is pulled towards 0 however right the depth's scale is (a camera
-  /// turning in place: 0.00 ± 0.02 on a real Kinect recording). The check is then skipped.
+  /// turning in place). The check is then skipped.
   double min_scale_check_translation_m = 0.02;
   int gravity_refine_iterations = 4;    ///< tangent-space iterations on the sphere
   /// RMS of the position/velocity equations after the refinement (m and m/s alike).
