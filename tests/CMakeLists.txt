@@ -31,6 +31,7 @@ add_test(NAME consumer_package_builds_and_runs
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+                 -DCUSTOM_WINDOW_SOURCE=${PROJECT_SOURCE_DIR}/examples/custom_window/custom_window.cpp
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
 

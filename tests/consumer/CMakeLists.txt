@@ -8,3 +8,10 @@ find_package(rgbdvio 0.1 REQUIRED)
 
 add_executable(rgbdvio_consumer main.cpp)
 target_link_libraries(rgbdvio_consumer PRIVATE rgbdvio::rgbdvio)
+
+# A user's own sliding window from the public window classes (examples/custom_window), when
+# the test hands over its source.
+if(CUSTOM_WINDOW_SOURCE)
+  add_executable(custom_window ${CUSTOM_WINDOW_SOURCE})
+  target_link_libraries(custom_window PRIVATE rgbdvio::rgbdvio rgbdvio::sim)
+endif()

@@ -9,6 +9,7 @@ if(NOT rc EQUAL 0)
 endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${WORK_DIR}/build
                         -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+                        -DCUSTOM_WINDOW_SOURCE=${CUSTOM_WINDOW_SOURCE}
                 RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "configuring the consumer against ${prefix} failed (${rc})")
@@ -21,4 +22,12 @@ execute_process(COMMAND ${WORK_DIR}/build/rgbdvio_consumer RESULT_VARIABLE rc OU
 message(STATUS "${out}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the consumer program failed (${rc})")
+endif()
+
+# The custom window: a short simulated sequence, its ATE bound checked by the program.
+execute_process(COMMAND ${WORK_DIR}/build/custom_window 12 0.02 RESULT_VARIABLE rc OUTPUT_VARIABLE out
+                ERROR_VARIABLE err)
+message(STATUS "${out}${err}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "the custom window example failed (${rc})")
 endif()

@@ -1,0 +1,229 @@
+// The pieces every optimization problem over the window is built from, shared by the window
+// solve, the marginalization of the oldest keyframe and the motion-only refinement of a
+// frame: the calibration blocks (t_d, T_b_c, depth scale) and each landmark's factors (the
+// depth prior dr_k, reprojections, depth edges dr_kj). Residuals go through an `add(cost,
+// loss, blocks)` callable, so the same code feeds a ceres::Problem or a Marginalizer.
+// Needs Ceres: include it only where a problem is built.
+#pragma once
+
+#include <rgbdvio/estimator/estimator_options.h>
+#include <rgbdvio/estimator/sliding_window.h>
+#include <rgbdvio/factors/imu_factor.h>
+#include <rgbdvio/factors/marginalization.h>
+#include <rgbdvio/factors/pose_prior.h>
+#include <rgbdvio/factors/scalar_prior.h>
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/factors/vision_factors.h>
+#include <rgbdvio/geometry/transform.h>
+
+#include <ceres/loss_function.h>
+#include <ceres/manifold.h>
+#include <ceres/problem.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+namespace rgbdvio {
+
+/// The parameter blocks of the rig's calibration, each at a fixed address for the
+/// estimator's life: the camera-IMU time offset t_d (s), the extrinsic T_b_c (pose layout)
+/// and the depth camera's scale s (a reading is s times the true depth).
+struct CalibrationBlocks {
+  double td[1] = {0.0};
+  double extrinsic[kPoseSize] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0};
+  double depth_scale[1] = {1.0};
+
+  /// extrinsic ← T_b_c, coefficient for coefficient (no renormalization).
+  void setExtrinsic(const Transform& T_b_c) {
+    Eigen::Map<Eigen::Vector3d>{extrinsic} = T_b_c.translation();
+    Eigen::Map<Eigen::Quaterniond>{extrinsic + 3} = T_b_c.rotation();
+  }
+  Transform extrinsicTransform() const {
+    return Transform(Eigen::Quaterniond(poseRotation(extrinsic)), Eigen::Vector3d(posePosition(extrinsic)));
+  }
+};
+
+/// Which calibration blocks a problem estimates; the others are constant in it.
+struct CalibrationEstimates {
+  bool td = false;
+  bool extrinsic = false;    ///< with the calibration's prior (PosePrior)
+  bool depth_scale = false;  ///< with its prior about 1 (ScalarPrior)
+
+  /// What the window solve estimates under `o` (estimate_td, estimate_extrinsic, the depth
+  /// scale where the mode reads it).
+  static CalibrationEstimates ofWindow(const EstimatorOptions& o) {
+    CalibrationEstimates e;
+    e.td = o.estimate_td;
+    e.extrinsic = o.estimate_extrinsic;
+    e.depth_scale = o.depthScaleEstimated();
+    return e;
+  }
+};
+
+class WindowResiduals {
+ public:
+  WindowResiduals(const EstimatorOptions& options, CalibrationBlocks& calibration)
+      : o_(options), calibration_(calibration) {}
+
+  /// The σ_τ of the factors built from here on, over the focal length.
+  void setSigmaNormalized(double sigma) { sigma_normalized_ = sigma; }
+  double sigmaNormalized() const { return sigma_normalized_; }
+
+  /// Observations with depth in non-anchor keyframes get depth edges dr_kj.
+  bool useDepthEdges() const { return o_.use_depth_edges && o_.modeReadsEveryDepth(); }
+
+  /// Adds the three calibration blocks to `problem`, in the order t_d, T_b_c, s, each
+  /// estimated (with its prior, kept in every solve and never marginalized: what a
+  /// marginalization prior carries of them is only what the marginalized measurements said)
+  /// or constant.
+  void addCalibrationBlocks(ceres::Problem& problem, ceres::Manifold* pose_manifold, const CalibrationEstimates& e,
+                            const Transform& T_b_c_calibration) const {
+    problem.AddParameterBlock(calibration_.td, 1);
+    if (!e.td) problem.SetParameterBlockConstant(calibration_.td);
+    problem.AddParameterBlock(calibration_.extrinsic, kPoseSize, pose_manifold);
+    if (e.extrinsic) {
+      problem.AddResidualBlock(
+          new PosePrior(T_b_c_calibration, o_.extrinsic_sigma_m, o_.extrinsic_sigma_deg * M_PI / 180.0), nullptr,
+          calibration_.extrinsic);
+    } else {
+      problem.SetParameterBlockConstant(calibration_.extrinsic);
+    }
+    problem.AddParameterBlock(calibration_.depth_scale, 1);
+    if (e.depth_scale) {
+      problem.AddResidualBlock(new ScalarPrior(1.0, o_.depth_scale_sigma), nullptr, calibration_.depth_scale);
+    } else {
+      problem.SetParameterBlockConstant(calibration_.depth_scale);
+    }
+  }
+
+  /// An observation of `lm` at xy_j (velocity_j) by a state placed with t_d td_reference_j_s.
+  static AnchoredObservation anchoredObservation(const Landmark& lm, const Keyframe& anchor, double td_reference_j_s,
+                                                 const Eigen::Vector2d& xy_j, const Eigen::Vector2d& velocity_j) {
+    AnchoredObservation ao;
+    ao.xy_i = lm.anchor().xy;
+    ao.velocity_i = lm.anchor().velocity;
+    ao.xy_j = xy_j;
+    ao.velocity_j = velocity_j;
+    ao.td_reference_i_s = anchor.td_reference_s;
+    ao.td_reference_j_s = td_reference_j_s;
+    return ao;
+  }
+
+  /// One observation's factor between the anchor's pose and pose_j: a depth edge when
+  /// `depth_m` is given (> 0) and depth edges are used, else a reprojection, under `loss`.
+  template <typename Add>
+  void addObservation(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, double* pose_i,
+                      double* pose_j, double* lambda, Add&& add) const {
+    if (useDepthEdges() && depth_m > 0.0) {
+      addDepthEdge(ao, depth_m, loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic}, add);
+    } else {
+      add(new ReprojectionFactor(ao, sigma_normalized_), loss,
+          {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic});
+    }
+  }
+
+  /// Every factor of a landmark with an estimate: its depth prior, then one per non-anchor
+  /// observation in the window.
+  template <typename Add>
+  void addLandmark(const SlidingWindow& window, const Landmark& lm, ceres::LossFunction* loss, Add&& add) const {
+    const Keyframe* anchor = window.keyframeById(lm.anchorKeyframe());
+    if (anchor == nullptr) return;
+    double* lambda = const_cast<double*>(&lm.inverse_depth);
+    if (lm.has_depth_prior) {
+      add(new InverseDepthPrior(lm.anchor().depth_m, o_.depth_noise.sigmaInverseDepth(lm.anchor().depth_m)), nullptr,
+          {lambda, calibration_.depth_scale});
+    }
+    double* pose_i = const_cast<double*>(anchor->pose);
+    for (size_t k = 1; k < lm.observations.size(); ++k) {
+      const LandmarkObservation& o = lm.observations[k];
+      const Keyframe* kf = window.keyframeById(o.keyframe_id);
+      if (kf == nullptr) continue;
+      const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
+      addObservation(ao, o.depth_m, loss, pose_i, const_cast<double*>(kf->pose), lambda, add);
+    }
+  }
+
+ private:
+  /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
+  /// under `loss`, or (option split_depth_edges) the factor that puts its bearing rows under the
+  /// visual Cauchy and its depth row under its own (depth_edge_loss_scale), with no loss outside.
+  /// `blocks`: pose_i, pose_j, λ, t_d, T_b_c; add(cost, loss, blocks) gets them with the depth
+  /// scale appended where the factor reads it.
+  template <typename Add>
+  void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss,
+                    std::vector<double*> blocks, Add&& add) const {
+    if (!o_.split_depth_edges) {
+      add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, o_.depth_noise), loss, blocks);
+      return;
+    }
+    blocks.push_back(calibration_.depth_scale);
+    add(new RobustDepthEdgeFactor(ao, depth_m, sigma_normalized_, o_.depth_noise, o_.robust_loss_scale,
+                                  o_.depth_edge_loss_scale),
+        nullptr, blocks);
+  }
+
+  const EstimatorOptions& o_;
+  CalibrationBlocks& calibration_;
+  double sigma_normalized_ = 0.0;
+};
+
+/// add(cost, loss, blocks) into a ceres::Problem, which takes the cost.
+inline auto addTo(ceres::Problem& problem) {
+  return [&problem](ceres::CostFunction* cost, ceres::LossFunction* loss, const std::vector<double*>& blocks) {
+    problem.AddResidualBlock(cost, loss, blocks);
+  };
+}
+
+// The window's problem in the order the estimator builds it (the order fixes Ceres' own
+// elimination order, and with it the rounding): keyframe blocks, calibration blocks
+// (WindowResiduals::addCalibrationBlocks), the gauge (WindowGauge), the prior, the IMU
+// factors, the landmarks' factors.
+
+/// Every keyframe's pose (on `pose_manifold`) and speed-and-biases block, oldest first.
+inline void addKeyframeBlocks(ceres::Problem& problem, SlidingWindow& window, ceres::Manifold* pose_manifold) {
+  for (size_t k = 0; k < window.size(); ++k) {
+    problem.AddParameterBlock(window[k].pose, kPoseSize, pose_manifold);
+    problem.AddParameterBlock(window[k].speed_bias, kSpeedBiasSize);
+  }
+}
+
+/// The marginalization prior, if any.
+inline void addPriorFactor(ceres::Problem& problem, const std::shared_ptr<LinearizedPrior>& prior) {
+  if (prior) problem.AddResidualBlock(new MarginalizationFactor(prior), nullptr, prior->blocks);
+}
+
+/// The IMU factor between consecutive keyframes (Keyframe::hasImuFactor), each
+/// preintegration first relinearized at the earlier keyframe's biases where they moved by
+/// more than repropagate_accel_bias / repropagate_gyro_bias.
+inline void addImuFactors(ceres::Problem& problem, SlidingWindow& window, const EstimatorOptions& o) {
+  const Eigen::Vector3d g = gravityVector(o.g_norm);
+  for (size_t k = 1; k < window.size(); ++k) {
+    Keyframe& a = window[k - 1];
+    Keyframe& b = window[k];
+    if (!b.hasImuFactor()) continue;
+    const NavState sa = a.state();
+    if ((sa.accel_bias - b.preint->linearizationAccelBias()).norm() > o.repropagate_accel_bias ||
+        (sa.gyro_bias - b.preint->linearizationGyroBias()).norm() > o.repropagate_gyro_bias) {
+      b.preint->repropagate(sa.accel_bias, sa.gyro_bias);
+    }
+    problem.AddResidualBlock(new ImuFactor(b.preint, g), nullptr, a.pose, a.speed_bias, b.pose, b.speed_bias);
+  }
+}
+
+/// Every landmark with an estimate and two observations or more: its λ block (constant
+/// when fixed) and its factors under `loss`.
+inline void addLandmarkFactors(ceres::Problem& problem, SlidingWindow& window, const WindowResiduals& residuals,
+                               ceres::LossFunction* loss) {
+  for (auto& [id, lm] : window.landmarks().landmarks()) {
+    if (lm.state == LambdaState::unknown || lm.observations.size() < 2) continue;
+    problem.AddParameterBlock(&lm.inverse_depth, 1);
+    residuals.addLandmark(window, lm, loss, addTo(problem));
+    if (lm.state == LambdaState::fixed) problem.SetParameterBlockConstant(&lm.inverse_depth);
+  }
+}
+
+}  // namespace rgbdvio
