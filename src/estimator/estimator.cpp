@@ -55,6 +55,12 @@ ImuIntervalOptions imuIntervalOptions(const EstimatorOptions& o) {
 
 /// Tracking status of a frame with a pose: depth makes it `ok`, five readings at least.
 constexpr int kMinDepthReadingsForOk = 5;
+/// A sample is checked for NaN and order only: gaps are the IMU intervals' to measure
+/// (imu_max_gap_s), so the check's own gap limit is out of reach.
+constexpr double kNoSampleGapLimit_s = 1e9;
+/// The first visual-inertial solve gets this many times max_iterations: it starts from the
+/// initializer's linear estimate, further from the optimum than a predicted keyframe.
+constexpr int kFirstSolveIterationFactor = 2;
 
 }  // namespace
 
@@ -178,7 +184,7 @@ class Estimator::Impl {
 // ---- IMU ----------------------------------------------------------------------------------
 
 std::optional<NavState> Estimator::Impl::addImu(const ImuSample& s) {
-  const ImuSampleStatus status = checkImuSample(s, last_imu_ ? &*last_imu_ : nullptr, 1e9);
+  const ImuSampleStatus status = checkImuSample(s, last_imu_ ? &*last_imu_ : nullptr, kNoSampleGapLimit_s);
   if (status != ImuSampleStatus::ok) {
     ++stats_.imu_rejected;
     pending_message_ += describeImuProblem(status, s, last_imu_ ? &*last_imu_ : nullptr) + "; ";
@@ -364,7 +370,7 @@ void Estimator::Impl::initializeSession(const TrackedFrame& tracked, int64_t t_s
       if (initializer_.initialize(window_, T_b_c_, depth_policy_, calibration_.depth_scale[0], &why)) {
         beginSession(t_state);
         initializer_.clearTracks();
-        optimizeWindow(options_.max_iterations * 2, &result->timing);
+        optimizeWindow(options_.max_iterations * kFirstSolveIterationFactor, &result->timing);
         rejectOutliers(window_, T_b_c_, camera_.focalLength(), noise_.sigmaPx());
         session_.tie(window_.front());
         result->message += "initialized with " + std::to_string(window_.size()) + " keyframes; ";

@@ -78,7 +78,7 @@ struct EstimatorOptions {
   /// dr_kj with its bearing rows and its inverse-depth row each under its own Cauchy loss (the
   /// depth row's scale depth_edge_loss_scale; RobustDepthEdgeFactor), instead of the paper's one
   /// 3-d factor under one loss, whose weight 1/(1 + s) lets the depth row's noise discount the
-  /// observation's bearing. Default since 2026-12-14: with depth noise 2 and 4 times the
+  /// observation's bearing. Why it is the default: with depth noise 2 and 4 times the
   /// simulator's the paper's factor costs 23 % and 48 % of ATE, the split 7 % at most (0.931 and
   /// 1.072 against the defaults at the simulator's noise, where the two do not differ
   /// measurably: 1.068, 0.924–1.234); docs/experiments/depth_margin.md, "Depth noise and the depth edges'

@@ -1,11 +1,14 @@
 // The landmarks of the sliding window: each one's observations in the window's keyframes, its
-// anchor (first observing keyframe) and its inverse depth λ there, with the depth policy.
+// anchor (first observing keyframe) and its inverse depth λ there. Header-only.
 #pragma once
+
+#include <rgbdvio/error.h>
 
 #include <Eigen/Core>
 
 #include <cstdint>
 #include <map>
+#include <string>
 #include <vector>
 
 namespace rgbdvio {
@@ -41,8 +44,21 @@ struct Landmark {
 class FeatureMap {
  public:
   /// Adds the observations of a new keyframe (features with id, xy, velocity, depth).
+  /// Throws InputError when the two lists differ in length.
   void addKeyframeObservations(uint64_t keyframe_id, const std::vector<LandmarkObservation>& observations,
-                               const std::vector<uint64_t>& feature_ids);
+                               const std::vector<uint64_t>& feature_ids) {
+    if (observations.size() != feature_ids.size()) {
+      throw InputError("FeatureMap: " + std::to_string(observations.size()) + " observations for " +
+                       std::to_string(feature_ids.size()) + " ids");
+    }
+    for (size_t k = 0; k < observations.size(); ++k) {
+      Landmark& lm = landmarks_[feature_ids[k]];
+      lm.id = feature_ids[k];
+      LandmarkObservation obs = observations[k];
+      obs.keyframe_id = keyframe_id;
+      lm.observations.push_back(obs);
+    }
+  }
 
   /// Removes every observation of `keyframe_id` (the oldest keyframe, leaving the window).
   /// Landmarks anchored there are re-anchored at their next observation by `reanchor`
@@ -65,7 +81,17 @@ class FeatureMap {
   }
 
   /// Drops the observation of `keyframe_id` (the newest keyframe, when it is discarded).
-  void removeNewestObservations(uint64_t keyframe_id);
+  void removeNewestObservations(uint64_t keyframe_id) {
+    for (auto it = landmarks_.begin(); it != landmarks_.end();) {
+      Landmark& lm = it->second;
+      if (!lm.observations.empty() && lm.observations.back().keyframe_id == keyframe_id) lm.observations.pop_back();
+      if (lm.observations.empty()) {
+        it = landmarks_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
 
   void erase(uint64_t landmark_id) { landmarks_.erase(landmark_id); }
   void clear() { landmarks_.clear(); }
