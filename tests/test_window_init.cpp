@@ -36,7 +36,9 @@ PinholeCamera sceneCamera() {
                        test::kSceneWidth / 2.0, test::kSceneHeight / 2.0);
 }
 
-Eigen::Quaterniond yaw(double psi) { return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ())); }
+Eigen::Quaterniond yaw(double psi) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+}
 
 // A rig at rest or in slow motion for 1.5 s: the body attitude R(t) = Rz(rate t) R0 (a turn
 // about the vertical, which leaves the specific force in the body constant), the camera
@@ -136,7 +138,7 @@ TEST(WindowInitializer, StaticStartTakesTheGyroBiasFromTheImages) {
   ASSERT_TRUE(x) << why;
   const Eigen::Vector3d imu_mean_rate = rig.imu(0).gyro;
   ASSERT_GT((imu_mean_rate - rig.gyro_bias).norm(), 0.019);  // what the IMU alone would take for bias
-  EXPECT_LT((x->gyro_bias - rig.gyro_bias).norm(), 5e-4);  // measured 1.7e-4 rad/s
+  EXPECT_LT((x->gyro_bias - rig.gyro_bias).norm(), 5e-4);    // measured 1.7e-4 rad/s
 }
 
 TEST(WindowInitializer, StaticStartRefusesImagesThatMove) {

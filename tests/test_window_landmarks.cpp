@@ -41,7 +41,9 @@ Landmark landmarkWithDepth(double depth_m) {
   return lm;
 }
 
-Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) { return Eigen::Quaterniond(expSO3(phi)).normalized(); }
+Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) {
+  return Eigen::Quaterniond(expSO3(phi)).normalized();
+}
 
 // A keyframe whose camera is at T_w_c (the body placed through T_b_c), with `features`.
 Keyframe& addCameraKeyframe(SlidingWindow& w, const Transform& T_w_c, const Transform& T_b_c,
@@ -152,9 +154,9 @@ TEST(DepthPolicy, FixedBecomesPriorWhenTheDepthScaleIsEstimated) {
 
 TEST(SlidingWindow, AddKeyframeDropsDepthOutsideTheRangeAndRecordsTdReference) {
   SlidingWindow w;
-  const std::vector<TrackedFeature> features = {
-      feature(10, {0.0, 0.0}, 0.29), feature(11, {0.1, 0.0}, 0.3), feature(12, {0.2, 0.0}, 5.0),
-      feature(13, {0.3, 0.0}, 5.01), feature(14, {0.4, 0.0}, 0.0)};
+  const std::vector<TrackedFeature> features = {feature(10, {0.0, 0.0}, 0.29), feature(11, {0.1, 0.0}, 0.3),
+                                                feature(12, {0.2, 0.0}, 5.0), feature(13, {0.3, 0.0}, 5.01),
+                                                feature(14, {0.4, 0.0}, 0.0)};
   FrameFeatures f = makeFeatures(1 * kS, features);
   auto pre = std::make_shared<Preintegration>(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoise{});
   Keyframe& k0 = w.addKeyframe(f, 1 * kS + 3'000'000, stateAt(Eigen::Vector3d(1, 2, 3)), pre, 0.3, 5.0);
@@ -235,7 +237,7 @@ TEST(SlidingWindow, TriangulationNeedsTheMinimumParallax) {
   EXPECT_TRUE(attempt(0.090, {}));   // 1.03°
   TriangulationLimits loose;
   loose.min_parallax_deg = 0.5;
-  EXPECT_TRUE(attempt(0.050, loose));  // 0.57°
+  EXPECT_TRUE(attempt(0.050, loose));   // 0.57°
   EXPECT_FALSE(attempt(0.040, loose));  // 0.46°
 }
 
@@ -374,10 +376,12 @@ struct ReanchorCase {
   Transform T_b_c = test::sceneExtrinsic();
   std::vector<Transform> cams = {camera({0, 0, 0}, {0.02, 0.05, -0.01}), camera({0.4, 0.05, 0.1}, {0.0, -0.08, 0.03}),
                                  camera({0.8, -0.05, 0.2}, {-0.03, -0.12, 0.0})};
-  std::vector<Eigen::Vector3d> P = {{0, 0, 0}, {0.3, 0.2, 3.0}, {-0.2, 0.1, 2.2}, {0.4, -0.3, 4.6},
+  std::vector<Eigen::Vector3d> P = {{0, 0, 0},       {0.3, 0.2, 3.0},   {-0.2, 0.1, 2.2}, {0.4, -0.3, 4.6},
                                     {0.1, 0.1, 2.0}, {-0.1, -0.2, 2.8}, {0.2, 0.0, 3.3}};
   ReanchorCase() {
-    const auto f = [&](uint64_t id, size_t k, double depth = 0.0) { return feature(id, project(cams[k], P[id]), depth); };
+    const auto f = [&](uint64_t id, size_t k, double depth = 0.0) {
+      return feature(id, project(cams[k], P[id]), depth);
+    };
     addCameraKeyframe(w, cams[0], T_b_c, {f(1, 0), f(2, 0), f(3, 0), f(4, 0), f(5, 0), f(6, 0)}, 1 * kS);
     addCameraKeyframe(w, cams[1], T_b_c, {f(1, 1), f(2, 1, 2.02), f(3, 1, 4.5), f(5, 1), f(6, 1)}, 2 * kS);
     addCameraKeyframe(w, cams[2], T_b_c, {f(1, 2), f(2, 2), f(3, 2), f(5, 2)}, 3 * kS);
@@ -540,7 +544,7 @@ TEST(RejectOutliers, KeptReprojectionsCountWhatWasKept) {
   rejectOutliers(c.w, c.T_b_c, f, 1.0, &kept);
   EXPECT_EQ(kept.rejected, 0);
   EXPECT_EQ(kept.multi_view_inliers, 21);
-  EXPECT_EQ(kept.free_lambdas, 20);  // 21 multi-view, one of them fixed
+  EXPECT_EQ(kept.free_lambdas, 20);                     // 21 multi-view, one of them fixed
   ASSERT_EQ(kept.abs_errors_px.size(), 21u * 2u * 2u);  // x and y of two later observations each
   int at_three = 0;
   for (double e : kept.abs_errors_px) {
@@ -558,8 +562,8 @@ TEST(RejectOutliers, KeptReprojectionsCountWhatWasKept) {
 TEST(RejectOutliers, InverseDepthOutsideItsRangeIsRejected) {
   // Landmarks seen once (no reprojection to test): only the range decides.
   SlidingWindow w;
-  const std::vector<double> lambdas = {1.0 / 100.5, 1.0 / 99.0, 1.0 / 0.051, 1.0 / 0.049, -0.1,
-                                       std::numeric_limits<double>::quiet_NaN()};
+  const std::vector<double> lambdas = {1.0 / 100.5, 1.0 / 99.0, 1.0 / 0.051,
+                                       1.0 / 0.049, -0.1,       std::numeric_limits<double>::quiet_NaN()};
   std::vector<TrackedFeature> feats;
   for (size_t k = 0; k < lambdas.size(); ++k) feats.push_back(feature(k, {0.0, 0.0}));
   addCameraKeyframe(w, camera({0, 0, 0}), Transform(), feats, kS);

@@ -47,8 +47,12 @@ namespace {
 
 constexpr int64_t kS = 1'000'000'000;
 
-Eigen::Quaterniond yaw(double psi) { return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ())); }
-Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) { return Eigen::Quaterniond(expSO3(phi)).normalized(); }
+Eigen::Quaterniond yaw(double psi) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+}
+Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) {
+  return Eigen::Quaterniond(expSO3(phi)).normalized();
+}
 
 ceres::Problem::Options borrowing() {
   ceres::Problem::Options po;
@@ -375,8 +379,8 @@ TEST(WindowGauge, RestoreUndoesAShiftAndYawOfTheWholeWindow) {
   gauge.restoreAfterSolve(w, true, false, &stats);
   EXPECT_EQ(stats.gauge_holds, 1);
   EXPECT_NEAR(stats.gauge_hold_turn_rad, -0.3, 1e-12);
-  EXPECT_NEAR(stats.gauge_hold_shift_m, (yaw(0.3) * before[0].p_w_b + Eigen::Vector3d(0.2, -0.1, 0.05) - before[0].p_w_b).norm(),
-              1e-12);
+  EXPECT_NEAR(stats.gauge_hold_shift_m,
+              (yaw(0.3) * before[0].p_w_b + Eigen::Vector3d(0.2, -0.1, 0.05) - before[0].p_w_b).norm(), 1e-12);
   const std::vector<NavState> after = states(w);
   EXPECT_LT((after[0].p_w_b - before[0].p_w_b).norm(), 1e-12);  // the oldest keyframe back
   EXPECT_LT(rotationAngle(after[0].q_w_b, before[0].q_w_b), 1e-12);
@@ -480,9 +484,10 @@ TEST(WindowGauge, ProjectedPriorIsFlatAlongTheFourGaugeDirections) {
     return Eigen::VectorXd((tangent(eps) - tangent(-eps)) / (2.0 * eps));
   };
   const double scale = J_before.norm();
-  for (const auto& [psi, t] : std::vector<std::pair<double, Eigen::Vector3d>>{
-           {0.0, Eigen::Vector3d::UnitX()}, {0.0, Eigen::Vector3d::UnitY()}, {0.0, Eigen::Vector3d::UnitZ()},
-           {1.0, Eigen::Vector3d::Zero()}}) {
+  for (const auto& [psi, t] : std::vector<std::pair<double, Eigen::Vector3d>>{{0.0, Eigen::Vector3d::UnitX()},
+                                                                              {0.0, Eigen::Vector3d::UnitY()},
+                                                                              {0.0, Eigen::Vector3d::UnitZ()},
+                                                                              {1.0, Eigen::Vector3d::Zero()}}) {
     const Eigen::VectorXd d = direction(psi, t);
     ASSERT_GT(d.norm(), 0.5);
     EXPECT_GT((J_before * d).norm(), 0.1 * scale / std::sqrt(offset) * d.norm());  // not flat before
@@ -498,9 +503,13 @@ TEST(WindowGauge, ProjectedPriorIsFlatAlongTheFourGaugeDirections) {
 
 namespace {
 
-bool contains(const std::vector<double*>& v, const double* b) { return std::find(v.begin(), v.end(), b) != v.end(); }
+bool contains(const std::vector<double*>& v, const double* b) {
+  return std::find(v.begin(), v.end(), b) != v.end();
+}
 
-int tangentOf(int ambient) { return ambient == 7 ? 6 : ambient; }
+int tangentOf(int ambient) {
+  return ambient == 7 ? 6 : ambient;
+}
 
 // The information the prior should carry: the same factors in a ceres::Problem, its Jacobian
 // (tangent spaces) evaluated densely, H = JᵀJ, the marginalized blocks eliminated by a dense
@@ -577,9 +586,9 @@ TEST(MarginalizeOldestKeyframe, PriorIsOnTheKeptBlocksOnly) {
   EXPECT_FALSE(contains(prior->blocks, c.w[0].speed_bias));
   EXPECT_TRUE(contains(prior->blocks, c.w[1].pose));
   EXPECT_TRUE(contains(prior->blocks, c.w[1].speed_bias));
-  EXPECT_TRUE(contains(prior->blocks, c.w[2].pose));     // landmarks of k0 seen from k2
+  EXPECT_TRUE(contains(prior->blocks, c.w[2].pose));         // landmarks of k0 seen from k2
   EXPECT_FALSE(contains(prior->blocks, c.w[2].speed_bias));  // no factor of k0 touches it
-  EXPECT_FALSE(contains(prior->blocks, c.cal.td));  // constant calibration is not in the prior
+  EXPECT_FALSE(contains(prior->blocks, c.cal.td));           // constant calibration is not in the prior
   EXPECT_FALSE(contains(prior->blocks, c.cal.extrinsic));
   EXPECT_FALSE(contains(prior->blocks, c.cal.depth_scale));
   for (const auto& [id, lm] : c.w.landmarks().landmarks()) {

@@ -25,9 +25,13 @@ const Eigen::Vector3d kG = gravityVector(9.81);
 
 using rgbdvio::test::stateAt;
 
-Eigen::Quaterniond yaw(double psi) { return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ())); }
+Eigen::Quaterniond yaw(double psi) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+}
 
-NavState stateAtTime(const Eigen::Quaterniond& q, int64_t t_ns) { return stateAt(Eigen::Vector3d::Zero(), q, t_ns); }
+NavState stateAtTime(const Eigen::Quaterniond& q, int64_t t_ns) {
+  return stateAt(Eigen::Vector3d::Zero(), q, t_ns);
+}
 
 // Samples every `step_ns` from t0 to t1 (inclusive) with constant readings.
 std::vector<ImuSample> constantSamples(int64_t t0, int64_t t1, int64_t step_ns, const Eigen::Vector3d& gyro,
@@ -100,7 +104,7 @@ TEST(Propagation, ConstantRotationRateIsExact) {
   // acceleration R f u + g stays constant (the rotation leaves u fixed), so the mid-point rule
   // is exact in attitude, velocity and position.
   const Eigen::Vector3d u = Eigen::Vector3d(1.0, 2.0, -0.5).normalized();
-  const double rate = 0.8;   // rad/s
+  const double rate = 0.8;  // rad/s
   const double f_u = 12.0;  // m/s²
   const Eigen::Quaterniond q0 = Eigen::Quaterniond(expSO3(Eigen::Vector3d(0.1, 0.3, -0.2))).normalized();
   NavState x = stateAtTime(q0, 0);

@@ -156,7 +156,8 @@ inline Scene makeScene(const SceneOptions& o = {}) {
     const double t = 1e-9 * static_cast<double>(t_ns);
     s.imu.push_back({t_ns, s.motion.omegaBody(t) + o.gyro_bias, s.motion.accelBody(t) + o.accel_bias});
   }
-  for (int k = 0; k < o.num_keyframes; ++k) s.keyframe_t_ns.push_back(t0_ns + k * o.samples_per_keyframe * kSceneImuDtNs);
+  for (int k = 0; k < o.num_keyframes; ++k)
+    s.keyframe_t_ns.push_back(t0_ns + k * o.samples_per_keyframe * kSceneImuDtNs);
   // Points on rays of the first camera (a 70 % field of the image, so the later keyframes see
   // most of them) at depths in [min_z, max_z].
   const Transform T_w_c0 = s.trueCamera(s.keyframe_t_ns[0]);
