@@ -310,6 +310,11 @@ class SceneBuilder {
         makeProceduralTexture(ProceduralPattern::tiles, "ceiling_panels", 7, Eigen::Vector3f(215, 215, 210), 256));
     tex_blank_ = lib->add(
         makeProceduralTexture(ProceduralPattern::blank, "blank_paint", 11, Eigen::Vector3f(200, 205, 210), 64));
+    if (opt_.bowl_finish == SceneOptions::BowlFinish::glazed) {
+      // White glaze, a blue band from 55° to 70° of polar angle (the rim is at about 78°).
+      tex_bowl_ = lib->add(makeGlazedBowlTexture("glazed_bowl", 13, Eigen::Vector3f(232, 238, 240),
+                                                 Eigen::Vector3f(150, 80, 40), 55.0, 70.0, 256));
+    }
     lib_ = lib;
     Scene scene(lib, up_w_);
     frame();
@@ -550,8 +555,13 @@ class SceneBuilder {
                           double bowl_depth) {
     addTable(scene, c, yaw, table_size, opt_.table_height_m);
     placed_.emplace_back(c, 0.6);
-    scene.addBowl(toW({c.x(), c.y(), opt_.table_height_m}), opt_.bowl_radius_m, bowl_depth, tex("coffee"),
-                  Eigen::Vector3f(0.9f, 1.0f, 1.1f), "bowl");
+    if (opt_.bowl_finish == SceneOptions::BowlFinish::glazed) {
+      scene.addBowl(toW({c.x(), c.y(), opt_.table_height_m}), opt_.bowl_radius_m, bowl_depth, tex_bowl_,
+                    Eigen::Vector3f(1.0f, 1.0f, 1.0f), "bowl");
+    } else {
+      scene.addBowl(toW({c.x(), c.y(), opt_.table_height_m}), opt_.bowl_radius_m, bowl_depth, tex("coffee"),
+                    Eigen::Vector3f(0.9f, 1.0f, 1.1f), "bowl");
+    }
   }
 
   void furniture(Scene& scene) {
@@ -647,6 +657,7 @@ class SceneBuilder {
   std::shared_ptr<TextureLibrary> lib_;
   int tex_ceiling_ = 0;
   int tex_blank_ = 0;
+  int tex_bowl_ = 0;  ///< the glazed bowl texture (BowlFinish::glazed)
   bool blank_[4] = {false, false, false, false};
   int furniture_placed_ = 0;
   std::string target_note_;

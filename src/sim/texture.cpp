@@ -182,6 +182,28 @@ Texture makeProceduralTexture(ProceduralPattern pattern, const std::string& name
   return Texture::fromImage(img, name, "procedural:" + pattern_name, size);
 }
 
+Texture makeGlazedBowlTexture(const std::string& name, uint64_t seed, const Eigen::Vector3f& base_bgr,
+                              const Eigen::Vector3f& band_bgr, double band_from_deg, double band_to_deg, int size) {
+  if (size < 8 || (size & (size - 1)) != 0) {
+    throw InputError("makeGlazedBowlTexture: size must be a power of two >= 8, got " + std::to_string(size));
+  }
+  if (!(band_from_deg >= 0.0 && band_from_deg <= band_to_deg && band_to_deg <= 180.0)) {
+    throw InputError("makeGlazedBowlTexture: expected 0 <= band_from_deg <= band_to_deg <= 180");
+  }
+  cv::Mat img(size, size, CV_8UC3);
+  for (int y = 0; y < size; ++y) {
+    const double polar_deg = (y + 0.5) / size * 180.0;
+    const bool band = polar_deg >= band_from_deg && polar_deg < band_to_deg;
+    const Eigen::Vector3f& c = band ? band_bgr : base_bgr;
+    for (int x = 0; x < size; ++x) {
+      const double shade = 0.97 + 0.06 * fractalNoise(seed, size, x, y, 2, 0.3);
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      for (int k = 0; k < 3; ++k) p[k] = cv::saturate_cast<uint8_t>(c[k] * shade);
+    }
+  }
+  return Texture::fromImage(img, name, "procedural:glazed_bowl", size);
+}
+
 std::string TextureLibrary::resolveDirectory(const std::string& dir) {
   if (!dir.empty()) return dir;
   const char* env = std::getenv("RGBDVIO_TEXTURE_DIR");

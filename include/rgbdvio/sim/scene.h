@@ -43,6 +43,12 @@ struct SceneOptions {
   double target_distance_max_m = 2.0;
   double bowl_radius_m = 0.13;  ///< sphere radius of the bowl (its rim radius is a bit smaller)
   double table_height_m = 0.75;
+  /// The bowl's look: `photograph` (the "coffee" photograph, the default) or `glazed`, a plain
+  /// glazed ceramic bowl with a coloured band below the rim (makeGlazedBowlTexture), which an
+  /// object detector trained on photographs reads as a bowl from every side. Not part of the
+  /// YAML configuration; `glazed` adds one texture to the library.
+  enum class BowlFinish { photograph, glazed };
+  BowlFinish bowl_finish = BowlFinish::photograph;
 
   double ambient_light = 0.45;    ///< irradiance everywhere
   double lamp_intensity = 0.75;   ///< per ceiling lamp, at the lamp's falloff distance

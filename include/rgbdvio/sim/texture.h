@@ -115,6 +115,13 @@ enum class ProceduralPattern { value_noise, tiles, blobs, blank };
 Texture makeProceduralTexture(ProceduralPattern pattern, const std::string& name, uint64_t seed,
                               const Eigen::Vector3f& base_bgr, int size = 256);
 
+/// A glazed ceramic bowl's texture for ScenePrimitive::Kind::bowl (texel row t = polar angle
+/// from the bottom / 180° · size, column = azimuth): `base_bgr` with ±3 % low-frequency
+/// shading, and a band of `band_bgr` between the polar angles band_from_deg and band_to_deg
+/// (a decorated rim). size: a power of two >= 8; 0 <= band_from_deg <= band_to_deg <= 180.
+Texture makeGlazedBowlTexture(const std::string& name, uint64_t seed, const Eigen::Vector3f& base_bgr,
+                              const Eigen::Vector3f& band_bgr, double band_from_deg, double band_to_deg,
+                              int size = 256);
 /// The set of textures a scene uses, looked up by name ("brick", "gravel", ...).
 class TextureLibrary {
  public:
