@@ -10,14 +10,21 @@
 
 #include <rgbdvio/error.h>
 
+#include <opencv2/core/utility.hpp>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <numeric>
+#include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -46,9 +53,23 @@ void usage() {
                "  --speech-approach closed loop: beyond 1 m from the bowl speech only, haptics for the reach\n"
                "  --say-distance    closed loop: every sentence with a known range ends with the distance\n"
                "  --walk-horizontal closed loop: far away, \"forward, D metres\" gives the horizontal distance\n"
+               "  --policy P        closed loop: a set of the policy flags below: paper (the default), better\n"
+               "                    (--period 1 --proportional --combined --say-distance --walk-horizontal) or\n"
+               "                    reach (better plus --hold --behind-lateral --no-walk-while-walking\n"
+               "                    --confirm-window 6); flags after it add to it\n"
+               "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
+               "                    towards it, not \"backward\"\n"
+               "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
+               "  --hold            closed loop: one proportional lateral pattern per correction (up to 4 s), not\n"
+               "                    repeated while it runs (implies --proportional)\n"
+               "  --reached M       closed loop: the device says \"reached\" within M of the bowl (default 0.10)\n"
+               "  --confirm-window N closed loop: the bowl is confirmed by 3 detections among the last N detector\n"
+               "                    frames (default 0: 3 in a row)\n"
+               "  --photo-bowl      closed loop: the simulator's photograph-textured bowl instead of the glazed one\n"
                "  --limit S         closed loop: time limit per trial (default 120)\n"
                "  --model FILE      closed loop: NanoDet ONNX (default: the installed nanodet.onnx)\n"
-               "  --verbose         closed loop: progress of each trial on stderr\n";
+               "  --verbose         closed loop: progress of each trial on stderr (with --jobs > 1 after it)\n"
+               "  --jobs N          closed loop: run N trials at a time on N threads (default 1)\n";
 }
 
 struct Row {
@@ -119,6 +140,7 @@ int main(int argc, char** argv) {
   std::string csv, json, record;
   bool closed_loop = false;
   bool verbose = false;
+  int jobs = 1;
   wroma::TrialOptions options;
 #ifdef WROMA_HAVE_CLOSED_LOOP
   wroma::ClosedLoopOptions cl;
@@ -174,8 +196,40 @@ int main(int argc, char** argv) {
         cl.policy.say_distance = true;
       } else if (a == "--speech-approach") {
         cl.policy.speech_for_approach = true;
+      } else if (a == "--policy") {
+        const std::string v = value();
+        if (v == "paper") {
+          cl.policy = wroma::DevicePolicyOptions();
+          cl.guidance.confirm_window = 0;
+        } else if (v == "better" || v == "reach") {
+          cl.policy = wroma::DevicePolicyOptions();
+          cl.policy.period_s = 1.0;
+          cl.policy.proportional = cl.policy.combined = cl.policy.say_distance = cl.policy.walk_horizontal = true;
+          if (v == "reach") {
+            cl.policy.hold = cl.policy.behind_as_lateral = cl.policy.no_walk_while_walking = true;
+            cl.guidance.confirm_window = 6;
+          }
+        } else {
+          throw rgbdvio::ConfigError("--policy: expected paper, better or reach, got " + v);
+        }
+      } else if (a == "--behind-lateral") {
+        cl.policy.behind_as_lateral = true;
+      } else if (a == "--no-walk-while-walking") {
+        cl.policy.no_walk_while_walking = true;
+      } else if (a == "--hold") {
+        cl.policy.proportional = true;
+        cl.policy.hold = true;
+      } else if (a == "--reached") {
+        cl.guidance.reached_distance_m = std::stod(value());
+      } else if (a == "--confirm-window") {
+        cl.guidance.confirm_window = std::stoi(value());
+      } else if (a == "--photo-bowl") {
+        cl.glazed_bowl = false;
       } else if (a == "--limit") {
         cl.time_limit_s = std::stod(value());
+      } else if (a == "--jobs") {
+        jobs = std::stoi(value());
+        if (jobs < 1) throw rgbdvio::ConfigError("--jobs: expected >= 1");
       } else if (a == "--verbose") {
         verbose = true;
       } else if (a == "--model") {
@@ -232,18 +286,52 @@ int main(int argc, char** argv) {
       csv_header +=
           ",misreadings,haptic_frames_sent,haptic_frames_accepted,detector_frames_bowl_visible,"
           "detector_frames_bowl_detected,detector_false_boxes,init_time_s,estimator_resets,frames,wall_s";
+      // The device on one core per trial (the cost figure), OpenCV's own threads off:
+      // the trial's thread CPU times then hold all of its work.
+      cv::setNumThreads(1);
       const auto wall0 = std::chrono::steady_clock::now();
       int visible = 0, detected = 0, false_boxes = 0, det_frames = 0;
       int vis_bin[3] = {0, 0, 0}, det_bin[3] = {0, 0, 0};
       std::vector<double> latency;
       double c_front = 0, c_window = 0, c_det = 0, c_guid = 0, c_render = 0, c_user = 0;
       int frames = 0;
+      // Trials are independent: `jobs` threads take them in turn (each trial has its own scene,
+      // renderer, estimator and detector); the rows come out in seed order.
+      std::vector<wroma::ClosedLoopResult> results(static_cast<size_t>(trials));
+      std::vector<double> walls(static_cast<size_t>(trials), 0.0);
+      std::vector<std::string> logs(static_cast<size_t>(trials));
+      std::vector<std::string> errors(static_cast<size_t>(trials));
+      std::atomic<int> next{0};
+      std::mutex print_mutex;
+      const auto worker = [&]() {
+        for (int i = next++; i < trials; i = next++) {
+          const auto t0 = std::chrono::steady_clock::now();
+          std::vector<wroma::ClosedLoopCommand> cmds;
+          std::ostringstream log;
+          try {
+            results[i] = wroma::runClosedLoopTrial(cl, seed + i, i == 0 ? record : std::string(), i == 0 ? &cmds : nullptr,
+                                                   verbose ? (jobs == 1 ? static_cast<std::ostream*>(&std::cerr) : &log)
+                                                           : nullptr);
+          } catch (const std::exception& e) {
+            errors[i] = e.what();
+          }
+          walls[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          if (jobs > 1 && verbose) {
+            const std::lock_guard<std::mutex> lock(print_mutex);
+            std::cerr << log.str();
+          }
+        }
+      };
+      std::vector<std::thread> pool;
+      for (int j = 1; j < std::min(jobs, trials); ++j) pool.emplace_back(worker);
+      worker();
+      for (auto& th : pool) th.join();
       for (int i = 0; i < trials; ++i) {
-        const auto t0 = std::chrono::steady_clock::now();
-        std::vector<wroma::ClosedLoopCommand> cmds;
-        const auto r = wroma::runClosedLoopTrial(cl, seed + i, i == 0 ? record : std::string(),
-                                                 i == 0 ? &cmds : nullptr, verbose ? &std::cerr : nullptr);
-        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (!errors[i].empty()) throw std::runtime_error("trial of seed " + std::to_string(seed + i) + ": " + errors[i]);
+      }
+      for (int i = 0; i < trials; ++i) {
+        const auto& r = results[i];
+        const double wall = walls[i];
         rows_with.push_back({r.success, r.time_s, r.time_within_reach_s});
         visible += r.detector_frames_bowl_visible;
         detected += r.detector_frames_bowl_detected;
@@ -272,6 +360,9 @@ int main(int argc, char** argv) {
                      r.final_pose_error_m, wall);
       }
       const double wall_all = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      timespec cpu_ts{};
+      clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &cpu_ts);
+      const double cpu_all = static_cast<double>(cpu_ts.tv_sec) + 1e-9 * static_cast<double>(cpu_ts.tv_nsec);
       double mean_lat = 0.0;
       for (double x : latency) mean_lat += x;
       if (!latency.empty()) mean_lat /= latency.size();
@@ -284,6 +375,10 @@ int main(int argc, char** argv) {
                   cl.policy.combined ? ", combined" : "", cl.policy.speech_for_approach ? ", speech for approach" : "",
                   cl.policy.say_distance ? ", distance in every sentence" : "", cl.detect_every);
       if (cl.policy.walk_horizontal) std::printf("policy: far away the spoken distance is the horizontal one\n");
+      std::printf("policy: hold %s, behind as lateral %s, no walk while walking %s; confirm window %d; bowl %s\n",
+                  cl.policy.hold ? "on" : "off", cl.policy.behind_as_lateral ? "on" : "off",
+                  cl.policy.no_walk_while_walking ? "on" : "off", cl.guidance.confirm_window,
+                  cl.glazed_bowl ? "glazed" : "photograph");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -291,32 +386,37 @@ int main(int argc, char** argv) {
           detected, visible, pct(detected, visible), det_bin[0], vis_bin[0], pct(det_bin[0], vis_bin[0]), det_bin[1],
           vis_bin[1], pct(det_bin[1], vis_bin[1]), det_bin[2], vis_bin[2], pct(det_bin[2], vis_bin[2]), false_boxes);
       std::printf(
-          "cost: %.0f s wall for %d trials (%d frames); device per frame: front end %.1f ms, window %.1f ms, "
+          "cost: %.0f s wall, %.0f s process CPU (%d jobs) for %d trials (%d frames); device per frame: front end "
+          "%.1f ms, window %.1f ms, "
           "detector %.1f ms per run (%d runs), guidance %.2f ms; simulator: render %.1f ms, user+IMU %.1f ms\n",
-          wall_all, trials, frames, c_front / frames, c_window / frames, det_frames ? c_det / det_frames : 0.0,
+          wall_all, cpu_all, jobs, trials, frames, c_front / frames, c_window / frames, det_frames ? c_det / det_frames : 0.0,
           det_frames, c_guid / std::max(1, det_frames), c_render / frames, c_user / frames);
       std::printf(
           "latency frame -> command: mean %.1f ms, p99 %.1f ms (%zu commands); CPU share of the device: "
           "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n\n",
           mean_lat, percentile(latency, 0.99), latency.size(), 100 * c_front / device, 100 * c_window / device,
           100 * c_det / device, 100 * c_guid / device);
-      char buf[2048];
+      char buf[4096];
       std::snprintf(
           buf, sizeof(buf),
           "  \"detection\": {\"frames_bowl_visible\": %d, \"frames_bowl_detected\": %d, \"rate\": %.4f, "
           "\"false_boxes\": %d, \"by_range_m\": {\"below_1.5\": [%d, %d], \"1.5_to_3\": [%d, %d], "
-          "\"from_3\": [%d, %d]}},\n  \"cost\": {\"wall_s\": %.1f, \"frames\": %d, \"frontend_ms_per_frame\": "
+          "\"from_3\": [%d, %d]}},\n  \"cost\": {\"wall_s\": %.1f, \"process_cpu_s\": %.1f, \"jobs\": %d, \"frames\": %d, \"frontend_ms_per_frame\": "
           "%.2f, \"window_ms_per_frame\": %.2f, \"detector_ms_per_run\": %.2f, \"detector_runs\": %d, "
           "\"guidance_ms_per_run\": %.3f, \"render_ms_per_frame\": %.2f, \"latency_mean_ms\": %.2f, "
           "\"latency_p99_ms\": %.2f},\n  \"policy\": {\"period_s\": %.3f, \"pattern_ms\": %u, "
           "\"proportional\": %s, \"combined\": %s, \"speech_for_approach\": %s, \"say_distance\": %s, "
-          "\"detect_every\": %d},\n",
+          "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
+          "\"confirm_window\": %d, \"glazed_bowl\": %s, \"detect_every\": %d},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
-          vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, frames, c_front / frames,
+          vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
           c_render / frames, mean_lat, percentile(latency, 0.99), cl.policy.period_s, cl.policy.pattern_ms,
           cl.policy.proportional ? "true" : "false", cl.policy.combined ? "true" : "false",
-          cl.policy.speech_for_approach ? "true" : "false", cl.policy.say_distance ? "true" : "false", cl.detect_every);
+          cl.policy.speech_for_approach ? "true" : "false", cl.policy.say_distance ? "true" : "false",
+          cl.policy.walk_horizontal ? "true" : "false", cl.policy.hold ? "true" : "false",
+          cl.policy.behind_as_lateral ? "true" : "false", cl.policy.no_walk_while_walking ? "true" : "false",
+          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
       extra_json = buf;
 #endif
     }

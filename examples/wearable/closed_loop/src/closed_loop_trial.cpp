@@ -23,6 +23,7 @@
 #include <fstream>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <random>
 #include <sstream>
@@ -33,10 +34,12 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-/// Process CPU time in milliseconds: the cost figures do not depend on the machine's load.
+/// CPU time of the calling thread in milliseconds: the cost figures do not depend on the
+/// machine's load, nor on other trials running in other threads (wroma_trial --jobs). Work that
+/// OpenCV spreads over its own threads is not counted: wroma_trial runs OpenCV on one thread.
 double cpuMs() {
   timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
 }
 
@@ -188,12 +191,30 @@ class OnlineImu {
   Eigen::Vector3d bg_, ba_;
 };
 
-/// The device's policy on top of the scheduler's command (DevicePolicyOptions).
-void applyPolicy(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, DeviceCommand* c) {
-  if (c->paused || !c->has_haptic || c->haptic.duration_ms == 0) return;
+/// The device's policy on top of the scheduler's command (DevicePolicyOptions). `walking`: the
+/// estimator's horizontal speed says the user is walking. Returns false when the command is
+/// not to be sent at all.
+bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, bool walking, const std::string& label,
+                     DeviceCommand* c) {
+  if (c->paused || !c->has_haptic || c->haptic.duration_ms == 0) return true;
+  if (p.behind_as_lateral && c->guidance.kind == CommandKind::backward && c->guidance.range_known &&
+      c->guidance.p_h.norm() <= p.behind_lateral_within_m &&
+      std::hypot(c->guidance.p_h.x(), c->guidance.p_h.y()) > 0.5 * std::abs(c->guidance.p_h.z())) {
+    // Passed over (or beside) a near target: aim or shift towards it instead of "backward",
+    // which far away means "turn round".
+    GuidanceOutput& gm = c->guidance;
+    gm.kind = CommandKind::lateral;
+    gm.direction = sectorFromAngle(gm.angle_deg);
+    c->text = guidanceSentence(gm, label);
+    c->haptic.motors = motorsFor(gm.direction);
+  }
   const GuidanceOutput& g = c->guidance;
   const double horizontal = (R_w_h * g.p_h).head<2>().norm();
   const bool far_walk = p.walk_horizontal && g.range_known && g.p_h.norm() > p.near_m;
+  // A new walking distance while the user still walks the previous one would be walked after
+  // it (the sentence takes seconds to say): let the walk finish first.
+  const bool hold_walk = p.no_walk_while_walking && walking && g.p_h.norm() > p.near_m;
+  if (hold_walk && (g.kind == CommandKind::forward || g.kind == CommandKind::walk_forward)) return false;
   const double say_m = far_walk ? horizontal : g.distance_m;
   if (far_walk && g.kind == CommandKind::forward) {
     const size_t at = c->text.find("forward, ");
@@ -208,10 +229,11 @@ void applyPolicy(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, Dev
   if (p.proportional && g.kind == CommandKind::lateral && aimed) {
     const double s =
         near ? std::hypot(g.p_h.x(), g.p_h.y()) / p.proportional_m_per_s : off_deg / p.proportional_deg_per_s;
-    c->haptic.duration_ms =
-        static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * s), p.proportional_min_ms, p.pattern_ms));
+    c->haptic.duration_ms = static_cast<uint16_t>(
+        std::clamp<double>(std::round(1000.0 * s), p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
   }
-  if (p.combined && g.kind == CommandKind::lateral && g.range_known && aimed && off_deg <= p.combined_max_deg) {
+  if (p.combined && !hold_walk && g.kind == CommandKind::lateral && g.range_known && aimed &&
+      off_deg <= p.combined_max_deg) {
     c->haptic.motors = static_cast<uint8_t>(c->haptic.motors | motor::kForward);
     c->text += ", forward, " + metresText(say_m);
   } else if (p.say_distance && g.range_known && g.kind != CommandKind::forward && g.kind != CommandKind::reached) {
@@ -219,6 +241,7 @@ void applyPolicy(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, Dev
   }
   // The device's own estimate of the distance (unknown range counts as far).
   if (p.speech_for_approach && (!g.range_known || g.p_h.norm() > p.haptic_within_m)) c->has_haptic = false;
+  return true;
 }
 
 struct Visibility {
@@ -247,6 +270,11 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
 
 }  // namespace
 
+bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
+                       const std::string& label, DeviceCommand* command) {
+  return applyPolicyImpl(policy, R_w_h, walking, label, command);
+}
+
 void DevicePolicyOptions::validate() const {
   require(period_s > 0.0 && std::isfinite(period_s), "DevicePolicyOptions.period_s: expected > 0 seconds");
   require(pattern_ms > 0, "DevicePolicyOptions.pattern_ms: expected > 0");
@@ -256,6 +284,10 @@ void DevicePolicyOptions::validate() const {
   require(near_m > 0.0, "DevicePolicyOptions.near_m: expected > 0");
   require(combined_max_deg > 0.0, "DevicePolicyOptions.combined_max_deg: expected > 0");
   require(haptic_within_m > 0.0, "DevicePolicyOptions.haptic_within_m: expected > 0");
+  require(behind_lateral_within_m > 0.0, "DevicePolicyOptions.behind_lateral_within_m: expected > 0");
+  require(walking_speed_m_s > 0.0, "DevicePolicyOptions.walking_speed_m_s: expected > 0");
+  require(hold_max_ms >= proportional_min_ms && hold_max_ms <= 10000,
+          "DevicePolicyOptions.hold_max_ms: expected proportional_min_ms..10000");
 }
 
 void ClosedLoopOptions::validate() const {
@@ -324,6 +356,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   }
   sim::SceneOptions so = cfg.scene;
   so.target_distance_min_m = so.target_distance_max_m = o.show_distance_m;
+  so.bowl_finish = o.glazed_bowl ? sim::SceneOptions::BowlFinish::glazed : sim::SceneOptions::BowlFinish::photograph;
   const sim::Scene scene = sim::Scene::buildIndoorRoom(layout, Eigen::Vector3d(0.0, 0.0, -1.0), so, cfg.seed);
   const Eigen::Vector3d bowl = scene.target().center_w;
   int bowl_index = -1;
@@ -427,6 +460,8 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   rgbdvio::Transform last_est;
   bool have_est = false;
   int last_accepted = 0;
+  uint8_t held_motors = 0;  // DevicePolicyOptions::hold: the running lateral pattern
+  double held_until_s = -1.0;
   const int min_visible_pixels = 150;
 
   for (size_t k = 0;; ++k) {
@@ -542,11 +577,27 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       if (r.has_pose) g = guidance.update(frame.t_ns, r.state.T_w_b(), dets, img.depth_m);
       if (t_search0 >= 0.0) ++result.frames_case[static_cast<int>(g.target_case)];
       const double hand_to_bowl = (T_w_c.translation() - bowl).norm();
-      if (auto c = scheduler->update(g, s)) {
+      std::optional<DeviceCommand> c = scheduler->update(g, s);
+      if (c) {
         const Eigen::Matrix3d R_w_h =
             r.has_pose ? Eigen::Matrix3d(r.state.T_w_b().rotation() * T_b_c.rotation() * go.T_h_c.inverse().rotation())
                        : Eigen::Matrix3d::Identity();
-        applyPolicy(o.policy, R_w_h, &*c);
+        const bool walking = r.has_pose && r.state.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
+        if (!applyDevicePolicy(o.policy, R_w_h, walking, o.target_label, &*c)) c.reset();
+      }
+      if (c) {
+        // One pattern per correction: the running lateral pattern is not repeated.
+        const bool lateral_pattern = !c->paused && c->has_haptic && c->guidance.kind == CommandKind::lateral &&
+                                     c->haptic.motors != 0 && c->haptic.duration_ms > 0;
+        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) c.reset();
+      }
+      if (c) {
+        if (c->has_haptic) {
+          const bool lateral_pattern = !c->paused && c->guidance.kind == CommandKind::lateral &&
+                                       c->haptic.motors != 0 && c->haptic.duration_ms > 0;
+          held_motors = lateral_pattern ? c->haptic.motors : 0;
+          held_until_s = t + 1e-3 * c->haptic.duration_ms;
+        }
         std::string bytes;
         const uint32_t now_ms = static_cast<uint32_t>(std::llround(t * 1000.0));
         if (c->has_haptic) bytes = hex(haptics.send(c->haptic));
@@ -563,6 +614,17 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           user->hear(t - t_search0, c->text);
         }
         last_accepted = unit.framesAccepted();
+        if (log != nullptr && t_search0 >= 0.0) {
+          *log << "closed loop, seed " << seed << ": " << std::fixed << std::setprecision(2) << t - t_search0
+               << " s \"" << c->text << "\" " << motorMaskToString(c->has_haptic ? c->haptic.motors : 0) << ' '
+               << (c->has_haptic ? c->haptic.duration_ms : 0) << " ms, hand " << hand_to_bowl
+               << " m from the bowl (device: " << c->guidance.p_h.norm() << " m, "
+               << toString(c->guidance.target_case) << ")";
+          if (guidance.memory() && align) {
+            *log << ", stored bowl " << ((*align) * guidance.memory()->p_w - bowl).norm() << " m off";
+          }
+          *log << '\n' << std::defaultfloat << std::setprecision(6);
+        }
         if (commands_out != nullptr) {
           commands_out->push_back({t_search0 >= 0.0 ? t - t_search0 : t - dk - 1000.0, c->text, c->haptic.motors,
                                    c->haptic.duration_ms, bytes, hand_to_bowl});

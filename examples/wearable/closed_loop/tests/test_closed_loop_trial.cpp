@@ -2,6 +2,7 @@
 // motion, rgbdvio, NanoDet, the haptic bytes through the sketch's decoder. Skips without the
 // NanoDet model (models/fetch_nanodet.sh).
 #include <wroma/closed_loop_trial.h>
+#include <wroma/speech.h>
 
 #include <rgbdvio/error.h>
 
@@ -66,6 +67,81 @@ TEST(ClosedLoopTrial, SameSeedSameTrial) {
   EXPECT_DOUBLE_EQ(a.final_pose_error_m, b.final_pose_error_m);
 }
 
+/// A scheduler's command for a target at p_h (metres, hand frame) with known range.
+DeviceCommand commandFor(const Eigen::Vector3d& p_h) {
+  Guidance g(rgbdvio::PinholeCamera(640, 480, 500.0, 500.0, 320.0, 240.0), rgbdvio::Transform::identity());
+  DeviceCommand c;
+  c.guidance = g.commandForPoint(p_h);
+  c.text = guidanceSentence(c.guidance, "bowl");
+  const auto h = hapticFor(c.guidance, 1000);
+  c.has_haptic = h.has_value();
+  if (h) c.haptic = *h;
+  return c;
+}
+
+TEST(DevicePolicy, ANearTargetBehindTheImagePlaneGetsTheLateralDirection) {
+  DevicePolicyOptions p;
+  p.behind_as_lateral = true;
+  // 0.5 m below the hand (y down), 0.1 m behind the image plane: passed over it.
+  DeviceCommand c = commandFor({0.0, 0.5, -0.1});
+  ASSERT_EQ(c.guidance.kind, CommandKind::backward);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_EQ(c.guidance.direction, Direction::down);
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.text, "move down");
+  // Straight behind, or beyond behind_lateral_within_m: still "backward".
+  c = commandFor({0.0, 0.1, -0.8});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::backward);
+  c = commandFor({0.0, 1.5, -0.2});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::backward);
+  // Off: the paper's "backward".
+  c = commandFor({0.0, 0.5, -0.1});
+  EXPECT_TRUE(applyDevicePolicy(DevicePolicyOptions(), Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::backward);
+}
+
+TEST(DevicePolicy, NoNewWalkingDistanceWhileTheUserWalks) {
+  DevicePolicyOptions p;
+  p.no_walk_while_walking = true;
+  p.combined = true;
+  DeviceCommand c = commandFor({0.0, 0.0, 3.0});
+  ASSERT_EQ(c.guidance.kind, CommandKind::forward);
+  EXPECT_FALSE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), true, "bowl", &c));
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  // A small lateral correction while walking goes out without the forward part.
+  c = commandFor({0.5, 0.0, 3.0});
+  ASSERT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), true, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kRight);
+  EXPECT_EQ(c.text, "move right");
+  c = commandFor({0.5, 0.0, 3.0});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kRight | motor::kForward);
+  EXPECT_EQ(c.text, "move right, forward, 3.0 metres");
+  // Within near_m a forward command is a reach: never held back.
+  c = commandFor({0.0, 0.0, 0.5});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), true, "bowl", &c));
+}
+
+TEST(DevicePolicy, HoldLetsAProportionalPatternLastTheWholeCorrection) {
+  DevicePolicyOptions p;
+  p.proportional = true;
+  DeviceCommand c = commandFor({0.0, 0.3, 0.4});  // 0.3 m below, within reach: 3 s at 0.1 m/s
+  ASSERT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.duration_ms, 1000);  // capped at pattern_ms
+  p.hold = true;
+  c = commandFor({0.0, 0.3, 0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.duration_ms, 3000);
+  c = commandFor({0.0, 0.5, 0.2});  // 5 s of shift: capped
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
+}
+
 TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   ClosedLoopOptions o;
   o.detect_every = 0;
@@ -73,6 +149,17 @@ TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   o = ClosedLoopOptions();
   o.policy.period_s = 0.0;
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.hold_max_ms = 20000;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.walking_speed_m_s = 0.0;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.guidance.confirm_window = -2;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  EXPECT_NO_THROW(ClosedLoopOptions().validate());
+  EXPECT_TRUE(ClosedLoopOptions().glazed_bowl);
 }
 
 }  // namespace

@@ -111,6 +111,7 @@ void GuidanceOptions::validate() const {
           "a class index >= 0 or a non-empty label");
   require(min_score >= 0.0f && min_score <= 1.0f, "min_score", "a value in [0, 1]");
   require(confirm_frames >= 1, "confirm_frames", ">= 1 frame");
+  require(confirm_window >= 0, "confirm_window", ">= 0 frames (0: consecutive)");
   require(refound_after_s >= 0.0, "refound_after_s", ">= 0 seconds");
   require(patch_half_size_px >= 0 && patch_half_size_px <= 100, "patch_half_size_px", "0..100 pixels");
   const int patch = (2 * patch_half_size_px + 1) * (2 * patch_half_size_px + 1);
@@ -230,8 +231,14 @@ GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, c
 GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_b,
                                     const std::optional<Detection>& raw_target, const DepthPatchResult& depth) {
   consecutive_detections_ = raw_target ? consecutive_detections_ + 1 : 0;
-  const std::optional<Detection> target =
-      consecutive_detections_ >= options_.confirm_frames ? raw_target : std::optional<Detection>();
+  bool confirmed = consecutive_detections_ >= options_.confirm_frames;
+  if (options_.confirm_window > options_.confirm_frames) {
+    recent_detections_.push_back(raw_target.has_value());
+    if (static_cast<int>(recent_detections_.size()) > options_.confirm_window) recent_detections_.pop_front();
+    const int hits = static_cast<int>(std::count(recent_detections_.begin(), recent_detections_.end(), true));
+    confirmed = raw_target.has_value() && hits >= options_.confirm_frames;
+  }
+  const std::optional<Detection> target = confirmed ? raw_target : std::optional<Detection>();
   const rgbdvio::Transform T_w_c = T_w_b * T_b_c_;
   const rgbdvio::Transform T_h_w = options_.T_h_c * T_w_c.inverse();
   if (last_p_w_c_ && memory_) memory_->travelled_m += (T_w_c.translation() - *last_p_w_c_).norm();

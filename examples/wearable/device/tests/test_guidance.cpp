@@ -247,3 +247,30 @@ TEST(Guidance, ALoneDetectionIsIgnoredUntilConfirmed) {
 
 }  // namespace
 }  // namespace wroma
+
+TEST(Guidance, AConfirmWindowToleratesMissedDetections) {
+  GuidanceOptions o;
+  o.confirm_frames = 3;
+  o.confirm_window = 6;
+  Guidance g(camera(), Transform::identity(), o);
+  // Boxed on frames 0, 2, 4 (every other detector frame): never three in a row.
+  GuidanceOutput out;
+  for (int i = 0; i < 4; ++i) {
+    const std::vector<Detection> d = i % 2 == 0 ? std::vector<Detection>{bowlAt(320, 240)} : std::vector<Detection>{};
+    out = g.update(i * 100'000'000LL, Transform::identity(), d, flatDepth(1.0f));
+    EXPECT_FALSE(g.memory().has_value()) << i;
+  }
+  out = g.update(400'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(1.0f));
+  EXPECT_EQ(out.target_case, TargetCase::in_view_depth);
+  EXPECT_TRUE(out.newly_found);
+  // Consecutive confirmation (window 0) never confirms the same sequence.
+  o.confirm_window = 0;
+  Guidance c(camera(), Transform::identity(), o);
+  for (int i = 0; i < 9; ++i) {
+    const std::vector<Detection> d = i % 2 == 0 ? std::vector<Detection>{bowlAt(320, 240)} : std::vector<Detection>{};
+    c.update(i * 100'000'000LL, Transform::identity(), d, flatDepth(1.0f));
+  }
+  EXPECT_FALSE(c.memory().has_value());
+  o.confirm_window = -1;
+  EXPECT_THROW(Guidance(camera(), Transform::identity(), o), rgbdvio::ConfigError);
+}

@@ -11,6 +11,8 @@
 #include <wroma/safety.h>
 #include <wroma/user_model.h>
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -46,8 +48,31 @@ struct DevicePolicyOptions {
   /// walked; the estimator knows gravity) instead of Z_h, which overstates it when the target
   /// is below the hand.
   bool walk_horizontal = false;
+  /// One pattern per correction: with `proportional`, a lateral pattern lasts the whole
+  /// correction (up to hold_max_ms instead of pattern_ms), and a command that would repeat the
+  /// running lateral pattern (same motors) is not sent, neither vibration nor sentence; a
+  /// different command replaces it at once.
+  bool hold = false;
+  uint16_t hold_max_ms = 4000;
+  /// A target within behind_lateral_within_m behind the device's image plane (Z_h <= 0) but
+  /// mostly to the side or below (the hand has passed over it) gets the lateral direction
+  /// towards it instead of "backward" (which far away means "turn round").
+  bool behind_as_lateral = false;
+  double behind_lateral_within_m = 1.0;
+  /// No new walking distance ("forward, D metres", or the forward part of a combined command)
+  /// while the estimator's horizontal speed is above walking_speed_m_s: the user is still
+  /// walking the previous one, and a sentence takes seconds to say.
+  bool no_walk_while_walking = false;
+  double walking_speed_m_s = 0.2;
   void validate() const;
 };
+
+/// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
+/// (gravity along −z), `walking` whether the estimator's horizontal speed says the user walks,
+/// `label` the target's name. Returns false when the command is not to be sent (the hold of a
+/// running pattern is the trial's, not this function's).
+bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
+                       const std::string& label, DeviceCommand* command);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
@@ -66,6 +91,10 @@ struct ClosedLoopOptions {
   double knot_interval_s = 0.02;
   /// NanoDet runs on every detect_every-th frame (1: all 30 Hz frames).
   int detect_every = 3;
+  /// The bowl's look (rgbdvio::sim::SceneOptions::bowl_finish): a glazed ceramic bowl, or the
+  /// simulator's default photograph texture ("coffee"), which NanoDet takes for fruit from some
+  /// sides.
+  bool glazed_bowl = true;
   std::string model_path;    ///< empty: the installed nanodet.onnx
   int target_class_id = 45;  ///< COCO bowl
   std::string target_label = "bowl";

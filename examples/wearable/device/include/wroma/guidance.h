@@ -19,6 +19,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,6 +66,10 @@ struct GuidanceOptions {
   /// A detection is used only after this many consecutive frames with one (a lone false
   /// positive must not replace a good memory of the target).
   int confirm_frames = 3;
+  /// ... among the last `confirm_window` frames (0: consecutive, i.e. a window of confirm_frames).
+  /// A window longer than confirm_frames tolerates missed detections of a target the detector
+  /// boxes on only some frames; a lone false positive still needs confirm_frames hits in it.
+  int confirm_window = 0;
   /// "found" is announced again only after the target was out of sight this long.
   double refound_after_s = 3.0;
 
@@ -173,6 +178,7 @@ class Guidance {
   int64_t last_detected_ns_ = 0;
   bool ever_detected_ = false;
   int consecutive_detections_ = 0;
+  std::deque<bool> recent_detections_;  ///< the last confirm_window frames (confirm_window > 0)
 };
 
 }  // namespace wroma
