@@ -245,9 +245,6 @@ TEST(Guidance, ALoneDetectionIsIgnoredUntilConfirmed) {
   }
 }
 
-}  // namespace
-}  // namespace wroma
-
 TEST(Guidance, AConfirmWindowToleratesMissedDetections) {
   GuidanceOptions o;
   o.confirm_frames = 3;
@@ -274,3 +271,6 @@ TEST(Guidance, AConfirmWindowToleratesMissedDetections) {
   o.confirm_window = -1;
   EXPECT_THROW(Guidance(camera(), Transform::identity(), o), rgbdvio::ConfigError);
 }
+
+}  // namespace
+}  // namespace wroma
