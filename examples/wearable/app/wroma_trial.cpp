@@ -56,7 +56,9 @@ void usage() {
                "  --policy P        closed loop: a set of the policy flags below: paper (the default), better\n"
                "                    (--period 1 --proportional --combined --say-distance --walk-horizontal) or\n"
                "                    reach (better plus --hold --behind-lateral --no-walk-while-walking\n"
-               "                    --confirm-window 6); flags after it add to it\n"
+               "                    --confirm-window 6) or aim (reach plus --aim); flags after it add to it\n"
+               "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
+               "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
                "                    towards it, not \"backward\"\n"
                "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
@@ -201,17 +203,20 @@ int main(int argc, char** argv) {
         if (v == "paper") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.guidance.confirm_window = 0;
-        } else if (v == "better" || v == "reach") {
+        } else if (v == "better" || v == "reach" || v == "aim") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.policy.period_s = 1.0;
           cl.policy.proportional = cl.policy.combined = cl.policy.say_distance = cl.policy.walk_horizontal = true;
-          if (v == "reach") {
+          if (v == "reach" || v == "aim") {
             cl.policy.hold = cl.policy.behind_as_lateral = cl.policy.no_walk_while_walking = true;
             cl.guidance.confirm_window = 6;
           }
+          if (v == "aim") cl.policy.aim_before_reach = true;
         } else {
-          throw rgbdvio::ConfigError("--policy: expected paper, better or reach, got " + v);
+          throw rgbdvio::ConfigError("--policy: expected paper, better, reach or aim, got " + v);
         }
+      } else if (a == "--aim") {
+        cl.policy.aim_before_reach = true;
       } else if (a == "--behind-lateral") {
         cl.policy.behind_as_lateral = true;
       } else if (a == "--no-walk-while-walking") {
@@ -375,8 +380,10 @@ int main(int argc, char** argv) {
                   cl.policy.combined ? ", combined" : "", cl.policy.speech_for_approach ? ", speech for approach" : "",
                   cl.policy.say_distance ? ", distance in every sentence" : "", cl.detect_every);
       if (cl.policy.walk_horizontal) std::printf("policy: far away the spoken distance is the horizontal one\n");
-      std::printf("policy: hold %s, behind as lateral %s, no walk while walking %s; confirm window %d; bowl %s\n",
+      std::printf("policy: hold %s, behind as lateral %s, no walk while walking %s, aim before reach %s; confirm "
+                  "window %d; bowl %s\n",
                   cl.policy.hold ? "on" : "off", cl.policy.behind_as_lateral ? "on" : "off",
+                  cl.policy.aim_before_reach ? "on" : "off",
                   cl.policy.no_walk_while_walking ? "on" : "off", cl.guidance.confirm_window,
                   cl.glazed_bowl ? "glazed" : "photograph");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
@@ -407,7 +414,7 @@ int main(int argc, char** argv) {
           "\"latency_p99_ms\": %.2f},\n  \"policy\": {\"period_s\": %.3f, \"pattern_ms\": %u, "
           "\"proportional\": %s, \"combined\": %s, \"speech_for_approach\": %s, \"say_distance\": %s, "
           "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
-          "\"confirm_window\": %d, \"glazed_bowl\": %s, \"detect_every\": %d},\n",
+          "\"aim_before_reach\": %s, \"confirm_window\": %d, \"glazed_bowl\": %s, \"detect_every\": %d},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -416,7 +423,7 @@ int main(int argc, char** argv) {
           cl.policy.speech_for_approach ? "true" : "false", cl.policy.say_distance ? "true" : "false",
           cl.policy.walk_horizontal ? "true" : "false", cl.policy.hold ? "true" : "false",
           cl.policy.behind_as_lateral ? "true" : "false", cl.policy.no_walk_while_walking ? "true" : "false",
-          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
+          cl.policy.aim_before_reach ? "true" : "false", cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
       extra_json = buf;
 #endif
     }

@@ -191,11 +191,21 @@ class OnlineImu {
   Eigen::Vector3d bg_, ba_;
 };
 
+/// The unit (right, up) direction of a mask's lateral motors, zero when none.
+Eigen::Vector2d lateralDirection(uint8_t motors) {
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();
+  if (motors & motor::kRight) v.x() += 1.0;
+  if (motors & motor::kLeft) v.x() -= 1.0;
+  if (motors & motor::kUp) v.y() += 1.0;
+  if (motors & motor::kDown) v.y() -= 1.0;
+  return v.norm() > 0.0 ? Eigen::Vector2d(v.normalized()) : v;
+}
+
 /// The device's policy on top of the scheduler's command (DevicePolicyOptions). `walking`: the
 /// estimator's horizontal speed says the user is walking. Returns false when the command is
 /// not to be sent at all.
 bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, bool walking, const std::string& label,
-                     DeviceCommand* c) {
+                     DeviceCommand* c, bool said_near) {
   if (c->paused || !c->has_haptic || c->haptic.duration_ms == 0) return true;
   if (p.behind_as_lateral && c->guidance.kind == CommandKind::backward && c->guidance.range_known &&
       c->guidance.p_h.norm() <= p.behind_lateral_within_m &&
@@ -226,6 +236,20 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   const bool aimed = g.p_h.z() > 0.0 && g.p_h.norm() > 0.0;  // a direction to the target
   const double off_deg = aimed ? std::atan2(std::hypot(g.p_h.x(), g.p_h.y()), g.p_h.z()) / kDeg : 90.0;
   const bool near = g.range_known && g.p_h.norm() <= p.near_m;
+  // Aim before the reach: within aim_within_m, far off the axis, and no distance within reach
+  // said yet, the device is to be turned and tilted (fast), not shifted (0.1 m/s): no distance
+  // in the sentence, no forward part, the pattern as long as the turn takes.
+  const double off_any_deg = std::atan2(std::hypot(g.p_h.x(), g.p_h.y()), g.p_h.z()) / kDeg;
+  const bool aim = p.aim_before_reach && !said_near && g.kind == CommandKind::lateral && g.range_known &&
+                   g.p_h.norm() <= p.aim_within_m && off_any_deg > p.aim_min_deg;
+  if (aim) {
+    const Eigen::Vector2d v = lateralDirection(c->haptic.motors);
+    const double rate = std::hypot(v.x() * p.proportional_deg_per_s, v.y() * p.proportional_tilt_deg_per_s);
+    c->haptic.duration_ms = static_cast<uint16_t>(std::clamp<double>(
+        std::round(1000.0 * off_any_deg / rate), p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
+    if (p.speech_for_approach && g.p_h.norm() > p.haptic_within_m) c->has_haptic = false;
+    return true;
+  }
   if (p.proportional && g.kind == CommandKind::lateral && aimed) {
     const double s =
         near ? std::hypot(g.p_h.x(), g.p_h.y()) / p.proportional_m_per_s : off_deg / p.proportional_deg_per_s;
@@ -271,8 +295,8 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
 }  // namespace
 
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
-                       const std::string& label, DeviceCommand* command) {
-  return applyPolicyImpl(policy, R_w_h, walking, label, command);
+                       const std::string& label, DeviceCommand* command, bool said_near) {
+  return applyPolicyImpl(policy, R_w_h, walking, label, command, said_near);
 }
 
 void DevicePolicyOptions::validate() const {
@@ -286,6 +310,8 @@ void DevicePolicyOptions::validate() const {
   require(haptic_within_m > 0.0, "DevicePolicyOptions.haptic_within_m: expected > 0");
   require(behind_lateral_within_m > 0.0, "DevicePolicyOptions.behind_lateral_within_m: expected > 0");
   require(walking_speed_m_s > 0.0, "DevicePolicyOptions.walking_speed_m_s: expected > 0");
+  require(aim_within_m > 0.0 && aim_min_deg > 0.0 && aim_min_deg < 180.0 && proportional_tilt_deg_per_s > 0.0,
+          "DevicePolicyOptions.aim_*: expected aim_within_m > 0, 0 < aim_min_deg < 180, tilt rate > 0");
   require(hold_max_ms >= proportional_min_ms && hold_max_ms <= 10000,
           "DevicePolicyOptions.hold_max_ms: expected proportional_min_ms..10000");
 }
@@ -460,6 +486,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   rgbdvio::Transform last_est;
   bool have_est = false;
   int last_accepted = 0;
+  bool said_near = false;   // the last distance the device said was within near_m
   uint8_t held_motors = 0;  // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
@@ -583,7 +610,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
             r.has_pose ? Eigen::Matrix3d(r.state.T_w_b().rotation() * T_b_c.rotation() * go.T_h_c.inverse().rotation())
                        : Eigen::Matrix3d::Identity();
         const bool walking = r.has_pose && r.state.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
-        if (!applyDevicePolicy(o.policy, R_w_h, walking, o.target_label, &*c)) c.reset();
+        if (!applyDevicePolicy(o.policy, R_w_h, walking, o.target_label, &*c, said_near)) c.reset();
       }
       if (c) {
         // One pattern per correction: the running lateral pattern is not repeated.
@@ -612,6 +639,9 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
             user->feel(t - t_search0, unit.patternMotors(), unit.patternDurationMs() * 1e-3);
           }
           user->hear(t - t_search0, c->text);
+          // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
+          if (const auto d = ContinuousUser::spokenDistance(c->text)) said_near = *d <= o.policy.near_m;
+          if (c->text.find("far away") != std::string::npos) said_near = false;
         }
         last_accepted = unit.framesAccepted();
         if (log != nullptr && t_search0 >= 0.0) {

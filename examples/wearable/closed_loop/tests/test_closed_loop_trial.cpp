@@ -142,6 +142,33 @@ TEST(DevicePolicy, HoldLetsAProportionalPatternLastTheWholeCorrection) {
   EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
 }
 
+TEST(DevicePolicy, AimBeforeTheReachTiltsInsteadOfShifting) {
+  DevicePolicyOptions p;
+  p.proportional = p.say_distance = p.combined = p.hold = true;
+  p.aim_before_reach = true;
+  // 0.5 m below and 0.35 m ahead (55 degrees down): tilt for 55 / 30 s, no distance said.
+  DeviceCommand c = commandFor({0.0, 0.5, 0.35});
+  ASSERT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move down");
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * 55.0 / 30.0, 5.0);
+  // Sideways at the turn rate.
+  c = commandFor({0.35, 0.0, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move right");
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * 45.0 / 60.0, 5.0);
+  // Once a distance within reach was said the hand shifts: the distance is said again.
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, true));
+  EXPECT_EQ(c.text, "move down, 0.6 metres");
+  EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);  // 0.5 m at 0.1 m/s, capped
+  // Near the axis: the ordinary command.
+  c = commandFor({0.0, 0.1, 0.6});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move down, forward, 0.6 metres");
+}
+
 TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   ClosedLoopOptions o;
   o.detect_every = 0;

@@ -64,6 +64,17 @@ struct DevicePolicyOptions {
   /// walking the previous one, and a sentence takes seconds to say.
   bool no_walk_while_walking = false;
   double walking_speed_m_s = 0.2;
+  /// Aim before the reach: within aim_within_m of the target and more than aim_min_deg off the
+  /// device's axis, as long as the device has not yet said a distance within near_m, a lateral
+  /// command has no distance and no forward part (the user, who knows the target is not yet
+  /// within reach, turns and tilts the device instead of shifting the hand), and the pattern
+  /// lasts the angle over the sector's rate (proportional_deg_per_s sideways,
+  /// proportional_tilt_deg_per_s up and down). The reach is then along an axis that points at
+  /// the target.
+  bool aim_before_reach = false;
+  double aim_within_m = 1.3;
+  double aim_min_deg = 20.0;
+  double proportional_tilt_deg_per_s = 30.0;
   void validate() const;
 };
 
@@ -71,8 +82,9 @@ struct DevicePolicyOptions {
 /// (gravity along −z), `walking` whether the estimator's horizontal speed says the user walks,
 /// `label` the target's name. Returns false when the command is not to be sent (the hold of a
 /// running pattern is the trial's, not this function's).
+/// `said_near`: the last distance the device said was within policy.near_m.
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
-                       const std::string& label, DeviceCommand* command);
+                       const std::string& label, DeviceCommand* command, bool said_near = false);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
