@@ -680,6 +680,10 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     }
   }
   if (!result.success) result.time_s = o.time_limit_s;
+  if (log != nullptr) {
+    *log << "closed loop, seed " << seed << ": " << (result.success ? "reached" : "failed") << " at " << result.time_s
+         << " s of search, final distance " << result.final_distance_m << " m\n";
+  }
   if (user) result.misreadings = user->misreadings();
   result.haptic_frames_sent = haptics.framesSent();
   result.haptic_frames_accepted = unit.framesAccepted();
