@@ -30,7 +30,11 @@ TEST(ClosedLoopTrial, ShortTrialRunsTheWholeDeviceInTheLoop) {
   std::vector<ClosedLoopCommand> commands;
   const ClosedLoopResult r = runClosedLoopTrial(o, 3, "", &commands);
 
-  // The estimator initialized during the show phase and the bowl was seen and boxed there.
+  // The estimator initialized during the show phase and the bowl was seen and boxed there:
+  // NanoDet reads the glazed bowl (the default) as a bowl on most frames it is in view.
+  EXPECT_TRUE(o.glazed_bowl);
+  EXPECT_GE(r.detector_frames_bowl_visible, 25);
+  EXPECT_GE(r.detected_by_range[0], r.visible_by_range[0] / 2) << "boxed nearer than 1.5 m";
   EXPECT_GE(r.init_time_s, 0.0);
   EXPECT_LT(r.init_time_s, o.show_duration_s + 5.0);
   // Every command's haptic frame went through the C decoder and was accepted.
