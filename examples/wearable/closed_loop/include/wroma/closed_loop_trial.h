@@ -11,6 +11,8 @@
 #include <wroma/safety.h>
 #include <wroma/user_model.h>
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <iosfwd>
 #include <string>
@@ -46,8 +48,43 @@ struct DevicePolicyOptions {
   /// walked; the estimator knows gravity) instead of Z_h, which overstates it when the target
   /// is below the hand.
   bool walk_horizontal = false;
+  /// One pattern per correction: with `proportional`, a lateral pattern lasts the whole
+  /// correction (up to hold_max_ms instead of pattern_ms), and a command that would repeat the
+  /// running lateral pattern (same motors) is not sent, neither vibration nor sentence; a
+  /// different command replaces it at once.
+  bool hold = false;
+  uint16_t hold_max_ms = 4000;
+  /// A target within behind_lateral_within_m behind the device's image plane (Z_h <= 0) but
+  /// mostly to the side or below (the hand has passed over it) gets the lateral direction
+  /// towards it instead of "backward" (which far away means "turn round").
+  bool behind_as_lateral = false;
+  double behind_lateral_within_m = 1.0;
+  /// No new walking distance ("forward, D metres", or the forward part of a combined command)
+  /// while the estimator's horizontal speed is above walking_speed_m_s: the user is still
+  /// walking the previous one, and a sentence takes seconds to say.
+  bool no_walk_while_walking = false;
+  double walking_speed_m_s = 0.2;
+  /// Aim before the reach: within aim_within_m of the target and more than aim_min_deg off the
+  /// device's axis, as long as the device has not yet said a distance within near_m, a lateral
+  /// command has no distance and no forward part (the user, who knows the target is not yet
+  /// within reach, turns and tilts the device instead of shifting the hand), and the pattern
+  /// lasts the angle over the sector's rate (proportional_deg_per_s sideways,
+  /// proportional_tilt_deg_per_s up and down). The reach is then along an axis that points at
+  /// the target.
+  bool aim_before_reach = false;
+  double aim_within_m = 1.3;
+  double aim_min_deg = 20.0;
+  double proportional_tilt_deg_per_s = 30.0;
   void validate() const;
 };
+
+/// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
+/// (gravity along −z), `walking` whether the estimator's horizontal speed says the user walks,
+/// `label` the target's name. Returns false when the command is not to be sent (the hold of a
+/// running pattern is the trial's, not this function's).
+/// `said_near`: the last distance the device said was within policy.near_m.
+bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
+                       const std::string& label, DeviceCommand* command, bool said_near = false);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
@@ -66,6 +103,10 @@ struct ClosedLoopOptions {
   double knot_interval_s = 0.02;
   /// NanoDet runs on every detect_every-th frame (1: all 30 Hz frames).
   int detect_every = 3;
+  /// The bowl's look (rgbdvio::sim::SceneOptions::bowl_finish): a glazed ceramic bowl, or the
+  /// simulator's default photograph texture ("coffee"), which NanoDet takes for fruit from some
+  /// sides.
+  bool glazed_bowl = true;
   std::string model_path;    ///< empty: the installed nanodet.onnx
   int target_class_id = 45;  ///< COCO bowl
   std::string target_label = "bowl";
