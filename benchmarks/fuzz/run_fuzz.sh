@@ -66,7 +66,7 @@ LIB_SOURCES=(
   src/io/dataset_reader.cpp src/io/asl_dataset.cpp src/io/tum_rgbd_dataset.cpp src/io/dataset_factory.cpp
   src/io/dataset_rosbag.cpp src/imu/imu_sample.cpp src/estimator/option_registry.cpp
   src/estimator/estimator_options.cpp src/frontend/feature_tracker.cpp src/frontend/keyframe_selector.cpp
-  src/frontend/depth_association.cpp src/init/static_init.cpp src/io/yaml_file.cpp
+  src/frontend/depth_association.cpp src/io/yaml_file.cpp
 )
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all"
 CXXFLAGS=(-std=c++17 -g -O1 -fno-omit-frame-pointer $SAN -I"$ROOT/include" -I"$ROOT/src/io" -I"$FUZZ_SRC"

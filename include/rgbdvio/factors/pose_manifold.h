@@ -2,7 +2,12 @@
 // (see state_blocks.h for the layout and the Jacobian convention).
 #pragma once
 
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/geometry/so3.h>
+
 #include <ceres/manifold.h>
+
+#include <Eigen/Core>
 
 namespace rgbdvio {
 
@@ -20,5 +25,44 @@ class PoseManifold final : public ceres::Manifold {
   bool Minus(const double* y, const double* x, double* y_minus_x) const override;
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
+
+// ---- definitions ------------------------------------------------------------------------
+
+inline bool PoseManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
+  const Eigen::Map<const Eigen::Vector3d> dp(delta);
+  const Eigen::Map<const Eigen::Vector3d> dtheta(delta + 3);
+  packPose(posePosition(x) + dp, Eigen::Quaterniond(poseRotation(x)) * expQuaternion(dtheta), x_plus_delta);
+  return true;
+}
+
+inline bool PoseManifold::PlusJacobian(const double* /*x*/, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> J(jacobian);
+  J.setZero();
+  J.topRows<6>().setIdentity();
+  return true;
+}
+
+inline bool PoseManifold::RightMultiplyByPlusJacobian(const double* /*x*/, int num_rows, const double* ambient_matrix,
+                                                      double* tangent_matrix) const {
+  // Row-major (num_rows × 7) · [I₆; 0] = the first six columns.
+  for (int r = 0; r < num_rows; ++r) {
+    for (int c = 0; c < 6; ++c) tangent_matrix[r * 6 + c] = ambient_matrix[r * 7 + c];
+  }
+  return true;
+}
+
+inline bool PoseManifold::Minus(const double* y, const double* x, double* y_minus_x) const {
+  Eigen::Map<Eigen::Matrix<double, 6, 1>> d(y_minus_x);
+  d.head<3>() = posePosition(y) - posePosition(x);
+  d.tail<3>() = logQuaternion(Eigen::Quaterniond(poseRotation(x)).conjugate() * Eigen::Quaterniond(poseRotation(y)));
+  return true;
+}
+
+inline bool PoseManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> J(jacobian);
+  J.setZero();
+  J.leftCols<6>().setIdentity();
+  return true;
+}
 
 }  // namespace rgbdvio

@@ -19,8 +19,16 @@
 
 #include <rgbdvio/factors/anchored_point.h>
 #include <rgbdvio/factors/depth_noise_model.h>
+#include <rgbdvio/factors/state_blocks.h>
+#include <rgbdvio/geometry/so3.h>
+#include <rgbdvio/geometry/transform.h>
 
 #include <ceres/sized_cost_function.h>
+
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <cmath>
 
 namespace rgbdvio {
 
@@ -100,5 +108,206 @@ class MapPointFactor final : public ceres::SizedCostFunction<2, 7, 7> {
   Eigen::Vector2d xy_j_;
   double sqrt_info_;
 };
+
+// ---- definitions ------------------------------------------------------------------------
+
+namespace vision_detail {
+
+inline Transform poseFromBlock(const double* block) {
+  return Transform(Eigen::Quaterniond(poseRotation(block)), Eigen::Vector3d(posePosition(block)));
+}
+
+inline bool anyJacobian(double** jacobians, int n) {
+  if (jacobians == nullptr) return false;
+  for (int k = 0; k < n; ++k) {
+    if (jacobians[k] != nullptr) return true;
+  }
+  return false;
+}
+
+// The tangent Jacobian of a pose block into Ceres' R×7 row-major storage (7th column zero).
+// Fixed-size: this runs for every residual evaluation.
+template <int R>
+inline void writePoseJacobian(const Eigen::Matrix<double, R, 6>& J6, double* out) {
+  Eigen::Map<Eigen::Matrix<double, R, 7, Eigen::RowMajor>> J(out);
+  J.template leftCols<6>() = J6;
+  J.col(6).setZero();
+}
+
+// The anchored chain of the blocks [pose_i, pose_j, λ, t_d, T_b_c] that the vision factors take.
+inline AnchoredChain chainFromBlocks(double const* const* parameters, const AnchoredObservation& obs) {
+  return anchoredChain(parameters[0], parameters[1], parameters[4], parameters[2][0], obs, parameters[3][0]);
+}
+
+// Cauchy's ρ(s) = b log(1 + s/b) and ρ'(s); b = 0: no loss (ρ = s).
+struct Cauchy {
+  double rho = 0.0;
+  double rho1 = 1.0;
+};
+
+inline Cauchy cauchy(double s, double b) {
+  if (b <= 0.0) return {s, 1.0};
+  const double u = s / b;
+  return {b * std::log1p(u), 1.0 / (1.0 + u)};
+}
+
+}  // namespace vision_detail
+
+inline ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, double sigma)
+    : obs_(obs), sqrt_info_(1.0 / sigma) {}
+
+inline bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double td = parameters[3][0];
+  const bool need_j = vision_detail::anyJacobian(jacobians, 5);
+  const AnchoredChain chain = vision_detail::chainFromBlocks(parameters, obs_);
+  const Eigen::Vector3d& P = chain.p_cj;
+  const Eigen::Vector3d ray_j = obs_.rayJ(td);
+  const double inv_z = 1.0 / P.z();
+  Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_info_ * (P.head<2>() * inv_z - ray_j.head<2>());
+  if (!need_j) return true;
+  Eigen::Matrix<double, 2, 3> dr_dP;
+  dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z;
+  dr_dP *= sqrt_info_;
+  // x̄_j = x_j − (t_d − t_ref) ẋ_j enters with a minus sign: d r / d t_d gains +ẋ_j.
+  const Eigen::Vector2d dr_dtd = sqrt_info_ * obs_.velocity_j;
+  writeChainJacobians<2>(chain, dr_dP, dr_dtd, jacobians);
+  return true;
+}
+
+inline InverseDepthPrior::InverseDepthPrior(double measured_depth_m, double sigma_inverse_depth)
+    : measured_inverse_depth_(1.0 / measured_depth_m), sqrt_info_(1.0 / sigma_inverse_depth) {}
+
+inline bool InverseDepthPrior::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  // In the reading's units: the reading 1/Z against the prediction λ/s, so σ_λ (of the reading)
+  // holds whatever s is; against s λ_m with that σ, shrinking s would shrink every residual.
+  const double lambda = parameters[0][0], inv_s = 1.0 / parameters[1][0];
+  residuals[0] = sqrt_info_ * (measured_inverse_depth_ - lambda * inv_s);
+  if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = -sqrt_info_ * inv_s;
+  if (jacobians != nullptr && jacobians[1] != nullptr) jacobians[1][0] = sqrt_info_ * lambda * inv_s * inv_s;
+  return true;
+}
+
+inline DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
+                                        const DepthNoiseModel& noise)
+    : obs_(obs),
+      depth_j_(depth_j_m),
+      inv_sigma_xy_(1.0 / (depth_j_m * sigma_normalized)),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+
+inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double td = parameters[3][0];
+  const bool need_j = vision_detail::anyJacobian(jacobians, 5);
+  const AnchoredChain chain = vision_detail::chainFromBlocks(parameters, obs_);
+  const Eigen::Vector3d& P = chain.p_cj;
+  const Eigen::Vector3d measured = depth_j_ * obs_.rayJ(td);
+  Eigen::Map<Eigen::Vector3d> r(residuals);
+  r.x() = inv_sigma_xy_ * (measured.x() - P.x());
+  r.y() = inv_sigma_xy_ * (measured.y() - P.y());
+  r.z() = inv_sigma_lambda_ * (1.0 / depth_j_ - 1.0 / P.z());
+  if (!need_j) return true;
+  Eigen::Matrix3d dr_dP = Eigen::Matrix3d::Zero();
+  dr_dP(0, 0) = -inv_sigma_xy_;
+  dr_dP(1, 1) = -inv_sigma_xy_;
+  dr_dP(2, 2) = inv_sigma_lambda_ / (P.z() * P.z());
+  // The measured X, Y move with the time-shifted ray: d/d t_d = −Z_j ẋ_j.
+  const Eigen::Vector3d dr_dtd(-inv_sigma_xy_ * depth_j_ * obs_.velocity_j.x(),
+                               -inv_sigma_xy_ * depth_j_ * obs_.velocity_j.y(), 0.0);
+  writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
+  return true;
+}
+
+inline RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
+                                                    double sigma_normalized, const DepthNoiseModel& noise,
+                                                    double bearing_loss_scale, double depth_loss_scale)
+    : obs_(obs),
+      inverse_depth_j_(1.0 / depth_j_m),
+      sqrt_info_xy_(1.0 / sigma_normalized),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)),
+      bearing_b_(bearing_loss_scale > 0.0 ? bearing_loss_scale * bearing_loss_scale : 0.0),
+      depth_b_(depth_loss_scale > 0.0 ? depth_loss_scale * depth_loss_scale : 0.0) {}
+
+inline bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals,
+                                            double** jacobians) const {
+  const double td = parameters[3][0];
+  const AnchoredChain chain = vision_detail::chainFromBlocks(parameters, obs_);
+  const Eigen::Vector3d& P = chain.p_cj;
+  const double inv_z = 1.0 / P.z();
+  const Eigen::Vector2d r_xy = sqrt_info_xy_ * (P.head<2>() * inv_z - obs_.rayJ(td).head<2>());
+  // In the reading's units (see InverseDepthPrior): 1/Z_j against 1/(s Ẑ_j).
+  const double inv_s = 1.0 / parameters[5][0];
+  const double r_lambda = inv_sigma_lambda_ * (inverse_depth_j_ - inv_z * inv_s);
+  const double s_xy = r_xy.squaredNorm();
+  const double s_lambda = r_lambda * r_lambda;
+  const vision_detail::Cauchy c_xy = vision_detail::cauchy(s_xy, bearing_b_);
+  const vision_detail::Cauchy c_lambda = vision_detail::cauchy(s_lambda, depth_b_);
+  const double w_xy = std::sqrt(c_xy.rho1);
+  const double w_lambda = std::sqrt(c_lambda.rho1);
+  // Rows 0-2: the parts reweighted as Ceres reweights a block under Cauchy (√ρ' r, √ρ' J);
+  // row 3: what the cost lacks then, ρ − ρ' s ≥ 0 (ρ concave), as a row without Jacobian.
+  residuals[0] = w_xy * r_xy.x();
+  residuals[1] = w_xy * r_xy.y();
+  residuals[2] = w_lambda * r_lambda;
+  residuals[3] = std::sqrt(std::max(0.0, c_xy.rho - c_xy.rho1 * s_xy + c_lambda.rho - c_lambda.rho1 * s_lambda));
+  if (!vision_detail::anyJacobian(jacobians, 6)) return true;
+  Eigen::Matrix3d dr_dP;
+  dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z,       //
+      0.0, 0.0, inv_z * inv_z * inv_s;
+  dr_dP.topRows<2>() *= w_xy * sqrt_info_xy_;
+  dr_dP.row(2) *= w_lambda * inv_sigma_lambda_;
+  // x̄_j = x_j − (t_d − t_ref) ẋ_j enters the bearing rows with a minus sign.
+  const Eigen::Vector3d dr_dtd((w_xy * sqrt_info_xy_) * obs_.velocity_j.x(),
+                               (w_xy * sqrt_info_xy_) * obs_.velocity_j.y(), 0.0);
+  // Ceres' storage is row-major, 4 × (block size): the first three rows are a 3-row Jacobian's
+  // storage, the fourth follows it.
+  writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
+  for (int k = 0; k < 5; ++k) {
+    if (jacobians[k] == nullptr) continue;
+    const int n = parameter_block_sizes()[k];
+    std::fill(jacobians[k] + 3 * n, jacobians[k] + 4 * n, 0.0);
+  }
+  if (jacobians[5] != nullptr) {
+    jacobians[5][0] = 0.0;
+    jacobians[5][1] = 0.0;
+    jacobians[5][2] = w_lambda * inv_sigma_lambda_ * inv_z * inv_s * inv_s;
+    jacobians[5][3] = 0.0;
+  }
+  return true;
+}
+
+inline MapPointFactor::MapPointFactor(const Eigen::Vector3d& p_w, const Eigen::Vector2d& xy_j, double sigma_normalized)
+    : p_w_(p_w), xy_j_(xy_j), sqrt_info_(1.0 / sigma_normalized) {}
+
+inline bool MapPointFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const Eigen::Vector3d p_w_b(posePosition(parameters[0]));
+  const Eigen::Matrix3d R_w_b = Eigen::Quaterniond(poseRotation(parameters[0])).normalized().toRotationMatrix();
+  const Transform T_c_b = vision_detail::poseFromBlock(parameters[1]).inverse();
+  const Eigen::Vector3d P_b = R_w_b.transpose() * (p_w_ - p_w_b);
+  const Eigen::Vector3d P = T_c_b * P_b;
+  const double inv_z = 1.0 / P.z();
+  Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_info_ * (P.head<2>() * inv_z - xy_j_);
+  if (!vision_detail::anyJacobian(jacobians, 2)) return true;
+  Eigen::Matrix<double, 2, 3> dr_dP;
+  dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
+      0.0, inv_z, -P.y() * inv_z * inv_z;
+  dr_dP *= sqrt_info_;
+  const Eigen::Matrix3d R_c_b = T_c_b.rotationMatrix();
+  if (jacobians[0] != nullptr) {
+    // P_b = Rᵀ(P_w − p): d/dδp = −Rᵀ; R ← R Exp(δθ) turns P_b into Exp(−δθ) P_b: d/dδθ = [P_b]×.
+    Eigen::Matrix<double, 3, 6> dPb;
+    dPb.leftCols<3>() = -R_w_b.transpose();
+    dPb.rightCols<3>() = skew(P_b);
+    vision_detail::writePoseJacobian<2>(dr_dP * R_c_b * dPb, jacobians[0]);
+  }
+  if (jacobians[1] != nullptr) {
+    // P = R_c_b (P_b − p_b_c): d/dδp = −R_c_b; R_b_c ← R_b_c Exp(δθ): d/dδθ = [P]×.
+    Eigen::Matrix<double, 3, 6> dP;
+    dP.leftCols<3>() = -R_c_b;
+    dP.rightCols<3>() = skew(P);
+    vision_detail::writePoseJacobian<2>(dr_dP * dP, jacobians[1]);
+  }
+  return true;
+}
 
 }  // namespace rgbdvio

@@ -26,12 +26,36 @@ enum class ImuSampleStatus {
   gap_too_large,  ///< time since the previous sample above the configured limit
 };
 
-const char* toString(ImuSampleStatus status);
+inline const char* toString(ImuSampleStatus status) {
+  switch (status) {
+    case ImuSampleStatus::ok:
+      return "ok";
+    case ImuSampleStatus::non_finite:
+      return "non-finite value";
+    case ImuSampleStatus::duplicate:
+      return "duplicate timestamp";
+    case ImuSampleStatus::out_of_order:
+      return "timestamp goes back";
+    case ImuSampleStatus::gap_too_large:
+      return "gap too large";
+  }
+  return "unknown";
+}
 
 /// Checks `sample` on its own and against the previous accepted one (nullptr if none).
-ImuSampleStatus checkImuSample(const ImuSample& sample, const ImuSample* previous, double max_gap_s);
+inline ImuSampleStatus checkImuSample(const ImuSample& sample, const ImuSample* previous, double max_gap_s) {
+  if (!sample.gyro.allFinite() || !sample.accel.allFinite()) return ImuSampleStatus::non_finite;
+  if (previous == nullptr) return ImuSampleStatus::ok;
+  if (sample.t_ns == previous->t_ns) return ImuSampleStatus::duplicate;
+  if (sample.t_ns < previous->t_ns) return ImuSampleStatus::out_of_order;
+  if (1e-9 * static_cast<double>(sample.t_ns - previous->t_ns) > max_gap_s) {
+    return ImuSampleStatus::gap_too_large;
+  }
+  return ImuSampleStatus::ok;
+}
 
-/// A one-line report naming the status and the offending timestamp, for logs and exceptions.
+/// A one-line report naming the status and the offending timestamp, for logs and exceptions
+/// (compiled: src/imu/imu_sample.cpp, so that this header stays free of <sstream>).
 std::string describeImuProblem(ImuSampleStatus status, const ImuSample& sample, const ImuSample* previous);
 
 }  // namespace rgbdvio

@@ -2,7 +2,11 @@
 // (essential matrix RANSAC), translation from the inliers with depth in frame i.
 #pragma once
 
+#include <rgbdvio/error.h>
 #include <rgbdvio/init/relative_pose_solver.h>
+
+#include <cmath>
+#include <string>
 
 namespace rgbdvio {
 
@@ -58,5 +62,33 @@ class HybridPnP final : public RelativePoseSolver {
  private:
   HybridPnPOptions options_;
 };
+
+inline void HybridPnPOptions::validate() const {
+  const auto positive = [](double v, const char* name) {
+    if (!std::isfinite(v) || v <= 0.0) {
+      throw ConfigError(std::string("HybridPnPOptions: ") + name + " must be finite and positive, got " +
+                        std::to_string(v));
+    }
+  };
+  positive(focal_length_px, "focal_length_px");
+  positive(ransac_threshold_px, "ransac_threshold_px");
+  positive(pixel_sigma_px, "pixel_sigma_px");
+  positive(robust_loss_scale, "robust_loss_scale");
+  positive(depth_outlier_sigma, "depth_outlier_sigma");
+  if (!(rotation_sigma_deg >= 0.0)) throw ConfigError("HybridPnPOptions: rotation_sigma_deg must be >= 0");
+  if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0)) {
+    throw ConfigError("HybridPnPOptions: ransac_confidence must be in (0, 1), got " +
+                      std::to_string(ransac_confidence));
+  }
+  if (ransac_max_iterations < 1) throw ConfigError("HybridPnPOptions: ransac_max_iterations must be >= 1");
+  if (min_correspondences < 5) throw ConfigError("HybridPnPOptions: min_correspondences must be >= 5 (5-point)");
+  if (min_inliers < 5) throw ConfigError("HybridPnPOptions: min_inliers must be >= 5");
+  if (min_depth_points < 2) throw ConfigError("HybridPnPOptions: min_depth_points must be >= 2 (eq. 3)");
+  if (!(min_parallax_px >= 0.0)) throw ConfigError("HybridPnPOptions: min_parallax_px must be >= 0");
+  if (!(min_spread_ratio >= 0.0 && min_spread_ratio < 1.0)) {
+    throw ConfigError("HybridPnPOptions: min_spread_ratio must be in [0, 1)");
+  }
+  depth_noise.validate();
+}
 
 }  // namespace rgbdvio

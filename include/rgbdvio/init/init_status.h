@@ -22,6 +22,36 @@ enum class InitFailure {
   invalid_input,                 ///< sizes or timestamps inconsistent
 };
 
-const char* toString(InitFailure failure);
+inline const char* toString(InitFailure failure) {
+  switch (failure) {
+    case InitFailure::none:
+      return "none";
+    case InitFailure::too_few_keyframes:
+      return "too_few_keyframes";
+    case InitFailure::too_few_features:
+      return "too_few_features";
+    case InitFailure::too_little_parallax:
+      return "too_little_parallax";
+    case InitFailure::relative_pose_failed:
+      return "relative_pose_failed";
+    case InitFailure::pnp_failed:
+      return "pnp_failed";
+    case InitFailure::bundle_adjustment_failed:
+      return "bundle_adjustment_failed";
+    case InitFailure::gyro_bias_failed:
+      return "gyro_bias_failed";
+    case InitFailure::gravity_norm_check_failed:
+      return "gravity_norm_check_failed";
+    case InitFailure::scale_check_failed:
+      return "scale_check_failed";
+    case InitFailure::alignment_residual_too_large:
+      return "alignment_residual_too_large";
+    case InitFailure::not_static:
+      return "not_static";
+    case InitFailure::invalid_input:
+      return "invalid_input";
+  }
+  return "unknown";
+}
 
 }  // namespace rgbdvio

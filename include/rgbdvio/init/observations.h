@@ -7,7 +7,10 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstdint>
+#include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace rgbdvio {
@@ -35,6 +38,28 @@ struct TwoViewCorrespondence {
 
 /// The features of `frame_i` that are also in `frame_j`, in the order of `frame_i`.
 /// Throws InputError when an id repeats within one frame.
-std::vector<TwoViewCorrespondence> matchFrames(const FrameObservations& frame_i, const FrameObservations& frame_j);
+inline std::vector<TwoViewCorrespondence> matchFrames(const FrameObservations& frame_i,
+                                                      const FrameObservations& frame_j) {
+  std::unordered_map<uint64_t, size_t> index_j;
+  index_j.reserve(frame_j.size());
+  for (size_t k = 0; k < frame_j.size(); ++k) {
+    if (!index_j.emplace(frame_j[k].id, k).second) {
+      throw InputError("matchFrames: feature id " + std::to_string(frame_j[k].id) + " appears twice in frame j");
+    }
+  }
+  std::unordered_map<uint64_t, int> seen_i;
+  std::vector<TwoViewCorrespondence> out;
+  out.reserve(std::min(frame_i.size(), frame_j.size()));
+  for (const FeatureObservation& oi : frame_i) {
+    if (++seen_i[oi.id] > 1) {
+      throw InputError("matchFrames: feature id " + std::to_string(oi.id) + " appears twice in frame i");
+    }
+    const auto it = index_j.find(oi.id);
+    if (it == index_j.end()) continue;
+    const FeatureObservation& oj = frame_j[it->second];
+    out.push_back({oi.id, oi.xy, oj.xy, oi.hasDepth() ? oi.depth_m : 0.0, oj.hasDepth() ? oj.depth_m : 0.0});
+  }
+  return out;
+}
 
 }  // namespace rgbdvio

@@ -1,13 +1,20 @@
-#include "two_view_internal.h"
+// Two-view geometry of the relative pose solvers (HybridPnP): the spread of the image points,
+// the pure-rotation test and the depths of a midpoint triangulation. Eigen only.
+#pragma once
+
+#include <rgbdvio/init/observations.h>
 
 #include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace rgbdvio::init_detail {
 
-double spreadRatio(const std::vector<Eigen::Vector2d>& points) {
+/// Smallest over largest singular value of the centred 2-D points: 0 when they are collinear.
+inline double spreadRatio(const std::vector<Eigen::Vector2d>& points) {
   if (points.size() < 3) return 0.0;
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (const auto& p : points) mean += p;
@@ -20,8 +27,11 @@ double spreadRatio(const std::vector<Eigen::Vector2d>& points) {
   return std::sqrt(std::max(0.0, es.eigenvalues()(0)) / lmax);
 }
 
-double pureRotationResidual(const std::vector<TwoViewCorrespondence>& c, const std::vector<uint8_t>& use,
-                            Eigen::Matrix3d* R_out) {
+/// The rotation that best maps the bearings of frame i onto those of frame j (orthogonal
+/// Procrustes over the flagged correspondences) and the median angle left after it, in rad.
+/// A median near zero means the two views differ by a pure rotation.
+inline double pureRotationResidual(const std::vector<TwoViewCorrespondence>& c, const std::vector<uint8_t>& use,
+                                   Eigen::Matrix3d* R_out = nullptr) {
   // R = argmin Σ |b_j − R b_i|² = U diag(1, 1, det(UVᵀ)) Vᵀ with H = Σ b_j b_iᵀ = U S Vᵀ.
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
   int n = 0;
@@ -50,8 +60,9 @@ double pureRotationResidual(const std::vector<TwoViewCorrespondence>& c, const s
   return angles[angles.size() / 2];
 }
 
-Eigen::Vector2d triangulateDepths(const Eigen::Matrix3d& R_ji, const Eigen::Vector3d& t_ji, const Eigen::Vector2d& xy_i,
-                                  const Eigen::Vector2d& xy_j) {
+/// Depths (Z_i, Z_j) of the midpoint triangulation of a correspondence for pose (R, t).
+inline Eigen::Vector2d triangulateDepths(const Eigen::Matrix3d& R_ji, const Eigen::Vector3d& t_ji,
+                                         const Eigen::Vector2d& xy_i, const Eigen::Vector2d& xy_j) {
   // Z_j p_j = Z_i R p_i + t  →  [R p_i, −p_j] [Z_i; Z_j] = −t in least squares.
   Eigen::Matrix<double, 3, 2> M;
   M.col(0) = R_ji * Eigen::Vector3d(xy_i.x(), xy_i.y(), 1.0);
