@@ -20,6 +20,7 @@
 #include <memory>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rgbdvio {
@@ -44,12 +45,26 @@ struct LinearizedPrior {
 /// measurements it stands for are.
 void projectOutOfPrior(LinearizedPrior* prior, const Eigen::MatrixXd& directions);
 
+/// Collects the residual blocks around the states that leave the window and eliminates them.
+///
+/// Ownership. The marginalizer does not own what the first addResidualBlock() is given: in a
+/// sliding window the costs that touch the leaving states are the ones the window's
+/// ceres::Problem already holds (and owns), evaluated once more here at the solution; a copy
+/// would duplicate every cost's state, and owning them would delete them under the problem.
+/// Those costs, their losses and the parameter blocks must stay alive until marginalize()
+/// returns. A cost built only for the marginalization is handed over with the second
+/// overload, which keeps it (and its loss) alive as long as the marginalizer.
 class Marginalizer {
  public:
   /// Adds a residual block (not owned; must stay alive until marginalize() returns).
   /// `loss` may be null.
   void addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                         const std::vector<double*>& parameter_blocks);
+  /// Adds a residual block whose cost and loss (may be null) the marginalizer owns. Throws
+  /// InputError for a null cost or when the blocks do not match the cost's block count.
+  void addResidualBlock(std::unique_ptr<const ceres::CostFunction> cost,
+                        std::unique_ptr<const ceres::LossFunction> loss, const std::vector<double*>& parameter_blocks);
+
   /// Eliminates `marginalized` (block addresses) from the added residual blocks and returns
   /// the prior on every other block they touch. Blocks in `constant` are treated as fixed
   /// (not part of the prior). Returns nullptr when no residual touches a marginalized block.
@@ -63,6 +78,10 @@ class Marginalizer {
     std::vector<double*> blocks;
   };
   std::vector<Residual> residuals_;
+  // Costs and losses handed over by the owning addResidualBlock(); shared, so that a copy of
+  // the marginalizer keeps them alive too.
+  std::vector<std::shared_ptr<const ceres::CostFunction>> owned_costs_;
+  std::vector<std::shared_ptr<const ceres::LossFunction>> owned_losses_;
 };
 
 /// The prior as a Ceres cost over its kept blocks (in LinearizedPrior::blocks order).
@@ -216,6 +235,19 @@ inline bool eliminateScalarsThenRest(const Eigen::MatrixXd& H, const Eigen::Vect
 inline void Marginalizer::addResidualBlock(const ceres::CostFunction* cost, const ceres::LossFunction* loss,
                                            const std::vector<double*>& parameter_blocks) {
   residuals_.push_back({cost, loss, parameter_blocks});
+}
+
+inline void Marginalizer::addResidualBlock(std::unique_ptr<const ceres::CostFunction> cost,
+                                           std::unique_ptr<const ceres::LossFunction> loss,
+                                           const std::vector<double*>& parameter_blocks) {
+  if (cost == nullptr) throw InputError("Marginalizer::addResidualBlock: the cost is null");
+  if (cost->parameter_block_sizes().size() != parameter_blocks.size()) {
+    throw InputError("Marginalizer::addResidualBlock: " + std::to_string(parameter_blocks.size()) +
+                     " parameter blocks for a cost of " + std::to_string(cost->parameter_block_sizes().size()));
+  }
+  residuals_.push_back({cost.get(), loss.get(), parameter_blocks});
+  owned_costs_.emplace_back(std::move(cost));
+  if (residuals_.back().loss != nullptr) owned_losses_.emplace_back(std::move(loss));
 }
 
 inline std::shared_ptr<LinearizedPrior> Marginalizer::marginalize(const std::set<const double*>& marginalized,
