@@ -284,6 +284,88 @@ TEST(VisualInertialAlignment, ScaleCheckPassesWhenTheWindowCannotObserveTheScale
       << "forced, the check sees a scale of noise: " << f.free_scale << " ± " << f.free_scale_std;
 }
 
+// Structure positions a few millimetres off, as a real camera's SfM gives them: over a long
+// window gravity is observed to a fraction of a degree; the same noise over a window a tenth
+// as long (positions and velocities of 20 ms intervals) leaves it uncertain by degrees, and
+// the alignment must say so instead of returning a gravity that far off. The reported
+// standard deviation must also describe the actual error over noise draws.
+TEST(VisualInertialAlignment, RefusesAGravityTheWindowDoesNotObserve) {
+  const auto tiltError = [](const VisualInertialAlignmentResult& r, const SyntheticWindow& w) {
+    return compare(r.states, w).gravity_deg;
+  };
+  const auto noisyPoses = [](const SyntheticWindow& w, double sigma_m, uint64_t seed) {
+    std::vector<Transform> poses = trueCameraPosesInC0(w);
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> gauss(0.0, sigma_m);
+    for (size_t k = 1; k < poses.size(); ++k) poses[k].translation() += Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
+    return poses;
+  };
+  // Only the check under test: the free gravity's norm is as far off as its direction.
+  VisualInertialAlignmentOptions checked = initOptions().alignment;
+  checked.max_gravity_norm_error = 1e9;
+  VisualInertialAlignmentOptions unchecked = checked;
+  unchecked.max_gravity_tilt_std_deg = 1e9;
+
+  // Long window (11 keyframes 0.2 s apart), 3 mm: observed.
+  SyntheticWindow w = makeWindow({});
+  const VisualInertialAlignmentResult ok =
+      alignVisualInertial(noisyPoses(w, 0.003, 1), w.preintegrations, w.T_b_c, {}, initOptions().alignment);
+  ASSERT_TRUE(ok.ok) << ok.message;
+  EXPECT_LT(ok.gravity_tilt_std_deg, 0.5);
+
+  // The same window with its preintegrations cut to a tenth of each interval: the structure's
+  // motion over 20 ms, the same 3 mm of noise.
+  int refused = 0;
+  int within_3_sigma = 0;
+  double sum_sq_error = 0.0;
+  double sum_sq_sigma = 0.0;
+  const int draws = 40;
+  for (int d = 0; d < draws; ++d) {
+    SyntheticWindow s = makeWindow({});
+    // The first 65 IMU samples cut into 8 intervals of 20 ms: 9 keyframes over 0.16 s.
+    std::vector<Preintegration> pre;
+    std::vector<Transform> truth_w_b;
+    std::vector<Eigen::Vector3d> truth_v;
+    SyntheticWindow shortw;
+    shortw.T_b_c = s.T_b_c;
+    for (int k = 0; k < 8; ++k) {
+      Preintegration p(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoise{});
+      for (int i = 8 * k; i <= 8 * (k + 1); ++i) p.add(s.imu[i]);
+      pre.push_back(p);
+    }
+    Motion m;
+    for (int k = 0; k <= 8; ++k) {
+      const double t = 1e-9 * static_cast<double>(s.imu[8 * k].t_ns);
+      shortw.T_w_b.push_back(Transform(m.R(t), m.p(t)));
+      shortw.v_w_b.push_back(m.v(t));
+    }
+    const VisualInertialAlignmentResult r =
+        alignVisualInertial(noisyPoses(shortw, 0.003, 100 + d), pre, shortw.T_b_c, {}, unchecked);
+    ASSERT_TRUE(r.ok) << r.message;
+    const double e = tiltError(r, shortw);
+    sum_sq_error += e * e;
+    sum_sq_sigma += r.gravity_tilt_std_deg * r.gravity_tilt_std_deg;
+    if (e <= 3.0 * r.gravity_tilt_std_deg) ++within_3_sigma;
+    std::vector<Preintegration> pre_checked = pre;
+    const VisualInertialAlignmentResult c =
+        alignVisualInertial(noisyPoses(shortw, 0.003, 100 + d), pre_checked, shortw.T_b_c, {}, checked);
+    if (!c.ok) {
+      EXPECT_EQ(c.failure, InitFailure::gravity_not_observable) << c.message;
+      ++refused;
+    }
+  }
+  const double rms_error = std::sqrt(sum_sq_error / draws);
+  const double rms_sigma = std::sqrt(sum_sq_sigma / draws);
+  EXPECT_GT(rms_error, 2.0) << "the short window must be one that gets gravity wrong";
+  RecordProperty("rms_tilt_error_deg", std::to_string(rms_error));
+  RecordProperty("rms_tilt_sigma_deg", std::to_string(rms_sigma));
+  RecordProperty("refused", refused);
+  EXPECT_GE(refused, draws * 9 / 10) << "rms tilt error " << rms_error << " deg, rms sigma " << rms_sigma;
+  EXPECT_GE(within_3_sigma, draws * 9 / 10) << "the reported sigma must cover the error";
+  EXPECT_GT(rms_sigma, 0.5 * rms_error) << rms_sigma << " vs " << rms_error;
+  EXPECT_LT(rms_sigma, 3.0 * rms_error);
+}
+
 TEST(VisualInertialAlignment, RejectsWrongRotations) {
   SyntheticWindow w = makeWindow({});
   std::vector<Transform> poses = trueCameraPosesInC0(w);

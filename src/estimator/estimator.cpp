@@ -1484,6 +1484,7 @@ bool Estimator::Impl::tryInitialize(std::string* why) {
   io.sfm.pixel_sigma_px = options_.pixel_sigma_px;
   io.sfm.depth_noise = options_.depth_noise;
   io.alignment.g_norm = options_.g_norm;
+  io.alignment.max_gravity_tilt_std_deg = options_.init_max_gravity_tilt_std_deg;
   HybridPnPOptions hopt;
   hopt.focal_length_px = camera_.focalLength();
   hopt.pixel_sigma_px = options_.pixel_sigma_px;

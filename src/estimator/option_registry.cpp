@@ -396,6 +396,8 @@ const std::vector<Option>& table() {
       number(RGBDVIO_OPTION(init_min_keyframes), atLeast(3), "",
              "keyframes collected before the first initialization attempt; at most window_size + 1"),
       number(RGBDVIO_OPTION(init_min_parallax_px), positive(), "px", "mean parallax needed between the SfM pair"),
+      number(RGBDVIO_OPTION(init_max_gravity_tilt_std_deg), positive(), "deg",
+             "initialization fails while the alignment's gravity direction is uncertain by more (1 sigma)"),
       // ---- tracking quality and failure detection ----
       number(RGBDVIO_OPTION(min_tracked_landmarks), atLeast(1), "", "fewer usable landmarks in a frame: IMU only"),
       number(RGBDVIO_OPTION(max_imu_only_s), positive(), "s", "longer without vision: reset and re-initialize"),

@@ -35,6 +35,8 @@ const char* toString(InitFailure failure) {
       return "scale_check_failed";
     case InitFailure::alignment_residual_too_large:
       return "alignment_residual_too_large";
+    case InitFailure::gravity_not_observable:
+      return "gravity_not_observable";
     case InitFailure::not_static:
       return "not_static";
     case InitFailure::invalid_input:

@@ -4,7 +4,9 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace rgbdvio {
@@ -89,6 +91,22 @@ LinearSystem buildSystem(const std::vector<Transform>& T_c0_c, const std::vector
   return s;
 }
 
+// The larger standard deviation of the gravity direction's two tangent unknowns (columns
+// ig, ig + 1 of the refinement's system at its solution x), (AᵀA)⁻¹ scaled by the residual's
+// variance per degree of freedom, as an angle in degrees. Infinite without degrees of freedom.
+double gravityTiltStdDeg(const LinearSystem& s, const Eigen::VectorXd& x, int ig, double g_norm) {
+  const Eigen::Index dof = s.A.rows() - s.A.cols();
+  if (dof <= 0) return std::numeric_limits<double>::infinity();
+  const double sigma2 = (s.A * x - s.b).squaredNorm() / static_cast<double>(dof);
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(s.A.cols(), 2);
+  E(ig, 0) = 1.0;
+  E(ig + 1, 1) = 1.0;
+  const Eigen::MatrixXd AtA = s.A.transpose() * s.A;
+  const Eigen::Matrix2d cov = sigma2 * (E.transpose() * AtA.ldlt().solve(E));
+  const double largest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues().maxCoeff();
+  return std::sqrt(std::max(0.0, largest)) / g_norm * 180.0 / M_PI;
+}
+
 Eigen::Matrix<double, 3, 2> tangentBasis(const Eigen::Vector3d& g) {
   const Eigen::Vector3d n = g.normalized();
   Eigen::Vector3d a = std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
@@ -117,6 +135,7 @@ void VisualInertialAlignmentOptions::validate() const {
                       std::to_string(min_scale_check_translation_m));
   }
   positive(max_residual_rms, "max_residual_rms");
+  positive(max_gravity_tilt_std_deg, "max_gravity_tilt_std_deg");
   positive(max_rotation_residual_deg, "max_rotation_residual_deg");
   if (gyro_bias_iterations < 1) throw ConfigError("VisualInertialAlignmentOptions: gyro_bias_iterations must be >= 1");
   if (gravity_refine_iterations < 1) {
@@ -264,6 +283,7 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
     x = s.A.colPivHouseholderQr().solve(s.b);
     g = o.g_norm * (gm.g0 + gm.B * x.segment<2>(3 * N)).normalized();
     rms = std::sqrt((s.A * x - s.b).squaredNorm() / static_cast<double>(s.b.size()));
+    if (it + 1 == o.gravity_refine_iterations) res.gravity_tilt_std_deg = gravityTiltStdDeg(s, x, 3 * N, o.g_norm);
   }
   res.residual_rms = rms;
   if (!x.allFinite() || rms > o.max_residual_rms) {
@@ -273,6 +293,17 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
     f.residual_rms = rms;
     f.free_scale = res.free_scale;
     f.free_gravity_norm = res.free_gravity_norm;
+    return f;
+  }
+  if (!(res.gravity_tilt_std_deg <= o.max_gravity_tilt_std_deg)) {
+    VisualInertialAlignmentResult f =
+        failWith(InitFailure::gravity_not_observable,
+                 "gravity direction known to " + std::to_string(res.gravity_tilt_std_deg) + " deg (1 sigma) > " +
+                     std::to_string(o.max_gravity_tilt_std_deg) + " deg: the window does not observe it yet");
+    f.residual_rms = rms;
+    f.free_scale = res.free_scale;
+    f.free_gravity_norm = res.free_gravity_norm;
+    f.gravity_tilt_std_deg = res.gravity_tilt_std_deg;
     return f;
   }
 

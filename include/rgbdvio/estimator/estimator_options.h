@@ -210,6 +210,9 @@ struct EstimatorOptions {
   }();
   int init_min_keyframes = 6;        ///< keyframes collected before the first attempt
   double init_min_parallax_px = 15;  ///< mean parallax needed between the SfM pair
+  /// The visual-inertial alignment fails while its gravity direction is uncertain by more
+  /// than this, 1σ (VisualInertialAlignmentOptions::max_gravity_tilt_std_deg).
+  double init_max_gravity_tilt_std_deg = 2.0;
 
   // ---- tracking quality and failure detection ----
   int min_tracked_landmarks = 8;     ///< fewer usable landmarks in a frame → IMU-only

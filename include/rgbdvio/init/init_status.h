@@ -18,6 +18,7 @@ enum class InitFailure {
   gravity_norm_check_failed,     ///< unconstrained gravity far from the configured |g|
   scale_check_failed,            ///< estimated scale far from 1: depth and IMU disagree
   alignment_residual_too_large,  ///< the IMU does not fit the visual structure
+  gravity_not_observable,        ///< the window leaves gravity's direction uncertain by more than allowed
   not_static,                    ///< no still segment in the IMU data (static start)
   invalid_input,                 ///< sizes or timestamps inconsistent
 };

@@ -39,6 +39,16 @@ struct VisualInertialAlignmentOptions {
   /// turning in place). The check is then skipped.
   double min_scale_check_translation_m = 0.02;
   int gravity_refine_iterations = 4;    ///< tangent-space iterations on the sphere
+  /// Largest standard deviation of the refined gravity's direction (the larger axis of its
+  /// two-dimensional covariance, least squares scaled by the residual's variance per degree of
+  /// freedom), degrees; above it the window does not observe gravity and the alignment fails
+  /// with gravity_not_observable. A short window whose positions are noisy (a camera turning
+  /// in place, keyframes 40 ms apart, the structure's positions a few millimetres off) fits a
+  /// gravity tens of degrees off with a small residual; the window that follows a few
+  /// keyframes later observes it to a fraction of a degree. A tilt error δ reads as an
+  /// acceleration error g·δ: 2° is 0.34 m/s², four times the largest bias of a BMI055-class
+  /// accelerometer, which the window can then no longer tell from its bias.
+  double max_gravity_tilt_std_deg = 2.0;
   /// RMS of the position/velocity equations after the refinement (m and m/s alike).
   double max_residual_rms = 0.05;
   void validate() const;
@@ -59,6 +69,8 @@ struct VisualInertialAlignmentResult {
   double free_scale_std = 0.0;  ///< standard deviation of free_scale (least squares, residual-scaled)
   double residual_rms = 0.0;
   double rotation_residual_deg = 0.0;  ///< RMS after the gyro bias
+  /// Standard deviation of the refined gravity's direction (see max_gravity_tilt_std_deg), deg.
+  double gravity_tilt_std_deg = 0.0;
 };
 
 /// Aligns keyframe camera poses T_c0_c[k] (metric, from the SfM) with the IMU.
