@@ -3,6 +3,8 @@
 #include "shared_data.h"
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/estimator/estimator.h>
+#include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/tum_rgbd_dataset.h>
@@ -14,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -201,6 +204,64 @@ TEST(RecordingConverter, ConvertsTheRealTumClipIntoADatasetTheReadersOpen) {
   const std::optional<Trajectory> gt = reader->groundTruth();
   ASSERT_TRUE(gt.has_value());
   EXPECT_GT(gt->size(), 500u) << "the capture's own 100 Hz samples";
+}
+
+// The estimator's first pose on real images: the real camera's short first windows fit a
+// gravity far off (fr1_rpy: 13-15 deg on every IMU noise draw, the alignment's own 1-sigma
+// 8 deg; on this clip's conversion 6 deg), and the alignment must wait for a window that observes it
+// (init_max_gravity_tilt_std_deg). Tilt: the angle between the estimated and the true gravity
+// in the body frame, which no yaw or origin of the world changes.
+TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
+  const std::string clip = "data/tum-fr1-rpy-clip";
+  if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
+  const std::string out = scratchDir("recording_converter_tum_first_pose");
+  RecordingConversionOptions o;
+  o.camera = recordingCameraPreset("tum_fr1");
+  convertTumRecording(sharedPath(clip), out, o);
+  struct FirstPose {
+    double t_s = -1.0;
+    double tilt_deg = 180.0;
+  };
+  const auto firstPose = [&](double max_tilt_std_deg) {
+    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
+    const std::optional<Trajectory> gt = reader->groundTruth();
+    EXPECT_TRUE(gt.has_value());
+    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
+    eo.init_max_gravity_tilt_std_deg = max_tilt_std_deg;
+    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
+    FirstPose first;
+    int64_t t0 = -1;
+    SensorEvent ev;
+    while (reader->next(&ev)) {
+      if (ev.kind == SensorEvent::Kind::imu) {
+        est.addImu(ev.imu);
+        continue;
+      }
+      if (t0 < 0) t0 = ev.frame.t_ns;
+      const EstimatorResult r = est.addFrame(ev.frame);
+      if (!r.has_pose) continue;
+      const auto nearest = std::min_element(gt->begin(), gt->end(), [&](const StampedPose& a, const StampedPose& b) {
+        return std::abs(a.t_ns - r.t_ns) < std::abs(b.t_ns - r.t_ns);
+      });
+      const Eigen::Vector3d up_est = r.state.q_w_b.conjugate() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d up_true = nearest->T_w_b.rotation().conjugate() * Eigen::Vector3d::UnitZ();
+      first.t_s = 1e-9 * static_cast<double>(r.t_ns - t0);
+      first.tilt_deg = std::atan2(up_est.cross(up_true).norm(), up_est.dot(up_true)) * 180.0 / M_PI;
+      break;
+    }
+    return first;
+  };
+  const FirstPose checked = firstPose(EstimatorOptions{}.init_max_gravity_tilt_std_deg);
+  const FirstPose unchecked = firstPose(1e9);
+  ASSERT_GE(checked.t_s, 0.0) << "never initialized";
+  ASSERT_GE(unchecked.t_s, 0.0) << "never initialized without the check";
+  RecordProperty("unchecked_first_pose", std::to_string(unchecked.t_s) + " s, tilt " + std::to_string(unchecked.tilt_deg));
+  RecordProperty("checked_first_pose", std::to_string(checked.t_s) + " s, tilt " + std::to_string(checked.tilt_deg));
+  EXPECT_GT(unchecked.tilt_deg, 4.0) << "the clip's first window must be one that gets gravity wrong";
+  EXPECT_LT(checked.tilt_deg, 0.5 * unchecked.tilt_deg)
+      << "first pose at " << checked.t_s << " s, tilt " << checked.tilt_deg << " deg; without the check at "
+      << unchecked.t_s << " s, tilt " << unchecked.tilt_deg << " deg";
+  EXPECT_LT(checked.t_s, 2.0) << "initialization within 2 s (90 % of fr1_rpy's frames posed)";
 }
 
 TEST(RecordingConverter, NamesWhatIsMissing) {

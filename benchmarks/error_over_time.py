@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""Error of an estimate over time against a ground truth (both TUM: t x y z qx qy qz qw).
+
+Prints, every STEP matched poses, the time since the ground truth's first pose, the position
+error after an SE(3) alignment of the positions (Umeyama, as rgbdvio_eval) and the tilt error:
+the angle between the estimate's and the truth's gravity direction in the body frame
+(R_w_bᵀ ẑ), which no alignment about the vertical changes. Both files must be gravity-aligned
+(z up), as rgbdvio_run's output and rgbdvio_sim's ground truth are.
+
+    /usr/bin/python3 benchmarks/error_over_time.py GT.tum EST.tum [--step 30] [--max-diff 0.02]
+"""
+import argparse
+import sys
+
+import numpy as np
+
+
+def load(path):
+    try:
+        a = np.loadtxt(path, comments="#", ndmin=2)
+    except (OSError, ValueError) as e:
+        sys.exit(f"error_over_time: cannot read {path}: {e}")
+    if a.shape[1] < 8 or len(a) == 0:
+        sys.exit(f"error_over_time: {path} is not a TUM trajectory (t x y z qx qy qz qw)")
+    return a
+
+
+def rotation(q):
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("gt")
+    ap.add_argument("est")
+    ap.add_argument("--step", type=int, default=30, help="print every STEP matched poses")
+    ap.add_argument("--max-diff", type=float, default=0.02, help="association tolerance, s")
+    a = ap.parse_args()
+    if a.step < 1:
+        sys.exit("error_over_time: --step must be >= 1")
+    gt, est = load(a.gt), load(a.est)
+    idx = np.clip(np.searchsorted(gt[:, 0], est[:, 0]), 1, len(gt) - 1)
+    prev = idx - 1
+    pick = np.where(np.abs(gt[prev, 0] - est[:, 0]) < np.abs(gt[idx, 0] - est[:, 0]), prev, idx)
+    ok = np.abs(gt[pick, 0] - est[:, 0]) <= a.max_diff
+    if ok.sum() < 3:
+        sys.exit("error_over_time: fewer than 3 poses associated")
+    E, G = est[ok], gt[pick[ok]]
+    P, Q = E[:, 1:4], G[:, 1:4]
+    mp, mq = P.mean(0), Q.mean(0)
+    U, _, Vt = np.linalg.svd((P - mp).T @ (Q - mq))
+    D = np.eye(3)
+    D[2, 2] = np.sign(np.linalg.det(Vt.T @ U.T))
+    R = Vt.T @ D @ U.T
+    err = np.linalg.norm((R @ (P - mp).T).T + mq - Q, axis=1)
+    tilt = np.array([np.degrees(np.arccos(np.clip((rotation(e[4:8]).T @ [0, 0, 1]) @ (rotation(g[4:8]).T @ [0, 0, 1]),
+                                                  -1.0, 1.0))) for e, g in zip(E, G)])
+    print(f"matched {len(err)}  ATE rmse {np.sqrt((err ** 2).mean()):.4f} m  "
+          f"tilt error median {np.median(tilt):.2f} max {tilt.max():.2f} deg")
+    print("t [s]  position error [m]  tilt error [deg]")
+    for i in range(0, len(err), a.step):
+        print(f"{E[i, 0] - gt[0, 0]:6.2f}  {err[i]:.4f}  {tilt[i]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
