@@ -127,6 +127,7 @@ class WindowInitializer {
     io.sfm.pixel_sigma_px = o_.pixel_sigma_px;
     io.sfm.depth_noise = o_.depth_noise;
     io.alignment.g_norm = o_.g_norm;
+    io.alignment.max_gravity_tilt_std_deg = o_.init_max_gravity_tilt_std_deg;
     HybridPnPOptions hopt;
     hopt.focal_length_px = camera_.focalLength();
     hopt.pixel_sigma_px = o_.pixel_sigma_px;

@@ -18,6 +18,7 @@ enum class InitFailure {
   gravity_norm_check_failed,     ///< unconstrained gravity far from the configured |g|
   scale_check_failed,            ///< estimated scale far from 1: depth and IMU disagree
   alignment_residual_too_large,  ///< the IMU does not fit the visual structure
+  gravity_not_observable,        ///< the window leaves gravity's direction uncertain by more than allowed
   not_static,                    ///< no still segment in the IMU data (static start)
   invalid_input,                 ///< sizes or timestamps inconsistent
 };
@@ -46,6 +47,8 @@ inline const char* toString(InitFailure failure) {
       return "scale_check_failed";
     case InitFailure::alignment_residual_too_large:
       return "alignment_residual_too_large";
+    case InitFailure::gravity_not_observable:
+      return "gravity_not_observable";
     case InitFailure::not_static:
       return "not_static";
     case InitFailure::invalid_input:

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,16 @@ struct VisualInertialAlignmentOptions {
   /// turning in place). The check is then skipped.
   double min_scale_check_translation_m = 0.02;
   int gravity_refine_iterations = 4;  ///< tangent-space iterations on the sphere
+  /// Largest standard deviation of the refined gravity's direction (the larger axis of its
+  /// two-dimensional covariance, least squares scaled by the residual's variance per degree of
+  /// freedom), degrees; above it the window does not observe gravity and the alignment fails
+  /// with gravity_not_observable. A short window whose positions are noisy (a camera turning
+  /// in place, keyframes 40 ms apart, the structure's positions a few millimetres off) fits a
+  /// gravity tens of degrees off with a small residual; the window that follows a few
+  /// keyframes later observes it to a fraction of a degree. A tilt error δ reads as an
+  /// acceleration error g·δ: 2° is 0.34 m/s², four times the largest bias of a BMI055-class
+  /// accelerometer, which the window can then no longer tell from its bias.
+  double max_gravity_tilt_std_deg = 2.0;
   /// RMS of the position/velocity equations after the refinement (m and m/s alike).
   double max_residual_rms = 0.05;
   void validate() const;
@@ -63,6 +74,8 @@ struct VisualInertialAlignmentResult {
   double free_scale_std = 0.0;  ///< standard deviation of free_scale (least squares, residual-scaled)
   double residual_rms = 0.0;
   double rotation_residual_deg = 0.0;  ///< RMS after the gyro bias
+  /// Standard deviation of the refined gravity's direction (see max_gravity_tilt_std_deg), deg.
+  double gravity_tilt_std_deg = 0.0;
 };
 
 /// Aligns keyframe camera poses T_c0_c[k] (metric, from the SfM) with the IMU.
@@ -165,6 +178,22 @@ inline LinearSystem buildSystem(const std::vector<Transform>& T_c0_c, const std:
   return s;
 }
 
+// The larger standard deviation of the gravity direction's two tangent unknowns (columns
+// ig, ig + 1 of the refinement's system at its solution x), (AᵀA)⁻¹ scaled by the residual's
+// variance per degree of freedom, as an angle in degrees. Infinite without degrees of freedom.
+inline double gravityTiltStdDeg(const LinearSystem& s, const Eigen::VectorXd& x, int ig, double g_norm) {
+  const Eigen::Index dof = s.A.rows() - s.A.cols();
+  if (dof <= 0) return std::numeric_limits<double>::infinity();
+  const double sigma2 = (s.A * x - s.b).squaredNorm() / static_cast<double>(dof);
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(s.A.cols(), 2);
+  E(ig, 0) = 1.0;
+  E(ig + 1, 1) = 1.0;
+  const Eigen::MatrixXd AtA = s.A.transpose() * s.A;
+  const Eigen::Matrix2d cov = sigma2 * (E.transpose() * AtA.ldlt().solve(E));
+  const double largest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(cov).eigenvalues().maxCoeff();
+  return std::sqrt(std::max(0.0, largest)) / g_norm * 180.0 / M_PI;
+}
+
 inline Eigen::Matrix<double, 3, 2> tangentBasis(const Eigen::Vector3d& g) {
   const Eigen::Vector3d n = g.normalized();
   Eigen::Vector3d a = std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
@@ -193,6 +222,7 @@ inline void VisualInertialAlignmentOptions::validate() const {
                       std::to_string(min_scale_check_translation_m));
   }
   positive(max_residual_rms, "max_residual_rms");
+  positive(max_gravity_tilt_std_deg, "max_gravity_tilt_std_deg");
   positive(max_rotation_residual_deg, "max_rotation_residual_deg");
   if (gyro_bias_iterations < 1) throw ConfigError("VisualInertialAlignmentOptions: gyro_bias_iterations must be >= 1");
   if (gravity_refine_iterations < 1) {
@@ -344,6 +374,9 @@ inline VisualInertialAlignmentResult alignVisualInertial(const std::vector<Trans
     x = s.A.colPivHouseholderQr().solve(s.b);
     g = o.g_norm * (gm.g0 + gm.B * x.segment<2>(3 * N)).normalized();
     rms = std::sqrt((s.A * x - s.b).squaredNorm() / static_cast<double>(s.b.size()));
+    if (it + 1 == o.gravity_refine_iterations) {
+      res.gravity_tilt_std_deg = alignment_detail::gravityTiltStdDeg(s, x, 3 * N, o.g_norm);
+    }
   }
   res.residual_rms = rms;
   if (!x.allFinite() || rms > o.max_residual_rms) {
@@ -353,6 +386,17 @@ inline VisualInertialAlignmentResult alignVisualInertial(const std::vector<Trans
     f.residual_rms = rms;
     f.free_scale = res.free_scale;
     f.free_gravity_norm = res.free_gravity_norm;
+    return f;
+  }
+  if (!(res.gravity_tilt_std_deg <= o.max_gravity_tilt_std_deg)) {
+    VisualInertialAlignmentResult f = alignment_detail::failWith(
+        InitFailure::gravity_not_observable,
+        "gravity direction known to " + std::to_string(res.gravity_tilt_std_deg) + " deg (1 sigma) > " +
+            std::to_string(o.max_gravity_tilt_std_deg) + " deg: the window does not observe it yet");
+    f.residual_rms = rms;
+    f.free_scale = res.free_scale;
+    f.free_gravity_norm = res.free_gravity_norm;
+    f.gravity_tilt_std_deg = res.gravity_tilt_std_deg;
     return f;
   }
 
