@@ -136,6 +136,10 @@ class RgbdRenderer {
   void renderColorPass(const Transform& T_w_c, double t_s, Buffers* b, float* rgb) const;
   void renderRollingPass(const FrameCapture& capture, Buffers* b, float* rgb) const;
   void renderDepthPass(const Transform& T_w_c, double t_s, Buffers* b) const;
+  /// The 8-bit colour image and its gain from the linear colour rgb of the passes.
+  void expose(const float* rgb, const FrameCapture& capture, RenderedFrame* out) const;
+  /// out->depth_m from out->depth_true_m and the incidence of the depth pass b.
+  void senseDepth(const Buffers& b, uint64_t frame_seed, RenderedFrame* out) const;
 
   const Scene* scene_;
   PinholeCamera camera_;
