@@ -97,6 +97,7 @@ if(RGBDVIO_BUILD_TOOLS)
   add_subdirectory(examples/tools)
 endif()
 if(RGBDVIO_BUILD_EXAMPLES)
+  add_subdirectory(examples/quickstart)  # the README's API example
   add_subdirectory(examples/wearable)
 endif()
 if(RGBDVIO_BUILD_PYTHON)

@@ -83,6 +83,31 @@ if(TARGET rgbdvio_eval)
                        PASS_REGULAR_EXPRESSION "multi-estimate evaluation works" TIMEOUT 120)
 endif()
 
+# README.md: its API example is the marked region of examples/quickstart/quickstart.cpp, which
+# builds with the project and runs here on a 5 s simulated walk; its results table is the one
+# benchmarks/readme_results.py makes from docs/results.json.
+find_program(RGBDVIO_README_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(RGBDVIO_README_PYTHON)
+  add_test(NAME readme_example_is_the_quickstart_source
+           COMMAND ${RGBDVIO_README_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readme_example_test.py
+                   ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR})
+  set_tests_properties(readme_example_is_the_quickstart_source PROPERTIES
+                       PASS_REGULAR_EXPRESSION "README.md's example is examples/quickstart/quickstart.cpp")
+  add_test(NAME readme_results_table_matches_results_json
+           COMMAND ${RGBDVIO_README_PYTHON} ${PROJECT_SOURCE_DIR}/benchmarks/readme_results.py --check)
+endif()
+if(TARGET rgbdvio_quickstart AND TARGET rgbdvio_sim)
+  set(quickstart_dir ${CMAKE_CURRENT_BINARY_DIR}/tmp/quickstart)
+  add_test(NAME quickstart_example_runs_on_a_simulated_sequence
+           COMMAND bash -c "$1 --out $3 --duration 5 --quiet && $2 $3 $3/estimate.tum" quickstart
+                   $<TARGET_FILE:rgbdvio_sim> $<TARGET_FILE:rgbdvio_quickstart> ${quickstart_dir})
+  # 0.05 m: the full mode scores ~0.002 m on this walk; a broken loop (wrong clock, no IMU) scores
+  # metres or gets no pose.
+  set_tests_properties(quickstart_example_runs_on_a_simulated_sequence PROPERTIES
+                       PASS_REGULAR_EXPRESSION "ATE rmse 0\\.0[0-4][0-9]* m over [0-9]+ poses.*resets 0"
+                       TIMEOUT 300)
+endif()
+
 # The Python module's tests (pytest through ctest, names python_*), when the module is built.
 if(TARGET rgbdvio_python)
   add_subdirectory(python)
