@@ -1,7 +1,7 @@
 // Inputs found by the libFuzzer targets (benchmarks/fuzz/, docs/fuzzing.md) that crashed a
 // parser, replayed through the same calls the fuzz targets make (benchmarks/fuzz/fuzz_targets.h):
-// each must now return or throw rgbdvio::Error naming what was read. Beside the replay, one
-// test per fixed bug checks the exact error on a minimal input.
+// each must return or throw rgbdvio::Error naming what was read. Beside the replay, one test
+// per kind of input checks the exact error on a minimal input.
 #include <rgbdvio/error.h>
 #include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/io/calibration.h>
@@ -143,8 +143,8 @@ std::string messageOf(Fn&& fn) {
   return {};
 }
 
-// TUM stamps of more whole seconds than int64 nanoseconds hold overflowed (UB) in the ns
-// conversion; now a DataError naming the line. The largest representable stamp still reads.
+// A TUM stamp of more whole seconds than int64 nanoseconds hold would overflow (UB) in the ns
+// conversion: a DataError naming the line. The largest representable stamp reads.
 TEST(FuzzRegressions, TumStampBeyondInt64NanosecondsIsADataError) {
   const std::string dir = test::scratchDir("fuzz_tum_range");
   const std::string integral = dir + "/integral.tum";
@@ -165,7 +165,7 @@ TEST(FuzzRegressions, TumStampBeyondInt64NanosecondsIsADataError) {
   EXPECT_EQ(t[1].t_ns, 9223372035999999999LL);
 }
 
-// strtoll saturated silently on a stamp beyond int64; now "not an integer timestamp".
+// strtoll saturates silently on a stamp beyond int64: "not an integer timestamp".
 TEST(FuzzRegressions, VinsCsvStampBeyondInt64IsADataError) {
   const std::string path = test::scratchDir("fuzz_vins_range") + "/traj.csv";
   test::writeFile(path, "99999999999999999999,0,0,0,1,0,0,0\n");
@@ -174,7 +174,7 @@ TEST(FuzzRegressions, VinsCsvStampBeyondInt64IsADataError) {
   EXPECT_NE(msg.find("not an integer timestamp"), std::string::npos) << msg;
 }
 
-// seed=-1 / 1e308 was an out-of-range float-to-uint64 conversion (UB).
+// seed=-1 / 1e308 would be an out-of-range float-to-uint64 conversion (UB).
 TEST(FuzzRegressions, FaultPlanSeedMustBeANonNegativeInteger) {
   for (const char* spec : {"seed=-1", ",,,,,,seed=1e308,,", "seed=2.5", "seed=18446744073709551616"}) {
     SCOPED_TRACE(spec);
@@ -187,7 +187,7 @@ TEST(FuzzRegressions, FaultPlanSeedMustBeANonNegativeInteger) {
 }
 
 // OpenCV's YAML parser throws std::length_error on a key-less "  : value" line inside a map;
-// it escaped all three YAML loaders. Now a ConfigError naming the file.
+// each of the three YAML loaders turns it into a ConfigError naming the file.
 TEST(FuzzRegressions, YamlParserLengthErrorBecomesAConfigError) {
   const std::string dir = test::scratchDir("fuzz_yaml_length_error");
   const std::string yaml = "%YAML:1.0\ndepth_noise:\n  a: 0.001\n  : c0.003\n";
@@ -228,8 +228,8 @@ TEST(FuzzRegressions, IntegerFieldsBeyondIntAreConfigErrors) {
   EXPECT_EQ(options.window_size, 12);
 }
 
-// TUM RGB-D lists and accelerometer.txt: a stamp of 1e300 s became LLONG_MIN ns and the
-// association overflowed (UB). Now a DataError naming the file and line.
+// TUM RGB-D lists and accelerometer.txt: a stamp of 1e300 s would become LLONG_MIN ns and
+// overflow the association (UB): a DataError naming the file and line.
 TEST(FuzzRegressions, TumRgbdStampOutOfRangeIsADataError) {
   const std::string dir = test::scratchDir("fuzz_tum_rgbd_range");
   const fs::path d(dir);
