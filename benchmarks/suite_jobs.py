@@ -217,7 +217,7 @@ def main():
     s.add_argument("--record", required=True)
     s.add_argument("--gravity-file")
     s.add_argument("--shown-root", help="a folder the report shows as --shown-label")
-    s.add_argument("--shown-label", default="../shared")
+    s.add_argument("--shown-label", default="$RGBDVIO_SHARED_DIR")
     s.add_argument("--repo", help="the repository: paths inside it are shown relative")
     s.add_argument("sim_args", nargs=argparse.REMAINDER)
     e = sub.add_parser("estimate")

@@ -19,7 +19,7 @@ fi
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 FUZZ_SRC="$ROOT/benchmarks/fuzz"
 OUT="$ROOT/build-fuzz"
-SHARED="$ROOT/../shared/data"
+SHARED="${RGBDVIO_SHARED_DIR:-$ROOT/../shared}/data"  # the optional test data (docs/datasets.md)
 REGRESSIONS="$ROOT/tests/data/fuzz_regressions"
 ALL_TARGETS=(trajectory vins_config euroc_yaml imu_csv estimator_options fault_plan dataset)
 if [ "$#" -gt 0 ]; then TARGETS=("$@"); else TARGETS=("${ALL_TARGETS[@]}"); fi
@@ -235,7 +235,8 @@ DOC="$ROOT/docs/fuzzing.md"
   echo '```'
   echo
   echo "(each target: \`${FUZZ_ARGS[*]} -max_total_time=$SECONDS_PER_TARGET\`, one job, corpus seeded"
-  echo "from tests/data/fuzz_regressions and ../shared/data when present, on a shared 2-core machine)."
+  echo "from tests/data/fuzz_regressions and, when present, the test data in \$RGBDVIO_SHARED_DIR/data; on a shared"
+  echo "2-core machine)."
   echo
   echo "| target | seconds run | executions | exec/s | crashes |"
   echo "| --- | ---: | ---: | ---: | ---: |"
