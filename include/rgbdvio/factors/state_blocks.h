@@ -5,7 +5,7 @@
 //               [δp, δθ] with the rotation perturbed on the right: R ← R Exp(δθ)
 //   speed_bias  9 doubles  [v_w_b (3), b_a (3), b_g (3)]
 //   inverse depth  1 double, the landmark's λ = 1/z in its anchor camera frame
-//   time offset    1 double, t_d = camera clock − IMU clock (seconds)
+//   time offset    1 double, t_d = IMU clock − camera clock at the same instant (t_imu = t_camera + t_d, VINS' `td`) (seconds)
 //
 // Factors report Jacobians with respect to the tangent space in the first 6 columns of the
 // 7-column pose block (the 7th column zero); PoseManifold::PlusJacobian is [I₆; 0] to match.
