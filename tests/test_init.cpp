@@ -8,6 +8,8 @@
 #include <rgbdvio/init/initializer.h>
 #include <rgbdvio/init/static_init.h>
 
+#include "analytic_motion.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,34 +25,8 @@ constexpr double kFocal = 459.357;
 constexpr int64_t kImuDtNs = 2'500'000;  // 400 Hz
 constexpr int kSamplesPerKeyframe = 80;  // keyframes every 0.2 s
 
-// Analytic motion: p(t) sinusoidal, R_w_b(t) = R0 Exp(φ(t)) with sinusoidal φ, so that
-// ω_b = Jr(φ) φ̇ and a_b = R_w_bᵀ (p̈ − g) are exact.
-struct Motion {
-  double amplitude = 1.0;  ///< scales the translation (0 = pure rotation about a fixed point)
-  Eigen::Matrix3d R0 = expSO3(Eigen::Vector3d(0.1, -0.05, 0.7));
-
-  Eigen::Vector3d phi(double t) const {
-    return {0.15 * std::sin(1.2 * t), 0.2 * std::sin(0.9 * t + 0.5), 0.25 * std::sin(0.7 * t)};
-  }
-  Eigen::Vector3d phiDot(double t) const {
-    return {0.18 * std::cos(1.2 * t), 0.18 * std::cos(0.9 * t + 0.5), 0.175 * std::cos(0.7 * t)};
-  }
-  Eigen::Matrix3d R(double t) const { return R0 * expSO3(phi(t)); }
-  Eigen::Vector3d p(double t) const {
-    return amplitude *
-           Eigen::Vector3d(0.5 * std::sin(1.0 * t), 0.3 * std::sin(1.4 * t + 0.3), 0.15 * std::sin(0.9 * t + 1.0));
-  }
-  Eigen::Vector3d v(double t) const {
-    return amplitude *
-           Eigen::Vector3d(0.5 * std::cos(t), 0.42 * std::cos(1.4 * t + 0.3), 0.135 * std::cos(0.9 * t + 1.0));
-  }
-  Eigen::Vector3d a(double t) const {
-    return amplitude *
-           Eigen::Vector3d(-0.5 * std::sin(t), -0.588 * std::sin(1.4 * t + 0.3), -0.1215 * std::sin(0.9 * t + 1.0));
-  }
-  Eigen::Vector3d omega_b(double t) const { return rightJacobianSO3(phi(t)) * phiDot(t); }
-  Eigen::Vector3d accel_b(double t) const { return R(t).transpose() * (a(t) - gravityVector()); }
-};
+// Analytic motion with an exact IMU (analytic_motion.h).
+using Motion = test::AnalyticMotion;
 
 struct WindowOptions {
   int num_keyframes = 11;
@@ -110,8 +86,8 @@ SyntheticWindow makeWindow(const WindowOptions& wo) {
     const double t = 1e-9 * static_cast<double>(t_ns);
     ImuSample sample;
     sample.t_ns = t_ns;
-    sample.gyro = m.omega_b(t) + wo.gyro_bias;
-    sample.accel = m.accel_b(t) + wo.accel_bias;
+    sample.gyro = m.omegaBody(t) + wo.gyro_bias;
+    sample.accel = m.accelBody(t) + wo.accel_bias;
     if (wo.imu_noise) {
       sample.gyro += noise.gyroNoiseStd(dt) * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
       sample.accel += noise.accelNoiseStd(dt) * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
@@ -330,7 +306,7 @@ TEST(VisualInertialAlignment, RefusesAGravityTheWindowDoesNotObserve) {
     shortw.T_b_c = s.T_b_c;
     for (int k = 0; k < 8; ++k) {
       Preintegration p(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), ImuNoise{});
-      for (int i = 8 * k; i <= 8 * (k + 1); ++i) p.add(s.imu[i]);
+      for (int i = 8 * k; i <= 8 * (k + 1); ++i) ASSERT_EQ(p.add(s.imu[i]), ImuSampleStatus::ok);
       pre.push_back(p);
     }
     Motion m;
