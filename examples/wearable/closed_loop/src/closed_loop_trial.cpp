@@ -1,6 +1,7 @@
 #include <wroma/byte_transport.h>
 #include <wroma/closed_loop_trial.h>
 #include <wroma/haptic_link.h>
+#include <wroma/haptic_protocol.h>
 #include <wroma/nanodet_detector.h>
 #include <wroma/speech.h>
 
@@ -190,16 +191,6 @@ class OnlineImu {
   std::mt19937_64 rng_;
   Eigen::Vector3d bg_, ba_;
 };
-
-/// The unit (right, up) direction of a mask's lateral motors, zero when none.
-Eigen::Vector2d lateralDirection(uint8_t motors) {
-  Eigen::Vector2d v = Eigen::Vector2d::Zero();
-  if (motors & motor::kRight) v.x() += 1.0;
-  if (motors & motor::kLeft) v.x() -= 1.0;
-  if (motors & motor::kUp) v.y() += 1.0;
-  if (motors & motor::kDown) v.y() -= 1.0;
-  return v.norm() > 0.0 ? Eigen::Vector2d(v.normalized()) : v;
-}
 
 /// The device's policy on top of the scheduler's command (DevicePolicyOptions). `walking`: the
 /// estimator's horizontal speed says the user is walking. Returns false when the command is

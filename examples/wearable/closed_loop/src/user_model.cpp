@@ -23,16 +23,6 @@ double wrapAngle(double a) {
   return std::atan2(std::sin(a), std::cos(a));
 }
 
-/// The felt lateral direction of a motor mask as (right, up), zero when none.
-Eigen::Vector2d lateralOf(uint8_t motors) {
-  Eigen::Vector2d v = Eigen::Vector2d::Zero();
-  if (motors & motor::kRight) v.x() += 1.0;
-  if (motors & motor::kLeft) v.x() -= 1.0;
-  if (motors & motor::kUp) v.y() += 1.0;
-  if (motors & motor::kDown) v.y() -= 1.0;
-  return v.norm() > 0.0 ? Eigen::Vector2d(v.normalized()) : v;
-}
-
 /// Smoothing factor of a first-order lag over dt.
 double lag(double dt, double tau) {
   return tau > 0.0 ? 1.0 - std::exp(-dt / tau) : 1.0;
@@ -83,7 +73,7 @@ double ContinuousUser::reactionTime() {
 }
 
 uint8_t ContinuousUser::misread(uint8_t motors) {
-  const Eigen::Vector2d v = lateralOf(motors);
+  const Eigen::Vector2d v = lateralDirection(motors);
   if (v.norm() == 0.0) return motors;
   if (std::uniform_real_distribution<double>()(rng_) >= o_.misread_probability) return motors;
   ++misreadings_;
@@ -251,7 +241,7 @@ void ContinuousUser::step(double dt) {
   const Eigen::Vector3d x_c = T_w_c.rotation() * Eigen::Vector3d::UnitX();
   const Eigen::Vector3d up_c = -(T_w_c.rotation() * Eigen::Vector3d::UnitY());
   const uint8_t acting = felt_motors_ != 0 ? felt_motors_ : (t_ < spoken_until_s_ ? spoken_motors_ : 0);
-  const Eigen::Vector2d v = hold_still_ ? Eigen::Vector2d::Zero() : lateralOf(acting);
+  const Eigen::Vector2d v = hold_still_ ? Eigen::Vector2d::Zero() : lateralDirection(acting);
 
   // Target rates: far, a lateral motor aims the device (turn, tilt); near, it shifts the hand.
   double yaw_target = 0.0, pitch_target = 0.0;

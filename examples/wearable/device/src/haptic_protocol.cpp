@@ -37,6 +37,15 @@ uint8_t crc8(const uint8_t* data, size_t len) {
   return crc;
 }
 
+Eigen::Vector2d lateralDirection(uint8_t motors) {
+  Eigen::Vector2d v = Eigen::Vector2d::Zero();
+  if (motors & motor::kRight) v.x() += 1.0;
+  if (motors & motor::kLeft) v.x() -= 1.0;
+  if (motors & motor::kUp) v.y() += 1.0;
+  if (motors & motor::kDown) v.y() -= 1.0;
+  return v.norm() > 0.0 ? Eigen::Vector2d(v.normalized()) : v;
+}
+
 bool isValidMotorMask(uint8_t m) {
   if ((m & ~motor::kAll) != 0) return false;
   const auto both = [m](uint8_t a, uint8_t b) { return (m & a) && (m & b); };

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -64,6 +65,22 @@ TEST(HapticProtocol, EncoderWritesTheDocumentedLayout) {
   const HapticFrameBytes g = enc.encode({motor::kForward, 1000});
   EXPECT_EQ(g[2], 0x00);
   EXPECT_EQ(g[6], 8);
+}
+
+TEST(HapticProtocol, LateralDirectionIsTheUnitRightUpVectorOfTheMask) {
+  EXPECT_EQ(lateralDirection(0), Eigen::Vector2d::Zero());
+  EXPECT_EQ(lateralDirection(motor::kForward), Eigen::Vector2d::Zero());
+  EXPECT_EQ(lateralDirection(motor::kBackward), Eigen::Vector2d::Zero());
+  EXPECT_EQ(lateralDirection(motor::kRight), Eigen::Vector2d(1.0, 0.0));
+  EXPECT_EQ(lateralDirection(motor::kLeft), Eigen::Vector2d(-1.0, 0.0));
+  EXPECT_EQ(lateralDirection(motor::kUp), Eigen::Vector2d(0.0, 1.0));
+  EXPECT_EQ(lateralDirection(motor::kDown | motor::kForward), Eigen::Vector2d(0.0, -1.0));
+  const double h = std::sqrt(0.5);
+  EXPECT_TRUE(lateralDirection(motor::kDown | motor::kLeft).isApprox(Eigen::Vector2d(-h, -h)));
+  EXPECT_TRUE(lateralDirection(motor::kUp | motor::kRight).isApprox(Eigen::Vector2d(h, h)));
+  // Opposite motors (an invalid mask) cancel.
+  EXPECT_EQ(lateralDirection(motor::kLeft | motor::kRight), Eigen::Vector2d::Zero());
+  EXPECT_TRUE(lateralDirection(motor::kAll).isZero());
 }
 
 TEST(HapticProtocol, EncoderRefusesInvalidMasks) {

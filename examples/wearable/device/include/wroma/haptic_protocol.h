@@ -4,6 +4,8 @@
 // tests run the C decoder on the host against this encoder so the two stay in step.
 #pragma once
 
+#include <Eigen/Core>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -34,6 +36,10 @@ struct HapticCommand {
   uint8_t motors = 0;
   uint16_t duration_ms = 1000;
 };
+
+/// The unit (right, up) direction of a mask's lateral motors (up, down, left, right; a diagonal
+/// is two of them), zero when it has none or they cancel. Forward and backward are ignored.
+Eigen::Vector2d lateralDirection(uint8_t motors);
 
 /// "up+right" style names of the motors in a mask, "none" for 0.
 std::string motorMaskToString(uint8_t motors);
