@@ -59,6 +59,17 @@ void usage() {
                "                    --confirm-window 6) or aim (reach plus --aim); flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
+               "  --aim-min D       closed loop: with --aim, aim when the target is more than D degrees off the axis\n"
+               "                    (default 20)\n"
+               "  --aim-max-pitch D closed loop: with --aim, no aiming when the target is more than D degrees below the\n"
+               "                    hand (shift instead; default 90: no limit)\n"
+               "  --no-combined-near closed loop: no combined command within reach (0.7 m): the lateral part alone\n"
+               "  --backward-spoken closed loop: within reach, before a distance within reach was said, \"backward\" is\n"
+               "                    spoken with the distance and not vibrated (a far user turns round at the motor)\n"
+               "  --lost-pull-back  closed loop: tracking lost within 0.4 m of the bowl: the pause runs the backward\n"
+               "                    motor (the user pulls the hand back) instead of asking to hold still\n"
+               "  --reached-margin  closed loop: \"reached\" only within the reached radius minus the memory's sigma\n"
+               "                    (at least 4 cm); else a short reach or shift\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
                "                    towards it, not \"backward\"\n"
                "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
@@ -217,6 +228,18 @@ int main(int argc, char** argv) {
         }
       } else if (a == "--aim") {
         cl.policy.aim_before_reach = true;
+      } else if (a == "--aim-min") {
+        cl.policy.aim_min_deg = std::stod(value());
+      } else if (a == "--aim-max-pitch") {
+        cl.policy.aim_max_pitch_deg = std::stod(value());
+      } else if (a == "--no-combined-near") {
+        cl.policy.combined_far_only = true;
+      } else if (a == "--backward-spoken") {
+        cl.policy.backward_near_spoken = true;
+      } else if (a == "--lost-pull-back") {
+        cl.policy.lost_pull_back = true;
+      } else if (a == "--reached-margin") {
+        cl.policy.reached_margin = true;
       } else if (a == "--behind-lateral") {
         cl.policy.behind_as_lateral = true;
       } else if (a == "--no-walk-while-walking") {
@@ -380,12 +403,15 @@ int main(int argc, char** argv) {
                   cl.policy.combined ? ", combined" : "", cl.policy.speech_for_approach ? ", speech for approach" : "",
                   cl.policy.say_distance ? ", distance in every sentence" : "", cl.detect_every);
       if (cl.policy.walk_horizontal) std::printf("policy: far away the spoken distance is the horizontal one\n");
-      std::printf("policy: hold %s, behind as lateral %s, no walk while walking %s, aim before reach %s; confirm "
-                  "window %d; bowl %s\n",
+      std::printf("policy: hold %s, behind as lateral %s, no walk while walking %s, aim before reach %s (beyond %.0f "
+                  "deg off the axis, max pitch %.0f deg); confirm window %d; bowl %s\n",
                   cl.policy.hold ? "on" : "off", cl.policy.behind_as_lateral ? "on" : "off",
-                  cl.policy.aim_before_reach ? "on" : "off",
-                  cl.policy.no_walk_while_walking ? "on" : "off", cl.guidance.confirm_window,
-                  cl.glazed_bowl ? "glazed" : "photograph");
+                  cl.policy.no_walk_while_walking ? "on" : "off", cl.policy.aim_before_reach ? "on" : "off",
+                  cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
+      std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
+                  "margin %s\n",
+                  cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
+                  cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -414,7 +440,9 @@ int main(int argc, char** argv) {
           "\"latency_p99_ms\": %.2f},\n  \"policy\": {\"period_s\": %.3f, \"pattern_ms\": %u, "
           "\"proportional\": %s, \"combined\": %s, \"speech_for_approach\": %s, \"say_distance\": %s, "
           "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
-          "\"aim_before_reach\": %s, \"confirm_window\": %d, \"glazed_bowl\": %s, \"detect_every\": %d},\n",
+          "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
+          "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
+          "\"glazed_bowl\": %s, \"detect_every\": %d},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -423,7 +451,10 @@ int main(int argc, char** argv) {
           cl.policy.speech_for_approach ? "true" : "false", cl.policy.say_distance ? "true" : "false",
           cl.policy.walk_horizontal ? "true" : "false", cl.policy.hold ? "true" : "false",
           cl.policy.behind_as_lateral ? "true" : "false", cl.policy.no_walk_while_walking ? "true" : "false",
-          cl.policy.aim_before_reach ? "true" : "false", cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
+          cl.policy.aim_before_reach ? "true" : "false", cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg,
+          cl.policy.combined_far_only ? "true" : "false", cl.policy.backward_near_spoken ? "true" : "false",
+          cl.policy.lost_pull_back ? "true" : "false", cl.policy.reached_margin ? "true" : "false",
+          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
       extra_json = buf;
 #endif
     }

@@ -192,12 +192,43 @@ class OnlineImu {
   Eigen::Vector3d bg_, ba_;
 };
 
-/// The device's policy on top of the scheduler's command (DevicePolicyOptions). `walking`: the
-/// estimator's horizontal speed says the user is walking. Returns false when the command is
-/// not to be sent at all.
-bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, bool walking, const std::string& label,
-                     DeviceCommand* c, bool said_near) {
-  if (c->paused || !c->has_haptic || c->haptic.duration_ms == 0) return true;
+/// The device's policy on top of the scheduler's command (DevicePolicyOptions, PolicyContext).
+/// Returns false when the command is not to be sent at all.
+bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx,
+                     const std::string& label, DeviceCommand* c) {
+  if (c->paused) {
+    // Lost next to the target: pull the hand back (out of the depth's minimum range) rather than
+    // hold still where the estimator cannot initialize. Only when the user knows the target is
+    // within reach (far away the backward motor means "turn round").
+    if (p.lost_pull_back && ctx.said_near && ctx.last_range_m >= 0.0 && ctx.last_range_m <= p.lost_back_within_m) {
+      c->has_haptic = true;
+      c->haptic = HapticCommand{motor::kBackward, p.pattern_ms};
+      c->text = "tracking lost, pull back";
+    }
+    return true;
+  }
+  if (p.reached_margin && c->guidance.kind == CommandKind::reached) {
+    GuidanceOutput& g = c->guidance;
+    const double allowed = std::max(p.reached_min_m, ctx.reached_distance_m - g.target_sigma_m);
+    if (g.p_h.norm() > allowed) {
+      // Not close enough for the memory's uncertainty: the point's own command (a short reach
+      // along the axis when it is ahead and mostly on it, else the lateral shift towards it).
+      if (g.p_h.z() <= 0.0) {
+        g.kind = CommandKind::backward;
+      } else if (g.lateral_m <= 0.5 * g.p_h.norm()) {
+        g.kind = CommandKind::forward;
+      } else {
+        g.kind = CommandKind::lateral;
+        g.direction = sectorFromAngle(g.angle_deg);
+      }
+      g.newly_found = false;
+      c->text = guidanceSentence(g, label);
+      const std::optional<HapticCommand> h = hapticFor(g, p.pattern_ms);
+      c->has_haptic = h.has_value();
+      if (h) c->haptic = *h;
+    }
+  }
+  if (!c->has_haptic || c->haptic.duration_ms == 0) return true;
   if (p.behind_as_lateral && c->guidance.kind == CommandKind::backward && c->guidance.range_known &&
       c->guidance.p_h.norm() <= p.behind_lateral_within_m &&
       std::hypot(c->guidance.p_h.x(), c->guidance.p_h.y()) > 0.5 * std::abs(c->guidance.p_h.z())) {
@@ -210,11 +241,18 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     c->haptic.motors = motorsFor(gm.direction);
   }
   const GuidanceOutput& g = c->guidance;
+  if (p.backward_near_spoken && !ctx.said_near && g.kind == CommandKind::backward && g.range_known &&
+      g.p_h.norm() <= p.near_m) {
+    // Say that the target is within reach before any backward vibration: spoken only.
+    c->has_haptic = false;
+    c->text = "move backward, " + metresText(g.p_h.norm());
+    return true;
+  }
   const double horizontal = (R_w_h * g.p_h).head<2>().norm();
   const bool far_walk = p.walk_horizontal && g.range_known && g.p_h.norm() > p.near_m;
   // A new walking distance while the user still walks the previous one would be walked after
   // it (the sentence takes seconds to say): let the walk finish first.
-  const bool hold_walk = p.no_walk_while_walking && walking && g.p_h.norm() > p.near_m;
+  const bool hold_walk = p.no_walk_while_walking && ctx.walking && g.p_h.norm() > p.near_m;
   if (hold_walk && (g.kind == CommandKind::forward || g.kind == CommandKind::walk_forward)) return false;
   const double say_m = far_walk ? horizontal : g.distance_m;
   if (far_walk && g.kind == CommandKind::forward) {
@@ -229,10 +267,14 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   const bool near = g.range_known && g.p_h.norm() <= p.near_m;
   // Aim before the reach: within aim_within_m, far off the axis, and no distance within reach
   // said yet, the device is to be turned and tilted (fast), not shifted (0.1 m/s): no distance
-  // in the sentence, no forward part, the pattern as long as the turn takes.
+  // in the sentence, no forward part, the pattern as long as the turn takes. Not when the
+  // target lies steeper below the hand than aim_max_pitch_deg.
   const double off_any_deg = std::atan2(std::hypot(g.p_h.x(), g.p_h.y()), g.p_h.z()) / kDeg;
-  const bool aim = p.aim_before_reach && !said_near && g.kind == CommandKind::lateral && g.range_known &&
-                   g.p_h.norm() <= p.aim_within_m && off_any_deg > p.aim_min_deg;
+  const Eigen::Vector3d d_w = R_w_h * g.p_h;
+  const double elevation_deg = std::atan2(d_w.z(), d_w.head<2>().norm()) / kDeg;
+  const bool aim = p.aim_before_reach && !ctx.said_near && g.kind == CommandKind::lateral && g.range_known &&
+                   g.p_h.norm() <= p.aim_within_m && off_any_deg > p.aim_min_deg &&
+                   elevation_deg >= -p.aim_max_pitch_deg;
   if (aim) {
     const Eigen::Vector2d v = lateralDirection(c->haptic.motors);
     const double rate = std::hypot(v.x() * p.proportional_deg_per_s, v.y() * p.proportional_tilt_deg_per_s);
@@ -247,8 +289,8 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     c->haptic.duration_ms = static_cast<uint16_t>(
         std::clamp<double>(std::round(1000.0 * s), p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
   }
-  if (p.combined && !hold_walk && g.kind == CommandKind::lateral && g.range_known && aimed &&
-      off_deg <= p.combined_max_deg) {
+  if (p.combined && !hold_walk && !(p.combined_far_only && near) && g.kind == CommandKind::lateral && g.range_known &&
+      aimed && off_deg <= p.combined_max_deg) {
     c->haptic.motors = static_cast<uint8_t>(c->haptic.motors | motor::kForward);
     c->text += ", forward, " + metresText(say_m);
   } else if (p.say_distance && g.range_known && g.kind != CommandKind::forward && g.kind != CommandKind::reached) {
@@ -287,7 +329,15 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
 
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
                        const std::string& label, DeviceCommand* command, bool said_near) {
-  return applyPolicyImpl(policy, R_w_h, walking, label, command, said_near);
+  PolicyContext ctx;
+  ctx.walking = walking;
+  ctx.said_near = said_near;
+  return applyPolicyImpl(policy, R_w_h, ctx, label, command);
+}
+
+bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, const PolicyContext& context,
+                       const std::string& label, DeviceCommand* command) {
+  return applyPolicyImpl(policy, R_w_h, context, label, command);
 }
 
 void DevicePolicyOptions::validate() const {
@@ -305,6 +355,10 @@ void DevicePolicyOptions::validate() const {
           "DevicePolicyOptions.aim_*: expected aim_within_m > 0, 0 < aim_min_deg < 180, tilt rate > 0");
   require(hold_max_ms >= proportional_min_ms && hold_max_ms <= 10000,
           "DevicePolicyOptions.hold_max_ms: expected proportional_min_ms..10000");
+  require(aim_max_pitch_deg > 0.0 && aim_max_pitch_deg <= 90.0, "DevicePolicyOptions.aim_max_pitch_deg: expected (0, 90]");
+  require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
+          "DevicePolicyOptions.lost_back_*: expected lost_back_within_m > 0 and lost_back_step_m > 0");
+  require(reached_min_m > 0.0, "DevicePolicyOptions.reached_min_m: expected > 0");
 }
 
 void ClosedLoopOptions::validate() const {
@@ -478,6 +532,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   bool have_est = false;
   int last_accepted = 0;
   bool said_near = false;   // the last distance the device said was within near_m
+  double last_range_m = -1.0;  // the device's distance at its last guided command (PolicyContext)
   uint8_t held_motors = 0;  // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
@@ -600,8 +655,12 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         const Eigen::Matrix3d R_w_h =
             r.has_pose ? Eigen::Matrix3d(r.state.T_w_b().rotation() * T_b_c.rotation() * go.T_h_c.inverse().rotation())
                        : Eigen::Matrix3d::Identity();
-        const bool walking = r.has_pose && r.state.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
-        if (!applyDevicePolicy(o.policy, R_w_h, walking, o.target_label, &*c, said_near)) c.reset();
+        PolicyContext ctx;
+        ctx.walking = r.has_pose && r.state.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
+        ctx.said_near = said_near;
+        ctx.last_range_m = last_range_m;
+        ctx.reached_distance_m = go.reached_distance_m;
+        if (!applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c)) c.reset();
       }
       if (c) {
         // One pattern per correction: the running lateral pattern is not repeated.
@@ -633,13 +692,21 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
           if (const auto d = ContinuousUser::spokenDistance(c->text)) said_near = *d <= o.policy.near_m;
           if (c->text.find("far away") != std::string::npos) said_near = false;
+          // What the device last knew of the range; a pull back moves the hand away by its step.
+          if (c->paused && c->has_haptic && (c->haptic.motors & motor::kBackward)) {
+            last_range_m += o.policy.lost_back_step_m;
+          } else if (!c->paused && c->guidance.range_known) {
+            last_range_m = c->guidance.p_h.norm();
+          }
         }
         last_accepted = unit.framesAccepted();
         if (log != nullptr && t_search0 >= 0.0) {
           *log << "closed loop, seed " << seed << ": " << std::fixed << std::setprecision(2) << t - t_search0
                << " s \"" << c->text << "\" " << motorMaskToString(c->has_haptic ? c->haptic.motors : 0) << ' '
                << (c->has_haptic ? c->haptic.duration_ms : 0) << " ms, hand " << hand_to_bowl
-               << " m from the bowl (device: " << c->guidance.p_h.norm() << " m, "
+               << " m from the bowl (" << T_w_c.translation().z() - bowl.z() << " m above it, pitch "
+               << std::asin(std::clamp((T_w_c.rotation() * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) / kDeg
+               << " deg; device: " << c->guidance.p_h.norm() << " m, "
                << toString(c->guidance.target_case) << ")";
           if (guidance.memory() && align) {
             *log << ", stored bowl " << ((*align) * guidance.memory()->p_w - bowl).norm() << " m off";

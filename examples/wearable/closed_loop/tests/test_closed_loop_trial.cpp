@@ -8,9 +8,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 namespace wroma {
 namespace {
@@ -173,6 +175,144 @@ TEST(DevicePolicy, AimBeforeTheReachTiltsInsteadOfShifting) {
   EXPECT_EQ(c.text, "move down, forward, 0.6 metres");
 }
 
+TEST(DevicePolicy, AimStopsWhereTheWristCannotTilt) {
+  DevicePolicyOptions p;
+  p.proportional = p.say_distance = p.hold = true;
+  p.aim_before_reach = true;
+  // A level device: hand x right = world −y, y down = world −z, z forward = world x (z up).
+  Eigen::Matrix3d level;
+  level << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  // 0.5 m below and 0.35 m ahead: 55 degrees below the horizon. Beyond a 50 degree limit the
+  // hand is shifted (the distance is said); within a 60 degree limit the device is aimed.
+  p.aim_max_pitch_deg = 50.0;
+  DeviceCommand c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move down, 0.6 metres");
+  EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
+  p.aim_max_pitch_deg = 60.0;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move down");
+  // The limit is on the world's vertical, not on the angle off the axis: the same point seen
+  // by a device rolled on its side (hand y = world −y) lies level with the hand, and is aimed at.
+  Eigen::Matrix3d rolled;  // hand x = world z, y = world −y, z = world x
+  rolled << 0, 0, 1, 0, -1, 0, 1, 0, 0;
+  p.aim_max_pitch_deg = 50.0;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, rolled, false, "bowl", &c, false));
+  EXPECT_EQ(c.text, "move down");
+}
+
+TEST(DevicePolicy, NoCombinedCommandWithinReach) {
+  DevicePolicyOptions p;
+  p.combined = p.say_distance = true;
+  p.combined_far_only = true;
+  // 10 degrees off the axis, 0.6 m away: the lateral part alone, no reach along the axis.
+  DeviceCommand c = commandFor({0.0, 0.1, 0.6});
+  ASSERT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.text, "move down, 0.6 metres");
+  // Beyond reach it is still combined.
+  c = commandFor({0.0, 0.3, 2.0});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown | motor::kForward);
+  EXPECT_EQ(c.text, "move down, forward, 2.0 metres");
+  // Without the flag, within reach: combined.
+  p.combined_far_only = false;
+  c = commandFor({0.0, 0.1, 0.6});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown | motor::kForward);
+}
+
+TEST(DevicePolicy, BackwardWithinReachIsSpokenUntilTheUserKnowsItIsNear) {
+  DevicePolicyOptions p;
+  p.backward_near_spoken = true;
+  DeviceCommand c = commandFor({0.0, 0.1, -0.5});
+  ASSERT_EQ(c.guidance.kind, CommandKind::backward);
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_FALSE(c.has_haptic) << "no backward motor for a user who thinks the bowl is far";
+  EXPECT_EQ(c.text, "move backward, 0.5 metres");
+  EXPECT_EQ(ContinuousUser::spokenDistance(c.text).value_or(-1.0), 0.5);
+  // Once a distance within reach was said, the motor pulls the hand back.
+  c = commandFor({0.0, 0.1, -0.5});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, true));
+  EXPECT_TRUE(c.has_haptic);
+  EXPECT_EQ(c.haptic.motors, motor::kBackward);
+  // Beyond reach: the ordinary backward.
+  c = commandFor({0.0, 0.1, -1.5});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.haptic.motors, motor::kBackward);
+}
+
+TEST(DevicePolicy, TrackingLostNextToTheTargetPullsTheHandBack) {
+  DevicePolicyOptions p;
+  p.lost_pull_back = true;
+  DeviceCommand pause;
+  pause.paused = true;
+  pause.text = "tracking lost, scan slowly";
+  pause.has_haptic = true;
+  pause.haptic = HapticCommand{0, 0};
+  PolicyContext ctx;
+  ctx.said_near = true;
+  ctx.last_range_m = 0.12;
+  DeviceCommand c = pause;
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kBackward);
+  EXPECT_EQ(c.haptic.duration_ms, p.pattern_ms);
+  EXPECT_NE(c.text.find("tracking lost"), std::string::npos);
+  // Farther than lost_back_within_m, or the user does not know the bowl is near: the stop.
+  for (const auto& [said_near, range] : {std::pair{true, 0.5}, std::pair{false, 0.12}, std::pair{true, -1.0}}) {
+    ctx.said_near = said_near;
+    ctx.last_range_m = range;
+    c = pause;
+    EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+    EXPECT_EQ(c.haptic.motors, 0);
+    EXPECT_EQ(c.haptic.duration_ms, 0);
+    EXPECT_EQ(c.text, pause.text);
+  }
+  // Off: always the stop.
+  ctx.said_near = true;
+  ctx.last_range_m = 0.12;
+  c = pause;
+  EXPECT_TRUE(applyDevicePolicy(DevicePolicyOptions(), Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, 0);
+}
+
+TEST(DevicePolicy, ReachedOnlyWithinTheRadiusLessTheMemorysSigma) {
+  DevicePolicyOptions p;
+  p.reached_margin = true;
+  PolicyContext ctx;
+  ctx.reached_distance_m = 0.10;
+  DeviceCommand c = commandFor({0.0, 0.02, 0.07});  // 7.3 cm ahead
+  ASSERT_EQ(c.guidance.kind, CommandKind::reached);
+  c.guidance.target_sigma_m = 0.05;  // allowed: 5 cm
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::forward);
+  EXPECT_EQ(c.text, "forward, 0.1 metres");
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  // Mostly to the side: a shift.
+  c = commandFor({-0.06, 0.0, 0.03});
+  c.guidance.target_sigma_m = 0.05;
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_EQ(c.haptic.motors, motor::kLeft);
+  // A small sigma allows it; the margin never goes below reached_min_m.
+  c = commandFor({0.0, 0.02, 0.07});
+  c.guidance.target_sigma_m = 0.02;
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::reached);
+  c = commandFor({0.0, 0.0, 0.035});
+  c.guidance.target_sigma_m = 0.5;
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::reached);
+  // Off: the guidance's radius.
+  c = commandFor({0.0, 0.02, 0.07});
+  c.guidance.target_sigma_m = 0.05;
+  EXPECT_TRUE(applyDevicePolicy(DevicePolicyOptions(), Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::reached);
+}
+
 TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   ClosedLoopOptions o;
   o.detect_every = 0;
@@ -188,6 +328,15 @@ TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   o = ClosedLoopOptions();
   o.guidance.confirm_window = -2;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.aim_max_pitch_deg = 0.0;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.lost_back_step_m = 0.0;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.reached_min_m = -0.01;
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   EXPECT_NO_THROW(ClosedLoopOptions().validate());
   EXPECT_TRUE(ClosedLoopOptions().glazed_bowl);

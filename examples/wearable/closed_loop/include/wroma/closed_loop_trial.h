@@ -75,7 +75,40 @@ struct DevicePolicyOptions {
   double aim_within_m = 1.3;
   double aim_min_deg = 20.0;
   double proportional_tilt_deg_per_s = 30.0;
+  /// With aim_before_reach: no aiming when pointing the device's axis at the target would need
+  /// a pitch below −aim_max_pitch_deg (the target nearly straight below the hand, beyond what a
+  /// wrist tilts); the hand is shifted then, as without aim_before_reach. 90: no limit.
+  double aim_max_pitch_deg = 90.0;
+  /// Combined commands only beyond near_m. Within reach the forward part of a combined command
+  /// is a reach along the device's axis, up to combined_max_deg off the target, which carries the
+  /// hand past it; there the lateral correction goes out alone.
+  bool combined_far_only = false;
+  /// Within near_m, as long as the device has not said a distance within reach, "backward" is
+  /// spoken with its distance and not vibrated: a user who last heard a distance beyond reach
+  /// takes the backward motor as "turn round". Once the distance within reach has been said, the
+  /// backward motor pulls the hand back.
+  bool backward_near_spoken = false;
+  /// Tracking lost with the device's last distance to the target within lost_back_within_m: the
+  /// pause also runs the backward motor, so that the user pulls the hand back out of the depth
+  /// sensor's minimum range (where the estimator cannot initialize) instead of holding still.
+  /// Each pull counts as lost_back_step_m; no more pulls beyond lost_back_within_m.
+  bool lost_pull_back = false;
+  double lost_back_within_m = 0.4;
+  double lost_back_step_m = 0.10;
+  /// "reached" only when the device's distance is within reached_distance_m − the target's σ
+  /// (GuidanceOutput::target_sigma_m), at least reached_min_m; otherwise the command for the point
+  /// (a short reach or a shift), so that an uncertain memory is not called reached at its edge.
+  bool reached_margin = false;
+  double reached_min_m = 0.04;
   void validate() const;
+};
+
+/// What the device knows of the dialogue so far (the trial's state, for applyDevicePolicy).
+struct PolicyContext {
+  bool walking = false;     ///< the estimator's horizontal speed says the user walks
+  bool said_near = false;   ///< the last distance the device said was within near_m
+  double last_range_m = -1.0;  ///< the device's distance to the target at its last guided command (-1: none)
+  double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
@@ -85,6 +118,9 @@ struct DevicePolicyOptions {
 /// `said_near`: the last distance the device said was within policy.near_m.
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
                        const std::string& label, DeviceCommand* command, bool said_near = false);
+/// The same with the whole dialogue state (lost_pull_back needs the last distance).
+bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, const PolicyContext& context,
+                       const std::string& label, DeviceCommand* command);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
