@@ -15,5 +15,10 @@ for f in timeline.csv timeline.json speech.txt frames.csv; do
 done
 commands=$(($(wc -l < "$work/out/timeline.csv") - 1))
 [ "$commands" -ge 2 ] || { echo "smoke_test: only $commands commands in 8 s (one every 2 s expected)" >&2; exit 1; }
-echo "smoke_test: $commands commands, $(wc -l < "$work/out/speech.txt") spoken lines"
+# The detector and the guidance on every third frame (as the closed-loop trial runs them).
+"$loop" --dataset "$work/seq" --out "$work/out3" --detector simulated --overlay-every 0 --detect-every 3 --quiet
+all=$(($(wc -l < "$work/out/frames.csv") - 1))
+third=$(($(wc -l < "$work/out3/frames.csv") - 1))
+[ "$third" -eq $(((all + 2) / 3)) ] || { echo "smoke_test: --detect-every 3 ran on $third of $all frames" >&2; exit 1; }
+echo "smoke_test: $commands commands, $(wc -l < "$work/out/speech.txt") spoken lines; every third frame: $third of $all"
 rm -rf "$work"

@@ -58,6 +58,7 @@ struct Args {
   int overlay_every = 15;
   long max_frames = -1;
   double period_s = 2.0;
+  int detect_every = 1;
   std::string record_detections;
   uint64_t seed = 1;
   bool quiet = false;
@@ -82,6 +83,8 @@ void usage() {
          "  --serial PATH          send haptic frames to a serial port (/dev/rfcomm0, /dev/ttyUSB0); default:\n"
          "                         an in-process virtual haptic unit   --baud N (default 115200)\n"
          "  --period S             seconds between commands (default 2)\n"
+         "  --detect-every N       the detector and the guidance on every N-th frame (default 1; the\n"
+         "                         closed-loop trial runs them on every 3rd of the 30 Hz frames)\n"
          "  --overlay-every N      write every N-th frame as an overlay PNG, plus every command frame (0: none)\n"
          "  --max-frames N         stop after N frames\n"
          "  --record-detections F  write the detections in the replay CSV format\n"
@@ -144,6 +147,9 @@ Args parseArgs(int argc, char** argv) {
       a.baud = std::stoi(value());
     } else if (k == "--period") {
       a.period_s = std::stod(value());
+    } else if (k == "--detect-every") {
+      a.detect_every = std::stoi(value());
+      if (a.detect_every < 1) throw rgbdvio::ConfigError("--detect-every: expected >= 1");
     } else if (k == "--overlay-every") {
       a.overlay_every = std::stoi(value());
     } else if (k == "--max-frames") {
@@ -390,6 +396,8 @@ int main(int argc, char** argv) {
       if (had_pose && !r.has_pose) guidance.forget();
       had_pose = r.has_pose;
 
+      // The detector and the guidance on every detect_every-th frame (the estimator on all).
+      if ((frames - 1) % args.detect_every != 0) continue;
       cv::Mat bgr = frame.image;
       if (bgr.channels() == 1) cv::cvtColor(frame.image, bgr, cv::COLOR_GRAY2BGR);
       const double t_det = CpuClock::now();

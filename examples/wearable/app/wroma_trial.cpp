@@ -56,7 +56,9 @@ void usage() {
                "  --policy P        closed loop: a set of the policy flags below: paper (the default), better\n"
                "                    (--period 1 --proportional --combined --say-distance --walk-horizontal) or\n"
                "                    reach (better plus --hold --behind-lateral --no-walk-while-walking\n"
-               "                    --confirm-window 6) or aim (reach plus --aim); flags after it add to it\n"
+               "                    --confirm-window 6) or aim (reach plus --aim) or near (reach plus\n"
+               "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin);\n"
+               "                    flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
                "  --aim-min D       closed loop: with --aim, aim when the target is more than D degrees off the axis\n"
@@ -214,17 +216,21 @@ int main(int argc, char** argv) {
         if (v == "paper") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.guidance.confirm_window = 0;
-        } else if (v == "better" || v == "reach" || v == "aim") {
+        } else if (v == "better" || v == "reach" || v == "aim" || v == "near") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.policy.period_s = 1.0;
           cl.policy.proportional = cl.policy.combined = cl.policy.say_distance = cl.policy.walk_horizontal = true;
-          if (v == "reach" || v == "aim") {
+          if (v == "reach" || v == "aim" || v == "near") {
             cl.policy.hold = cl.policy.behind_as_lateral = cl.policy.no_walk_while_walking = true;
             cl.guidance.confirm_window = 6;
           }
           if (v == "aim") cl.policy.aim_before_reach = true;
+          if (v == "near") {
+            cl.policy.combined_far_only = cl.policy.backward_near_spoken = true;
+            cl.policy.lost_pull_back = cl.policy.reached_margin = true;
+          }
         } else {
-          throw rgbdvio::ConfigError("--policy: expected paper, better, reach or aim, got " + v);
+          throw rgbdvio::ConfigError("--policy: expected paper, better, reach, aim or near, got " + v);
         }
       } else if (a == "--aim") {
         cl.policy.aim_before_reach = true;

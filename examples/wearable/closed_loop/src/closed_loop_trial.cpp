@@ -709,7 +709,15 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
                << " deg; device: " << c->guidance.p_h.norm() << " m, "
                << toString(c->guidance.target_case) << ")";
           if (guidance.memory() && align) {
-            *log << ", stored bowl " << ((*align) * guidance.memory()->p_w - bowl).norm() << " m off";
+            // The memory's error, split into the horizontal direction from the hand to the bowl
+            // (negative: on the hand's side), the horizontal across it and the vertical.
+            const Eigen::Vector3d e = (*align) * guidance.memory()->p_w - bowl;
+            Eigen::Vector3d u = bowl - T_w_c.translation();
+            u.z() = 0.0;
+            u = u.norm() > 1e-6 ? Eigen::Vector3d(u.normalized()) : Eigen::Vector3d::UnitX();
+            const Eigen::Vector3d across(-u.y(), u.x(), 0.0);
+            *log << ", stored bowl " << e.norm() << " m off (along " << e.dot(u) << ", across " << e.dot(across)
+                 << ", up " << e.z() << ")";
           }
           *log << '\n' << std::defaultfloat << std::setprecision(6);
         }
