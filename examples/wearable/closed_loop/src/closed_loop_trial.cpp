@@ -355,7 +355,8 @@ void DevicePolicyOptions::validate() const {
           "DevicePolicyOptions.aim_*: expected aim_within_m > 0, 0 < aim_min_deg < 180, tilt rate > 0");
   require(hold_max_ms >= proportional_min_ms && hold_max_ms <= 10000,
           "DevicePolicyOptions.hold_max_ms: expected proportional_min_ms..10000");
-  require(aim_max_pitch_deg > 0.0 && aim_max_pitch_deg <= 90.0, "DevicePolicyOptions.aim_max_pitch_deg: expected (0, 90]");
+  require(aim_max_pitch_deg > 0.0 && aim_max_pitch_deg <= 90.0,
+          "DevicePolicyOptions.aim_max_pitch_deg: expected (0, 90]");
   require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
           "DevicePolicyOptions.lost_back_*: expected lost_back_within_m > 0 and lost_back_step_m > 0");
   require(reached_min_m > 0.0, "DevicePolicyOptions.reached_min_m: expected > 0");
@@ -531,9 +532,9 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   rgbdvio::Transform last_est;
   bool have_est = false;
   int last_accepted = 0;
-  bool said_near = false;   // the last distance the device said was within near_m
+  bool said_near = false;      // the last distance the device said was within near_m
   double last_range_m = -1.0;  // the device's distance at its last guided command (PolicyContext)
-  uint8_t held_motors = 0;  // DevicePolicyOptions::hold: the running lateral pattern
+  uint8_t held_motors = 0;     // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
 
@@ -701,13 +702,12 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         }
         last_accepted = unit.framesAccepted();
         if (log != nullptr && t_search0 >= 0.0) {
-          *log << "closed loop, seed " << seed << ": " << std::fixed << std::setprecision(2) << t - t_search0
-               << " s \"" << c->text << "\" " << motorMaskToString(c->has_haptic ? c->haptic.motors : 0) << ' '
-               << (c->has_haptic ? c->haptic.duration_ms : 0) << " ms, hand " << hand_to_bowl
-               << " m from the bowl (" << T_w_c.translation().z() - bowl.z() << " m above it, pitch "
+          *log << "closed loop, seed " << seed << ": " << std::fixed << std::setprecision(2) << t - t_search0 << " s \""
+               << c->text << "\" " << motorMaskToString(c->has_haptic ? c->haptic.motors : 0) << ' '
+               << (c->has_haptic ? c->haptic.duration_ms : 0) << " ms, hand " << hand_to_bowl << " m from the bowl ("
+               << T_w_c.translation().z() - bowl.z() << " m above it, pitch "
                << std::asin(std::clamp((T_w_c.rotation() * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) / kDeg
-               << " deg; device: " << c->guidance.p_h.norm() << " m, "
-               << toString(c->guidance.target_case) << ")";
+               << " deg; device: " << c->guidance.p_h.norm() << " m, " << toString(c->guidance.target_case) << ")";
           if (guidance.memory() && align) {
             // The memory's error, split into the horizontal direction from the hand to the bowl
             // (negative: on the hand's side), the horizontal across it and the vertical.

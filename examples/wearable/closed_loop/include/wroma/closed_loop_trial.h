@@ -105,9 +105,9 @@ struct DevicePolicyOptions {
 
 /// What the device knows of the dialogue so far (the trial's state, for applyDevicePolicy).
 struct PolicyContext {
-  bool walking = false;     ///< the estimator's horizontal speed says the user walks
-  bool said_near = false;   ///< the last distance the device said was within near_m
-  double last_range_m = -1.0;  ///< the device's distance to the target at its last guided command (-1: none)
+  bool walking = false;              ///< the estimator's horizontal speed says the user walks
+  bool said_near = false;            ///< the last distance the device said was within near_m
+  double last_range_m = -1.0;        ///< the device's distance to the target at its last guided command (-1: none)
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
 };
 
