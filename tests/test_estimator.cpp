@@ -589,6 +589,51 @@ TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {
   EXPECT_EQ(calibrated.stats.resets, 0);
 }
 
+TEST(Estimator, CalibratesOnlyTheExtrinsicRotationOnlineWithTheTranslationExact) {
+  // The estimator is told an R_b_c 2° off the truth (the lever arm right); with
+  // estimate_extrinsic_rotation it must find the rotation while the translation stays the
+  // calibration's to the bit.
+  constexpr double kErrorDeg = 2.0;
+  const Transform truth = openDataset(sequenceDir())->calibration()->T_b_c;
+  const auto keep = [](SensorEvent*) { return true; };
+  const auto rotation = [](EstimatorOptions* o) { o->estimate_extrinsic_rotation = true; };
+  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, [](EstimatorOptions*) {}, sequenceDir(), kErrorDeg);
+  const EstimatorRun calibrated = runSequence(EstimatorMode::rgbdvio, keep, rotation, sequenceDir(), kErrorDeg);
+  const EstimatorRun right = runSequence(EstimatorMode::rgbdvio, keep, rotation);
+  // Held for longer than the walk has keyframes: the rotation never leaves the calibration.
+  const EstimatorRun held = runSequence(
+      EstimatorMode::rgbdvio, keep,
+      [](EstimatorOptions* o) {
+        o->estimate_extrinsic_rotation = true;
+        o->extrinsic_rotation_hold_keyframes = 100000;
+      },
+      sequenceDir(), kErrorDeg);
+  const auto deg = [](const Transform& a, const Transform& b) {
+    return rotationAngle(a.rotation(), b.rotation()) * 180.0 / M_PI;
+  };
+  std::cout << "told 2 deg off: ATE " << ate(wrong) << " m kept, " << ate(calibrated)
+            << " m with the rotation calibrated online (left " << deg(calibrated.T_b_c, truth)
+            << " deg); told the truth: left " << deg(right.T_b_c, truth) << " deg, ATE " << ate(right) << " m\n";
+  for (const EstimatorRun* run : {&calibrated, &right, &held}) {
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(run->T_b_c.translation()[k], truth.translation()[k]);
+  }
+  EXPECT_LT(deg(calibrated.T_b_c, truth), 0.25 * kErrorDeg);
+  EXPECT_LT(deg(right.T_b_c, truth), 0.2);
+  EXPECT_LT(ate(calibrated), 0.7 * ate(wrong));
+  EXPECT_EQ(calibrated.stats.resets, 0);
+  EXPECT_EQ(right.stats.resets, 0);
+  EXPECT_EQ(held.T_b_c.rotation().coeffs(), turnedExtrinsic(truth, kErrorDeg).rotation().coeffs());
+}
+
+TEST(Estimator, RefusesBothExtrinsicCalibrations) {
+  EstimatorOptions o;
+  o.estimate_extrinsic = true;
+  o.estimate_extrinsic_rotation = true;
+  EXPECT_THROW(o.validate(), ConfigError);
+  o.estimate_extrinsic = false;
+  EXPECT_NO_THROW(o.validate());
+}
+
 TEST(Estimator, EstimatesTheDepthCamerasScaleOnline) {
   // Every depth reading 2 % long, as a depth camera with a stale calibration gives: the IMU's
   // metric scale then contradicts the depth's. Estimating the scale must find it and track

@@ -16,6 +16,7 @@
 #include <ceres/crs_matrix.h>
 #include <ceres/loss_function.h>
 #include <ceres/problem.h>
+#include <ceres/solver.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -66,6 +67,57 @@ TEST(PoseManifold, PlusMinusRoundTripAndPlusJacobianConvention) {
   ASSERT_TRUE(m.PlusJacobian(x.data(), J.data()));
   EXPECT_TRUE(J.topRows<6>().isIdentity());
   EXPECT_TRUE(J.row(6).isZero());
+}
+
+TEST(RotationOnlyPoseManifold, TurnsTheRotationAndCopiesThePosition) {
+  const RotationOnlyPoseManifold m;
+  const std::vector<double> x = poseBlock({0.031, -0.0125, 0.0071}, expQuaternion({0.3, -0.2, 0.5}));
+  const Eigen::Vector3d d(0.05, 0.02, -0.04);
+  std::vector<double> y(7);
+  ASSERT_TRUE(m.Plus(x.data(), d.data(), y.data()));
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(y[k], x[k]);  // bit for bit
+  // The rotation moves as PoseManifold's δθ moves it.
+  const Eigen::Matrix<double, 6, 1> d6 = (Eigen::Matrix<double, 6, 1>() << 0, 0, 0, d).finished();
+  std::vector<double> y6(7);
+  ASSERT_TRUE(PoseManifold().Plus(x.data(), d6.data(), y6.data()));
+  for (int k = 3; k < 7; ++k) EXPECT_NEAR(y[k], y6[k], 1e-15);
+  Eigen::Vector3d back;
+  ASSERT_TRUE(m.Minus(y.data(), x.data(), back.data()));
+  EXPECT_LT((back - d).norm(), 1e-12);
+  Eigen::Matrix<double, 7, 3, Eigen::RowMajor> J;
+  ASSERT_TRUE(m.PlusJacobian(x.data(), J.data()));
+  EXPECT_TRUE(J.middleRows<3>(3).isIdentity());
+  EXPECT_TRUE(J.topRows<3>().isZero());
+  EXPECT_TRUE(J.row(6).isZero());
+  // Right-multiplying a factor's Jacobian (columns δp, δθ, 0) keeps its δθ columns.
+  Eigen::Matrix<double, 2, 7, Eigen::RowMajor> A;
+  A << 1, 2, 3, 4, 5, 6, 0, 7, 8, 9, 10, 11, 12, 0;
+  Eigen::Matrix<double, 2, 3, Eigen::RowMajor> AJ;
+  ASSERT_TRUE(m.RightMultiplyByPlusJacobian(x.data(), 2, A.data(), AJ.data()));
+  EXPECT_TRUE(AJ.isApprox(A * J));
+}
+
+TEST(RotationOnlyPoseManifold, APosePriorMovesOnlyTheRotation) {
+  // A prior toward a pose both turned and moved: on this manifold the solve reaches the
+  // rotation and leaves the position exactly where it was.
+  const Transform target(expQuaternion({0.02, -0.01, 0.015}), Eigen::Vector3d(0.05, -0.02, 0.01));
+  std::vector<double> x = poseBlock({0.031, -0.0125, 0.0071}, Eigen::Quaterniond::Identity());
+  const std::vector<double> start = x;
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  RotationOnlyPoseManifold manifold;
+  problem.AddParameterBlock(x.data(), 7, &manifold);
+  problem.AddResidualBlock(new PosePrior(target, 0.01, 0.01), nullptr, x.data());
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.function_tolerance = so.gradient_tolerance = so.parameter_tolerance = 1e-15;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(x[k], start[k]);
+  // 0.029 rad to go at the start.
+  EXPECT_LT(rotationAngle(Eigen::Quaterniond(poseRotation(x.data())), target.rotation()), 1e-7);
 }
 
 TEST(ImuFactor, ResidualIsWhitenedPreintegrationResidual) {

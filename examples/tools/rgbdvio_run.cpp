@@ -484,7 +484,7 @@ class EstimatorRun {
     const double extrinsic_moved_mm = 1e3 * (T_b_c_last_.translation() - T_b_c_given_.translation()).norm();
     const Eigen::Vector3d rpy = rgbdvio::logQuaternion(T_b_c_given_.rotation().conjugate() * T_b_c_last_.rotation());
     const double extrinsic_turned_deg = rpy.norm() * 180.0 / M_PI;
-    if (estimator_->options().estimate_extrinsic) {
+    if (estimator_->options().extrinsicEstimated()) {
       summary << "extrinsic calibrated online: " << fmt(extrinsic_moved_mm, 1) << " mm and "
               << fmt(extrinsic_turned_deg, 2) << " deg from the given one (rotation vector in the camera frame "
               << fmt(rpy.x() * 180.0 / M_PI, 2) << ", " << fmt(rpy.y() * 180.0 / M_PI, 2) << ", "
@@ -545,7 +545,7 @@ class EstimatorRun {
          << ",\n  \"map_recognitions\": " << st.map_recognitions << ",\n  \"map_matches\": " << st.map_matches
          << ",\n  \"map_keyframes\": " << st.map_keyframes << ",\n  \"map_points\": " << st.map_points
          << ",\n  \"mean_map_ms\": " << pmap.mean
-         << ",\n  \"extrinsic_estimated\": " << (estimator_->options().estimate_extrinsic ? "true" : "false")
+         << ",\n  \"extrinsic_estimated\": " << (estimator_->options().extrinsicEstimated() ? "true" : "false")
          << ",\n  \"extrinsic_change_mm\": " << extrinsic_moved_mm
          << ",\n  \"extrinsic_change_deg\": " << extrinsic_turned_deg;
       if (faulty_ != nullptr) {

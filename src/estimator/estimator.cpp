@@ -136,6 +136,7 @@ class Estimator::Impl {
   /// A new session has its first pose at `t_state`.
   void beginSession(int64_t t_state) {
     initialized_ = true;
+    keyframes_in_session_ = 0;
     health_.startSession(t_state);
     if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
   }
@@ -145,7 +146,7 @@ class Estimator::Impl {
   PinholeCamera camera_;
   Transform T_b_c_calibration_;  ///< as given; the prior of online calibration (estimate_extrinsic)
   Transform T_b_c_;              ///< in force: the calibration, or its online estimate
-  /// t_d, T_b_c_ (pose layout; constant unless estimate_extrinsic) and the depth scale as the
+  /// t_d, T_b_c_ (pose layout; constant unless extrinsicEstimated()) and the depth scale as the
   /// optimizer's parameter blocks.
   CalibrationBlocks calibration_;
   FeatureTracker tracker_;
@@ -172,6 +173,7 @@ class Estimator::Impl {
   Eigen::Quaterniond dq_kf_prev_frame_ = Eigen::Quaterniond::Identity();
   std::string pending_message_;
   bool initialized_ = false;
+  int keyframes_in_session_ = 0;  ///< keyframes solved since the session's initialization
   int64_t last_frame_t_ns_ = -1;
   int64_t last_state_t_ns_ = -1;
   int64_t last_vision_t_ns_ = -1;
@@ -475,6 +477,7 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
   addKeyframe(features, t_state, predicted, preint);
   closeKeyframeInterval(t_state);
   result->is_keyframe = true;
+  ++keyframes_in_session_;
   if (options_.reuse_map) {
     const auto tm = Clock::now();
     map_reuse_.describe(window_.back(), features, tracker_.lastGreyImage(), T_b_c_);
@@ -523,8 +526,10 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   ceres::Problem problem(po);
   ceres::CauchyLoss loss(options_.robust_loss_scale);
   addKeyframeBlocks(problem, window_, &pose_manifold_);
-  residuals_.addCalibrationBlocks(problem, &pose_manifold_, CalibrationEstimates::ofWindow(options_),
-                                  T_b_c_calibration_);
+  CalibrationEstimates estimates = CalibrationEstimates::ofWindow(options_);
+  // The rotation-only calibration waits for the window to settle after initialization.
+  if (keyframes_in_session_ < options_.extrinsic_rotation_hold_keyframes) estimates.extrinsic_rotation = false;
+  residuals_.addCalibrationBlocks(problem, &pose_manifold_, estimates, T_b_c_calibration_);
   gauge_.fixWithoutPrior(problem, window_, prior_ != nullptr);
   addPriorFactor(problem, prior_);
   addImuFactors(problem, window_, options_);
@@ -553,7 +558,7 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   ++stats_.window_solves;
-  if (options_.estimate_extrinsic) T_b_c_ = calibration_.extrinsicTransform();
+  if (options_.extrinsicEstimated()) T_b_c_ = calibration_.extrinsicTransform();
   if (summary.termination_type == ceres::NO_CONVERGENCE) ++stats_.window_solves_unconverged;
   gauge_.restoreAfterSolve(window_, prior_ != nullptr, anchored_to_map, &stats_);
   timing->optimization_ms += msSince(t0);

@@ -330,6 +330,10 @@ const std::vector<Option>& table() {
       flag(RGBDVIO_OPTION(estimate_extrinsic), "calibrate T_b_c online, held near the calibration by a prior"),
       number(RGBDVIO_OPTION(extrinsic_sigma_m), positive(), "m", "the extrinsic prior's σ on translation"),
       number(RGBDVIO_OPTION(extrinsic_sigma_deg), openClosed(0, 30), "deg", "the extrinsic prior's σ on rotation"),
+      flag(RGBDVIO_OPTION(estimate_extrinsic_rotation),
+           "calibrate the rotation of T_b_c online, its translation held exactly at the calibration"),
+      number(RGBDVIO_OPTION(extrinsic_rotation_hold_keyframes), atLeast(0), "",
+             "estimate_extrinsic_rotation: keyframes after initialization before the rotation is estimated"),
       // ---- marginalization and gauge ----
       flag(RGBDVIO_OPTION(marginalize_continuing_landmarks),
            "marginalizing puts every landmark of the oldest keyframe into the prior, those still tracked too"),

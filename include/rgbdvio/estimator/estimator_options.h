@@ -124,6 +124,15 @@ struct EstimatorOptions {
   bool estimate_extrinsic = false;
   double extrinsic_sigma_m = 0.02;
   double extrinsic_sigma_deg = 3.0;
+  /// Calibrate only the rotation R_b_c online: the translation stays exactly the
+  /// calibration's (the extrinsic block moves on a rotation-only manifold), the rotation is
+  /// held near the calibration by the prior's extrinsic_sigma_deg. A hand-held motion observes
+  /// the rotation within seconds but the lever arm hardly at all. Not with estimate_extrinsic.
+  bool estimate_extrinsic_rotation = false;
+  /// With estimate_extrinsic_rotation, the rotation stays the calibration's for this many
+  /// keyframes after each initialization, while the window's gravity, velocities and biases
+  /// settle; 0: estimated from the first solve.
+  int extrinsic_rotation_hold_keyframes = 0;
 
   /// Marginalizing the oldest keyframe: true (VINS-Mono's way) puts every landmark anchored
   /// there into the prior, though those still tracked are then re-anchored and their later
@@ -241,6 +250,8 @@ struct EstimatorOptions {
   bool modeReadsEveryDepth() const { return mode == EstimatorMode::rgbdvio || mode == EstimatorMode::epnp_init; }
   /// estimate_depth_scale in such a mode; the other modes keep the scale at 1.
   bool depthScaleEstimated() const { return estimate_depth_scale && modeReadsEveryDepth(); }
+  /// Some of T_b_c is estimated online (estimate_extrinsic or estimate_extrinsic_rotation).
+  bool extrinsicEstimated() const { return estimate_extrinsic || estimate_extrinsic_rotation; }
 };
 
 }  // namespace rgbdvio

@@ -65,7 +65,7 @@ class HealthMonitor {
       if (turn > o_.max_keyframe_jump_deg) os << "rotation jump " << turn << " deg";
     }
     if (!s.p_w_b.allFinite() || !s.q_w_b.coeffs().allFinite()) os << "non-finite state";
-    if (o_.estimate_extrinsic) {
+    if (o_.extrinsicEstimated()) {
       const double moved_m = (T_b_c.translation() - T_b_c_calibration.translation()).norm();
       const double turned_deg = rotationAngle(T_b_c.rotation(), T_b_c_calibration.rotation()) * 180.0 / M_PI;
       if (moved_m > kRunawaySigmas * o_.extrinsic_sigma_m || turned_deg > kRunawaySigmas * o_.extrinsic_sigma_deg) {

@@ -65,7 +65,7 @@ inline std::shared_ptr<LinearizedPrior> marginalizeOldestKeyframe(const SlidingW
   blocks.mark(k0.pose, BlockKind::marginalized);
   blocks.mark(k0.speed_bias, BlockKind::marginalized);
   if (!o.estimate_td) blocks.mark(calibration.td, BlockKind::constant);
-  if (!o.estimate_extrinsic) blocks.mark(calibration.extrinsic, BlockKind::constant);
+  if (!o.extrinsicEstimated()) blocks.mark(calibration.extrinsic, BlockKind::constant);
   if (!o.depthScaleEstimated()) blocks.mark(calibration.depth_scale, BlockKind::constant);
   if (prior) {
     keep.emplace_back(new MarginalizationFactor(prior));

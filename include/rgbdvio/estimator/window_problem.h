@@ -10,6 +10,7 @@
 #include <rgbdvio/estimator/sliding_window.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
+#include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/pose_prior.h>
 #include <rgbdvio/factors/scalar_prior.h>
 #include <rgbdvio/factors/state_blocks.h>
@@ -51,14 +52,18 @@ struct CalibrationBlocks {
 struct CalibrationEstimates {
   bool td = false;
   bool extrinsic = false;    ///< with the calibration's prior (PosePrior)
+  /// Its rotation only, on RotationOnlyPoseManifold (the translation stays the calibration's),
+  /// with the same prior. Ignored with `extrinsic`.
+  bool extrinsic_rotation = false;
   bool depth_scale = false;  ///< with its prior about 1 (ScalarPrior)
 
-  /// What the window solve estimates under `o` (estimate_td, estimate_extrinsic, the depth
-  /// scale where the mode reads it).
+  /// What the window solve estimates under `o` (estimate_td, estimate_extrinsic,
+  /// estimate_extrinsic_rotation, the depth scale where the mode reads it).
   static CalibrationEstimates ofWindow(const EstimatorOptions& o) {
     CalibrationEstimates e;
     e.td = o.estimate_td;
     e.extrinsic = o.estimate_extrinsic;
+    e.extrinsic_rotation = o.estimate_extrinsic_rotation;
     e.depth_scale = o.depthScaleEstimated();
     return e;
   }
@@ -84,8 +89,12 @@ class WindowResiduals {
                             const Transform& T_b_c_calibration) const {
     problem.AddParameterBlock(calibration_.td, 1);
     if (!e.td) problem.SetParameterBlockConstant(calibration_.td);
-    problem.AddParameterBlock(calibration_.extrinsic, kPoseSize, pose_manifold);
-    if (e.extrinsic) {
+    const bool rotation_only = e.extrinsic_rotation && !e.extrinsic;
+    problem.AddParameterBlock(calibration_.extrinsic, kPoseSize,
+                              rotation_only ? static_cast<ceres::Manifold*>(&rotation_manifold_) : pose_manifold);
+    if (e.extrinsic || rotation_only) {
+      // Rotation only: the prior's translation rows stay at their value, which the manifold
+      // cannot move.
       problem.AddResidualBlock(
           new PosePrior(T_b_c_calibration, o_.extrinsic_sigma_m, o_.extrinsic_sigma_deg * M_PI / 180.0), nullptr,
           calibration_.extrinsic);
@@ -169,6 +178,9 @@ class WindowResiduals {
   const EstimatorOptions& o_;
   CalibrationBlocks& calibration_;
   double sigma_normalized_ = 0.0;
+  /// The extrinsic's manifold when only its rotation is estimated (stateless; Ceres wants it
+  /// mutable and does not own it).
+  mutable RotationOnlyPoseManifold rotation_manifold_;
 };
 
 /// add(cost, loss, blocks) into a ceres::Problem, which takes the cost.

@@ -42,7 +42,7 @@ inline void addPoseBlock(ceres::Problem* problem, double* pose, PoseManifold* ma
 
 /// Throws InputError when a parameter block of `problem` that holds 7 doubles (a pose; the
 /// project tells block kinds apart by size, as the marginalizer does) and is not held constant
-/// has no PoseManifold. The message gives the block's index in Problem::GetParameterBlocks()
+/// has no PoseManifold (or RotationOnlyPoseManifold, which moves the same columns' rotation). The message gives the block's index in Problem::GetParameterBlocks()
 /// order and how many such blocks there are.
 inline void checkPoseManifolds(const ceres::Problem& problem) {
   std::vector<double*> blocks;
@@ -51,7 +51,10 @@ inline void checkPoseManifolds(const ceres::Problem& problem) {
   int first = -1;
   for (size_t k = 0; k < blocks.size(); ++k) {
     if (problem.ParameterBlockSize(blocks[k]) != kPoseSize || problem.IsParameterBlockConstant(blocks[k])) continue;
-    if (dynamic_cast<const PoseManifold*>(problem.GetManifold(blocks[k])) != nullptr) continue;
+    const ceres::Manifold* m = problem.GetManifold(blocks[k]);
+    if (dynamic_cast<const PoseManifold*>(m) != nullptr || dynamic_cast<const RotationOnlyPoseManifold*>(m) != nullptr) {
+      continue;
+    }
     if (first < 0) first = static_cast<int>(k);
     ++bad;
   }
