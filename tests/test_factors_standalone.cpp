@@ -348,6 +348,15 @@ TEST(FactorPoseBlocks, CheckFindsPoseBlocksWithoutThePoseManifold) {
                              pose_j.data(), &lambda);
     EXPECT_NO_THROW(checkPoseManifolds(problem));
   }
+  {
+    // A pose whose position is held (RotationOnlyPoseManifold) is a pose on a manifold too.
+    ceres::Problem problem;
+    addPoseBlock(&problem, pose_i.data());
+    problem.AddParameterBlock(pose_j.data(), 7, new RotationOnlyPoseManifold);
+    problem.AddResidualBlock(new ReprojectionFactorFixedCamera(cam, sc.obs[0], kSigma()), nullptr, pose_i.data(),
+                             pose_j.data(), &lambda);
+    EXPECT_NO_THROW(checkPoseManifolds(problem));
+  }
 }
 
 namespace {

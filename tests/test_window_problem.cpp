@@ -229,7 +229,34 @@ TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
   e.mode = EstimatorMode::fixed_depth;
   EXPECT_FALSE(CalibrationEstimates::ofWindow(e).depth_scale);
   const CalibrationEstimates none = CalibrationEstimates::ofWindow(EstimatorOptions{});
-  EXPECT_FALSE(none.td || none.extrinsic || none.depth_scale);
+  EXPECT_FALSE(none.td || none.extrinsic || none.depth_scale || none.extrinsic_rotation);
+}
+
+TEST(WindowResiduals, TheExtrinsicsRotationAloneIsEstimatedOnARotationOnlyManifold) {
+  EstimatorOptions o;
+  o.estimate_extrinsic_rotation = true;
+  const CalibrationEstimates e = CalibrationEstimates::ofWindow(o);
+  EXPECT_TRUE(e.extrinsic_rotation);
+  EXPECT_FALSE(e.extrinsic);
+  CalibrationBlocks cal;
+  cal.setExtrinsic(test::sceneExtrinsic());
+  WindowResiduals r(o, cal);
+  PoseManifold manifold;
+  ceres::Problem p(borrowing());
+  r.addCalibrationBlocks(p, &manifold, e, test::sceneExtrinsic());
+  EXPECT_FALSE(p.IsParameterBlockConstant(cal.extrinsic));
+  EXPECT_NE(dynamic_cast<const RotationOnlyPoseManifold*>(p.GetManifold(cal.extrinsic)), nullptr);
+  EXPECT_EQ(p.ParameterBlockTangentSize(cal.extrinsic), 3);
+  std::vector<ceres::ResidualBlockId> ids;
+  p.GetResidualBlocks(&ids);
+  ASSERT_EQ(ids.size(), 1u);
+  EXPECT_NE(dynamic_cast<const PosePrior*>(p.GetCostFunctionForResidualBlock(ids[0])), nullptr);
+  // With the full extrinsic asked for too, the full one wins.
+  CalibrationEstimates both = e;
+  both.extrinsic = true;
+  ceres::Problem q(borrowing());
+  r.addCalibrationBlocks(q, &manifold, both, test::sceneExtrinsic());
+  EXPECT_EQ(q.GetManifold(cal.extrinsic), &manifold);
 }
 
 TEST(WindowResiduals, LandmarkFactorsSkipUnknownAndHoldFixedLambdasConstant) {

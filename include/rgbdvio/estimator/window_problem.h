@@ -52,10 +52,10 @@ struct CalibrationBlocks {
 struct CalibrationEstimates {
   bool td = false;
   bool extrinsic = false;    ///< with the calibration's prior (PosePrior)
-  /// Its rotation only, on RotationOnlyPoseManifold (the translation stays the calibration's),
-  /// with the same prior. Ignored with `extrinsic`.
-  bool extrinsic_rotation = false;
   bool depth_scale = false;  ///< with its prior about 1 (ScalarPrior)
+  /// The extrinsic's rotation only, on RotationOnlyPoseManifold (the translation stays the
+  /// calibration's), with the same prior. Ignored with `extrinsic`.
+  bool extrinsic_rotation = false;
 
   /// What the window solve estimates under `o` (estimate_td, estimate_extrinsic,
   /// estimate_extrinsic_rotation, the depth scale where the mode reads it).
