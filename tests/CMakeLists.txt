@@ -33,7 +33,9 @@ add_test(NAME consumer_package_builds_and_runs
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
                  -DCUSTOM_WINDOW_SOURCE=${PROJECT_SOURCE_DIR}/examples/custom_window/custom_window.cpp
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+# Not serial: it installs from the build tree and builds into its own folder, so it can share the
+# machine with the other tests (its build is two files, one core each).
+set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900)
 
 # docs/options.md is the option table's Markdown (rgbdvio_options --markdown): it cannot drift.
 if(TARGET rgbdvio_options)
