@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 
+from trajectory_math import rotation_matrix, umeyama
+
 
 def load(path):
     try:
@@ -23,13 +25,6 @@ def load(path):
     if a.shape[1] < 8 or len(a) == 0:
         sys.exit(f"error_over_time: {path} is not a TUM trajectory (t x y z qx qy qz qw)")
     return a
-
-
-def rotation(q):
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def main():
@@ -50,13 +45,9 @@ def main():
         sys.exit("error_over_time: fewer than 3 poses associated")
     E, G = est[ok], gt[pick[ok]]
     P, Q = E[:, 1:4], G[:, 1:4]
-    mp, mq = P.mean(0), Q.mean(0)
-    U, _, Vt = np.linalg.svd((P - mp).T @ (Q - mq))
-    D = np.eye(3)
-    D[2, 2] = np.sign(np.linalg.det(Vt.T @ U.T))
-    R = Vt.T @ D @ U.T
-    err = np.linalg.norm((R @ (P - mp).T).T + mq - Q, axis=1)
-    tilt = np.array([np.degrees(np.arccos(np.clip((rotation(e[4:8]).T @ [0, 0, 1]) @ (rotation(g[4:8]).T @ [0, 0, 1]),
+    R, t, _ = umeyama(P, Q, with_scale=False)
+    err = np.linalg.norm(P @ R.T + t - Q, axis=1)
+    tilt = np.array([np.degrees(np.arccos(np.clip((rotation_matrix(e[4:8]).T @ [0, 0, 1]) @ (rotation_matrix(g[4:8]).T @ [0, 0, 1]),
                                                   -1.0, 1.0))) for e, g in zip(E, G)])
     print(f"matched {len(err)}  ATE rmse {np.sqrt((err ** 2).mean()):.4f} m  "
           f"tilt error median {np.median(tilt):.2f} max {tilt.max():.2f} deg")

@@ -23,6 +23,8 @@ import sys
 import cv2
 import numpy as np
 
+from trajectory_math import rotation_matrix
+
 
 def yaml_matrix(text, key):
     m = re.search(key + r":.*?data:\s*\[([^\]]*)\]", text, re.S)
@@ -36,13 +38,6 @@ def yaml_scalar(text, key):
     if not m:
         sys.exit(f"calibration.yaml: no {key}")
     return float(m.group(1))
-
-
-def rotation_matrix(q):  # (x, y, z, w)
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def main():

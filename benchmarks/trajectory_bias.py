@@ -20,6 +20,8 @@ import sys
 
 import numpy as np
 
+from trajectory_math import rotation_matrix, umeyama
+
 
 def load_tum(path):
     rows = []
@@ -34,25 +36,6 @@ def load_tum(path):
     if a[0, 0] > 1e12:
         a[:, 0] *= 1e-9
     return a
-
-
-def rotation_matrix(q):  # q = (x, y, z, w)
-    x, y, z, w = q / np.linalg.norm(q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def umeyama(src, dst, with_scale):
-    """R, t, s minimising |dst - (s R src + t)|."""
-    ms, md = src.mean(0), dst.mean(0)
-    S, D = src - ms, dst - md
-    U, sv, Vt = np.linalg.svd(D.T @ S / len(src))
-    W = np.eye(3)
-    W[2, 2] = np.sign(np.linalg.det(U @ Vt))
-    R = U @ W @ Vt
-    s = (sv * np.diag(W)).sum() / ((S ** 2).sum() / len(src)) if with_scale else 1.0
-    return R, md - s * R @ ms, s
 
 
 def truth_at(gt, t):
