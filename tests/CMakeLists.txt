@@ -2,7 +2,16 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB RGBDVIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# The sliding window's classes (test_window_*.cpp) are tested by one program built as one
+# translation unit: the four files instantiate the same header-only window code, which a
+# program per file would compile four times over.
+file(GLOB RGBDVIO_WINDOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_window_*.cpp)
+list(REMOVE_ITEM RGBDVIO_TEST_SOURCES ${RGBDVIO_WINDOW_TEST_SOURCES})
 rgbdvio_add_programs(test_targets "" ${RGBDVIO_TEST_SOURCES})
+add_executable(test_window ${RGBDVIO_WINDOW_TEST_SOURCES})
+set_target_properties(test_window PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+rgbdvio_set_warnings(test_window)
+list(APPEND test_targets test_window)
 
 # Tests may read ../shared (real data beside the project); they skip with a message without it.
 get_filename_component(RGBDVIO_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)

@@ -23,21 +23,18 @@
 
 using namespace rgbdvio;
 using rgbdvio::test::feature;
+using rgbdvio::test::kMs;
 using rgbdvio::test::makeFeatures;
 using rgbdvio::test::stateAt;
+using rgbdvio::test::yaw;
 
 namespace {
 
-constexpr int64_t kMs = 1'000'000;
 constexpr double kDeg = M_PI / 180.0;
 
 PinholeCamera sceneCamera() {
   return PinholeCamera(test::kSceneWidth, test::kSceneHeight, test::kSceneFocal, test::kSceneFocal,
                        test::kSceneWidth / 2.0, test::kSceneHeight / 2.0);
-}
-
-Eigen::Quaterniond yaw(double psi) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
 }
 
 // A rig at rest or in slow motion for 1.5 s: the body attitude R(t) = Rz(rate t) R0 (a turn

@@ -17,13 +17,13 @@
 
 using namespace rgbdvio;
 using rgbdvio::test::feature;
+using rgbdvio::test::kS;
 using rgbdvio::test::makeFeatures;
 using rgbdvio::test::project;
+using rgbdvio::test::rotation;
 using rgbdvio::test::stateAt;
 
 namespace {
-
-constexpr int64_t kS = 1'000'000'000;
 
 EstimatorOptions optionsFor(EstimatorMode mode) {
   EstimatorOptions o;
@@ -39,10 +39,6 @@ Landmark landmarkWithDepth(double depth_m) {
   o.depth_m = depth_m;
   lm.observations.push_back(o);
   return lm;
-}
-
-Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) {
-  return Eigen::Quaterniond(expSO3(phi)).normalized();
 }
 
 // A keyframe whose camera is at T_w_c (the body placed through T_b_c), with `features`.

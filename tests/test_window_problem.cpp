@@ -36,23 +36,17 @@
 
 using namespace rgbdvio;
 using rgbdvio::test::fillWindow;
+using rgbdvio::test::kS;
 using rgbdvio::test::makeFeatures;
 using rgbdvio::test::makeScene;
+using rgbdvio::test::rotation;
 using rgbdvio::test::Scene;
 using rgbdvio::test::SceneOptions;
 using rgbdvio::test::setTrueInverseDepths;
 using rgbdvio::test::stateAt;
+using rgbdvio::test::yaw;
 
 namespace {
-
-constexpr int64_t kS = 1'000'000'000;
-
-Eigen::Quaterniond yaw(double psi) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
-}
-Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) {
-  return Eigen::Quaterniond(expSO3(phi)).normalized();
-}
 
 ceres::Problem::Options borrowing() {
   ceres::Problem::Options po;

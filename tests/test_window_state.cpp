@@ -17,17 +17,14 @@
 #include <vector>
 
 using namespace rgbdvio;
+using rgbdvio::test::kMs;
+using rgbdvio::test::yaw;
 
 namespace {
 
-constexpr int64_t kMs = 1'000'000;
 const Eigen::Vector3d kG = gravityVector(9.81);
 
 using rgbdvio::test::stateAt;
-
-Eigen::Quaterniond yaw(double psi) {
-  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
-}
 
 NavState stateAtTime(const Eigen::Quaterniond& q, int64_t t_ns) {
   return stateAt(Eigen::Vector3d::Zero(), q, t_ns);

@@ -36,6 +36,19 @@ constexpr int64_t kSceneImuDtNs = 2'500'000;  ///< 400 Hz
 
 using SceneMotion = AnalyticMotion;
 
+constexpr int64_t kMs = 1'000'000;  ///< one millisecond in nanoseconds
+constexpr int64_t kS = 1'000'000'000;
+
+/// A turn by psi about the vertical (z).
+inline Eigen::Quaterniond yaw(double psi) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+}
+
+/// Exp(phi) as a unit quaternion.
+inline Eigen::Quaterniond rotation(const Eigen::Vector3d& phi) {
+  return Eigen::Quaterniond(expSO3(phi)).normalized();
+}
+
 /// The camera looks along body x, a few centimetres from the IMU.
 inline Transform sceneExtrinsic() {
   Eigen::Matrix3d R_b_c;
