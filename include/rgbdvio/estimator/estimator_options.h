@@ -7,7 +7,7 @@
 #include <rgbdvio/frontend/feature_tracker.h>
 #include <rgbdvio/frontend/keyframe_selector.h>
 #include <rgbdvio/imu/imu_noise.h>
-#include <rgbdvio/init/static_init.h>
+#include <rgbdvio/init/static_init_options.h>
 #include <rgbdvio/io/calibration.h>
 
 #include <string>

@@ -7,6 +7,7 @@
 #include <rgbdvio/imu/imu_sample.h>
 #include <rgbdvio/imu/nav_state.h>
 #include <rgbdvio/init/init_status.h>
+#include <rgbdvio/init/static_init_options.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -17,21 +18,6 @@
 #include <vector>
 
 namespace rgbdvio {
-
-struct StaticInitOptions {
-  double window_s = 1.0;        ///< length of the still segment required
-  double max_gyro_std = 0.02;   ///< rad/s, per axis, within the window
-  double max_accel_std = 0.08;  ///< m/s², per axis, within the window
-  double g_norm = 9.81;
-  double max_accel_norm_error = 0.5;  ///< | |mean accel| − g_norm |, m/s²
-  /// The IMU cannot tell rest from motion at a constant velocity; the images can
-  /// (init/image_stillness.h). The camera's translation fitted to the tracks over the still
-  /// segment must stay below this, and the gyro bias is the raw gyro's turn beyond the images'.
-  /// Read by the estimator (initializeStatic sees only the IMU).
-  double max_image_translation_m = 0.01;
-  double gyro_bias_std_radps = 0.01;  ///< the fit's prior: how far the raw gyro may be off, per axis
-  void validate() const;
-};
 
 struct StaticInitResult {
   bool ok = false;
@@ -49,22 +35,6 @@ struct StaticInitResult {
 StaticInitResult initializeStatic(const std::vector<ImuSample>& samples, const StaticInitOptions& options = {});
 
 // ---- definitions ------------------------------------------------------------------------
-
-inline void StaticInitOptions::validate() const {
-  const auto positive = [](double v, const char* name) {
-    if (!std::isfinite(v) || v <= 0.0) {
-      throw ConfigError(std::string("StaticInitOptions: ") + name + " must be finite and positive, got " +
-                        std::to_string(v));
-    }
-  };
-  positive(window_s, "window_s");
-  positive(max_gyro_std, "max_gyro_std");
-  positive(max_accel_std, "max_accel_std");
-  positive(g_norm, "g_norm");
-  positive(max_image_translation_m, "max_image_translation_m");
-  positive(gyro_bias_std_radps, "gyro_bias_std_radps");
-  positive(max_accel_norm_error, "max_accel_norm_error");
-}
 
 inline StaticInitResult initializeStatic(const std::vector<ImuSample>& samples, const StaticInitOptions& o) {
   o.validate();
