@@ -20,7 +20,7 @@ if(RGBDVIO_SYSTEM_PYTHON AND RGBDVIO_SNAKEMAKE AND RGBDVIO_BUILD_TESTS AND RGBDV
   add_test(NAME benchmark_suite_quick
            COMMAND ${RGBDVIO_SNAKEMAKE} -s ${PROJECT_SOURCE_DIR}/benchmarks/Snakefile --cores 2
                    --config quick=1 build=${PROJECT_BINARY_DIR})
-  set_tests_properties(benchmark_suite_quick PROPERTIES TIMEOUT 900)
+  set_tests_properties(benchmark_suite_quick PROPERTIES TIMEOUT 900 COST 70)  # started first
   add_test(NAME benchmark_workflow_dry_run
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/benchmark_workflow_dry_run_test.sh ${RGBDVIO_SNAKEMAKE}
                    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})

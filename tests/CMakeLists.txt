@@ -1,17 +1,41 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The test files are built as a few programs, each one unity translation unit: a file alone
+# parsed gtest, Eigen, Ceres and OpenCV and instantiated the header-only core's code again,
+# which was most of the suite's compile time. A group holds files that test one part and
+# include the same headers; a new test_*.cpp goes into one of them (configure stops otherwise).
+set(RGBDVIO_TEST_GROUPS
+  "test_window: test_window_init test_window_landmarks test_window_problem test_window_state"
+  "test_factors: test_factors test_factors_standalone test_jacobian_check"
+  "test_core: test_geometry test_pinhole_camera test_preintegration test_init test_hpnp test_image_stillness"
+  "test_estimator: test_estimator test_estimator_options test_estimator_run test_fuzz_regressions test_keyframe_map test_calibration"
+  "test_frontend: test_frontend test_frontend_euroc test_shi_tomasi_detector"
+  "test_sim: test_sim_motion test_sim_render test_sim_sequence test_sim_real_camera test_sim_dataset test_recording_converter test_png_encoder test_huffman_deflate"
+  "test_io: test_datasets test_rosbag_dataset test_prefetching_reader test_event_fanout test_fault_injection test_image_message test_eval test_eval_peers test_html_viewer")
 file(GLOB RGBDVIO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-# The sliding window's classes (test_window_*.cpp) are tested by one program built as one
-# translation unit: the four files instantiate the same header-only window code, which a
-# program per file would compile four times over.
-file(GLOB RGBDVIO_WINDOW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_window_*.cpp)
-list(REMOVE_ITEM RGBDVIO_TEST_SOURCES ${RGBDVIO_WINDOW_TEST_SOURCES})
-rgbdvio_add_programs(test_targets "" ${RGBDVIO_TEST_SOURCES})
-add_executable(test_window ${RGBDVIO_WINDOW_TEST_SOURCES})
-set_target_properties(test_window PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
-rgbdvio_set_warnings(test_window)
-list(APPEND test_targets test_window)
+set(test_targets)
+foreach(group ${RGBDVIO_TEST_GROUPS})
+  string(REGEX REPLACE ":.*" "" program "${group}")
+  string(REGEX REPLACE "^[^:]*: *" "" members "${group}")
+  separate_arguments(members)
+  set(sources)
+  foreach(m ${members})
+    set(src ${CMAKE_CURRENT_SOURCE_DIR}/${m}.cpp)
+    if(NOT EXISTS ${src})
+      message(FATAL_ERROR "tests/CMakeLists.txt: ${m}.cpp of the group ${program} does not exist")
+    endif()
+    list(APPEND sources ${src})
+    list(REMOVE_ITEM RGBDVIO_TEST_SOURCES ${src})
+  endforeach()
+  add_executable(${program} ${sources})
+  set_target_properties(${program} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  rgbdvio_set_warnings(${program})
+  list(APPEND test_targets ${program})
+endforeach()
+if(RGBDVIO_TEST_SOURCES)
+  message(FATAL_ERROR "tests/CMakeLists.txt: add ${RGBDVIO_TEST_SOURCES} to one of RGBDVIO_TEST_GROUPS")
+endif()
 
 # Tests may read ../shared (real data beside the project); they skip with a message without it.
 get_filename_component(RGBDVIO_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared ABSOLUTE)
@@ -21,15 +45,21 @@ foreach(t ${test_targets})
     target_link_libraries(${t} PRIVATE rgbdvio_simlib)
   endif()
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  if(t STREQUAL "test_huffman_deflate")
-    target_link_libraries(${t} PRIVATE ZLIB::ZLIB)  # inflates the coder's output
+  if(t STREQUAL "test_sim")
+    target_link_libraries(${t} PRIVATE ZLIB::ZLIB)  # test_huffman_deflate inflates the coder's output
   endif()
   target_compile_definitions(${t} PRIVATE
     RGBDVIO_SHARED_DIR="${RGBDVIO_SHARED_DIR}"
     RGBDVIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RGBDVIO_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     RGBDVIO_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # COST: ctest starts the costliest tests first, so that on a fresh build (no timing history)
+  # the long ones do not end up last on one core; the estimator's tests take 5-50 s each.
+  set(cost 0)
+  if(t STREQUAL "test_estimator")
+    set(cost 15)
+  endif()
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 COST ${cost})
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
@@ -44,7 +74,7 @@ add_test(NAME consumer_package_builds_and_runs
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
 # Not serial: it installs from the build tree and builds into its own folder, so it can share the
 # machine with the other tests (its build is two files, one core each).
-set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900)
+set_tests_properties(consumer_package_builds_and_runs PROPERTIES TIMEOUT 900 COST 80)
 
 # docs/options.md is the option table's Markdown (rgbdvio_options --markdown): it cannot drift.
 if(TARGET rgbdvio_options)

@@ -487,10 +487,14 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
   EXPECT_EQ(st.resets, 0);
   EXPECT_GT(st.map_keyframes, 5);
   EXPECT_LT(st.map_keyframes, st.keyframes / 4);
+}
 
-  // Blind for 3 s from 12 s: the estimator loses track and re-initializes, and the new session
-  // continues from IMU dead reckoning. The map outlives the reset, so the new session is tied
-  // back to it (0.0083 m against 0.0176 m without the map when this was written).
+// Blind for 3 s from 12 s on the same walk: the estimator loses track and re-initializes, and
+// the new session continues from IMU dead reckoning. The map outlives the reset, so the new
+// session is tied back to it (0.0083 m against 0.0176 m without the map when this was written).
+TEST(Estimator, MapReuseTiesTheSessionAfterAResetBackToTheMap) {
+  const std::string dir = revisitingSequenceDir();
+  const auto withMap = [](EstimatorOptions* o) { o->reuse_map = true; };
   int64_t t0 = -1;
   const EstimatorRun lost = runSequence(
       EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), [](EstimatorOptions* o) { o->reuse_map = false; }, dir);

@@ -10,6 +10,8 @@
 #include <rgbdvio/geometry/so3.h>
 
 #include <gtest/gtest.h>
+
+#include "test_helpers.h"
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
@@ -22,15 +24,9 @@
 
 namespace rgbdvio {
 namespace {
+using test::kPi;
+using test::stampedPose;
 
-constexpr double kPi = 3.14159265358979323846;
-
-StampedPose pose(int64_t t_ns, const Eigen::Vector3d& p, const Eigen::Quaterniond& q = Eigen::Quaterniond::Identity()) {
-  StampedPose s;
-  s.t_ns = t_ns;
-  s.T_w_b = Transform(q, p);
-  return s;
-}
 
 /// A 3-D wandering trajectory at 10 Hz (not planar, so every alignment is unique).
 Trajectory wanderingTrajectory(int n, uint32_t seed) {
@@ -41,7 +37,7 @@ Trajectory wanderingTrajectory(int n, uint32_t seed) {
     const double t = 0.1 * i;
     const Eigen::Vector3d p(2.0 * std::cos(0.3 * t), 1.5 * std::sin(0.5 * t), 0.4 * std::sin(0.9 * t) + 0.05 * t);
     const Eigen::Vector3d phi(0.2 * std::sin(0.4 * t) + noise(rng), 0.1 * std::cos(0.3 * t) + noise(rng), 0.6 * t);
-    traj.push_back(pose(static_cast<int64_t>(i) * 100000000, p, expQuaternion(phi)));
+    traj.push_back(stampedPose(static_cast<int64_t>(i) * 100000000, p, expQuaternion(phi)));
   }
   return traj;
 }
@@ -119,15 +115,15 @@ TEST(OracleTracks, ReplacesTracksByTheTrueProjectionsOfTheirFirstPoint) {
 
 TEST(Association, AcceptsUpToToleranceAndUsesEachGroundTruthPoseOnce) {
   Trajectory gt;
-  for (int i = 0; i < 6; ++i) gt.push_back(pose(i * 100000000LL, Eigen::Vector3d::Zero()));  // 0, 0.1, ... 0.5 s
+  for (int i = 0; i < 6; ++i) gt.push_back(stampedPose(i * 100000000LL, Eigen::Vector3d::Zero()));  // 0, 0.1, ... 0.5 s
   Trajectory est;
-  est.push_back(pose(5000000, Eigen::Vector3d::Zero()));    // 5 ms after gt 0 → match
-  est.push_back(pose(125000000, Eigen::Vector3d::Zero()));  // 25 ms from gt 1 → rejected
-  est.push_back(pose(220000000, Eigen::Vector3d::Zero()));  // exactly 20 ms after gt 2 → accepted (≤)
-  est.push_back(pose(297000000, Eigen::Vector3d::Zero()));  // 3 ms before gt 3, but ...
-  est.push_back(pose(302000000, Eigen::Vector3d::Zero()));  // ... 2 ms after gt 3 wins it
-  est.push_back(pose(420000001, Eigen::Vector3d::Zero()));  // 20 ms + 1 ns → rejected
-  est.push_back(pose(480000000, Eigen::Vector3d::Zero()));  // exactly 20 ms before gt 5 → accepted
+  est.push_back(stampedPose(5000000, Eigen::Vector3d::Zero()));    // 5 ms after gt 0 → match
+  est.push_back(stampedPose(125000000, Eigen::Vector3d::Zero()));  // 25 ms from gt 1 → rejected
+  est.push_back(stampedPose(220000000, Eigen::Vector3d::Zero()));  // exactly 20 ms after gt 2 → accepted (≤)
+  est.push_back(stampedPose(297000000, Eigen::Vector3d::Zero()));  // 3 ms before gt 3, but ...
+  est.push_back(stampedPose(302000000, Eigen::Vector3d::Zero()));  // ... 2 ms after gt 3 wins it
+  est.push_back(stampedPose(420000001, Eigen::Vector3d::Zero()));  // 20 ms + 1 ns → rejected
+  est.push_back(stampedPose(480000000, Eigen::Vector3d::Zero()));  // exactly 20 ms before gt 5 → accepted
   const std::vector<PoseMatch> m = associate(gt, est, AssociationOptions{0.02});
   ASSERT_EQ(m.size(), 4u);
   EXPECT_EQ(m[0].gt_index, 0u);
@@ -153,8 +149,8 @@ TEST(Association, AcceptsUpToToleranceAndUsesEachGroundTruthPoseOnce) {
 TEST(Association, DropsACrossingPairSoThatMatchesStayInTimeOrder) {
   // gt at 0 and 10 ms, est at 11 and 15 ms, tolerance 20 ms: greedy takes 11↔10 (1 ms) first;
   // 15↔0 would cross it and is dropped.
-  const Trajectory gt = {pose(0, Eigen::Vector3d::Zero()), pose(10000000, Eigen::Vector3d::Zero())};
-  const Trajectory est = {pose(11000000, Eigen::Vector3d::Zero()), pose(15000000, Eigen::Vector3d::Zero())};
+  const Trajectory gt = {stampedPose(0, Eigen::Vector3d::Zero()), stampedPose(10000000, Eigen::Vector3d::Zero())};
+  const Trajectory est = {stampedPose(11000000, Eigen::Vector3d::Zero()), stampedPose(15000000, Eigen::Vector3d::Zero())};
   const std::vector<PoseMatch> m = associate(gt, est, AssociationOptions{0.02});
   ASSERT_EQ(m.size(), 1u);
   EXPECT_EQ(m[0].gt_index, 1u);
@@ -277,8 +273,8 @@ TEST(Ate, MatchesAHandComputedCase) {
     const double r = k < 4 ? 1.0 : 2.0;
     const double z = (k < 4 ? a : b) * (k % 2 == 0 ? 1.0 : -1.0);
     const Eigen::Vector3d p(r * corners[k % 4].x(), r * corners[k % 4].y(), 0.0);
-    gt.push_back(pose(k * 250000000LL, p));
-    est.push_back(pose(k * 250000000LL + 3000000, T * (p + Eigen::Vector3d(0, 0, z))));
+    gt.push_back(stampedPose(k * 250000000LL, p));
+    est.push_back(stampedPose(k * 250000000LL + 3000000, T * (p + Eigen::Vector3d(0, 0, z))));
   }
   const EvaluationResult res = evaluateTrajectory(gt, est);
   const ErrorStats& e = res.ate.position_m;
@@ -314,8 +310,8 @@ TEST(Rpe, TranslationErrorIsExactOnAScaledStraightLine) {
   Trajectory est;
   for (int i = 0; i <= 80; ++i) {
     const double x = 0.125 * i;
-    gt.push_back(pose(i * 125000000LL, Eigen::Vector3d(x, 0, 0)));
-    est.push_back(pose(i * 125000000LL, Eigen::Vector3d(1.1 * x, 0, 0)));
+    gt.push_back(stampedPose(i * 125000000LL, Eigen::Vector3d(x, 0, 0)));
+    est.push_back(stampedPose(i * 125000000LL, Eigen::Vector3d(1.1 * x, 0, 0)));
   }
   RpeResult r;
   ASSERT_TRUE(computeRpe(gt, est, RpeUnit::meters, 1.0, 1.0, &r));
@@ -350,8 +346,8 @@ TEST(Rpe, RotationErrorIsExactForAConstantYawDriftOverTime) {
   Trajectory est;
   for (int i = 0; i <= 50; ++i) {
     const double t = 0.1 * i;
-    gt.push_back(pose(i * 100000000LL, Eigen::Vector3d(t, 0, 0)));
-    est.push_back(pose(i * 100000000LL, Eigen::Vector3d(t, 0, 0), expQuaternion(Eigen::Vector3d(0, 0, omega * t))));
+    gt.push_back(stampedPose(i * 100000000LL, Eigen::Vector3d(t, 0, 0)));
+    est.push_back(stampedPose(i * 100000000LL, Eigen::Vector3d(t, 0, 0), expQuaternion(Eigen::Vector3d(0, 0, omega * t))));
   }
   RpeResult r;
   ASSERT_TRUE(computeRpe(gt, est, RpeUnit::seconds, 1.0, 1.0, &r));
@@ -478,10 +474,10 @@ void twoCircles(double a, double b, const Transform& T_est_gt, Trajectory* gt, T
     const double z = (k < n ? a : b) * (k % 2 == 0 ? 1.0 : -1.0);
     const Eigen::Vector3d p_gt(r * std::cos(th), r * std::sin(th), 0.0);
     const Eigen::Quaterniond q_gt = expQuaternion(Eigen::Vector3d(0.0, 0.0, th));
-    gt->push_back(pose(100000000000LL + k * 100000000LL, p_gt, q_gt));
+    gt->push_back(stampedPose(100000000000LL + k * 100000000LL, p_gt, q_gt));
     const Transform T_gt_b(q_gt, p_gt + Eigen::Vector3d(0.0, 0.0, z));
     const Transform T_est_b = T_est_gt * T_gt_b;
-    est->push_back(pose(100000000000LL + k * 100000000LL + 3000000, T_est_b.translation(), T_est_b.rotation()));
+    est->push_back(stampedPose(100000000000LL + k * 100000000LL + 3000000, T_est_b.translation(), T_est_b.rotation()));
   }
 }
 

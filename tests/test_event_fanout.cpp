@@ -17,7 +17,7 @@
 namespace rgbdvio {
 namespace {
 
-using CountingReader = test::SyntheticStreamReader;
+using CountingStream = test::SyntheticStreamReader;
 
 int64_t stamp(const SensorEvent& e) {
   return e.kind == SensorEvent::Kind::imu ? e.imu.t_ns : e.frame.t_ns;
@@ -25,7 +25,7 @@ int64_t stamp(const SensorEvent& e) {
 
 TEST(EventFanout, EveryBranchYieldsTheSourceOnceReadInAnyOrder) {
   int reads = 0;
-  EventFanout fanout(std::make_unique<CountingReader>(2.0, &reads));
+  EventFanout fanout(std::make_unique<CountingStream>(2.0, &reads));
   std::vector<std::unique_ptr<DatasetReader>> branch;
   for (int k = 0; k < 3; ++k) branch.push_back(fanout.addBranch());
   std::vector<std::vector<SensorEvent>> got(3);
@@ -40,7 +40,7 @@ TEST(EventFanout, EveryBranchYieldsTheSourceOnceReadInAnyOrder) {
   while (branch[2]->next(&ev)) got[2].push_back(ev);
   EXPECT_FALSE(branch[2]->next(&ev));
   int plain_reads = 0;
-  CountingReader plain(2.0, &plain_reads);
+  CountingStream plain(2.0, &plain_reads);
   std::vector<SensorEvent> expected;
   while (plain.next(&ev)) expected.push_back(ev);
   EXPECT_EQ(reads, plain_reads) << "the source must be read exactly once";
@@ -59,7 +59,7 @@ TEST(EventFanout, EveryBranchYieldsTheSourceOnceReadInAnyOrder) {
 
 TEST(EventFanout, ReadInStepItHoldsFewEventsAndFaultsStayInTheirBranch) {
   int reads = 0;
-  EventFanout fanout(std::make_unique<CountingReader>(3.0, &reads));
+  EventFanout fanout(std::make_unique<CountingStream>(3.0, &reads));
   std::unique_ptr<DatasetReader> clean = fanout.addBranch();
   // The other branch blanks every image and scales depth; the clean one must see originals.
   FaultInjectingReader faulty(fanout.addBranch(), parseFaultPlan("blank=0:10,depth_scale=0.02"));

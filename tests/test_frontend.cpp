@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +25,7 @@
 
 namespace rgbdvio {
 namespace {
+using test::quantile;
 
 using test::PlaneScene;
 using test::TexturedPlane;
@@ -37,12 +40,6 @@ double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
-}
-
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
 }
 
 /// A slow hand-held sideways sweep: 1 cm and a little yaw and roll per frame.

@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -23,6 +25,7 @@
 
 namespace rgbdvio {
 namespace {
+using test::quantile;
 
 constexpr const char* kClip = "data/euroc-v1_01-clip";
 
@@ -111,11 +114,6 @@ Clip loadClip() {
   c.R_b_c = c.cam0.calibration.T_b_c.rotationMatrix();
   for (const std::string& path : c.cam0.image_paths) c.images.push_back(cv::imread(path, cv::IMREAD_GRAYSCALE));
   return c;
-}
-
-double quantile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[std::min(v.size() - 1, static_cast<size_t>(q * v.size()))];
 }
 
 TEST(FrontendEuroc, TracksSurviveAndRotationFromTracksMatchesVicon) {

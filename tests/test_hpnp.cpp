@@ -16,7 +16,7 @@ using namespace rgbdvio;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+constexpr double kRadPerDeg = M_PI / 180.0;
 
 double rotationError(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return logSO3(a.transpose() * b).norm();
@@ -178,7 +178,7 @@ TEST(HybridPnP, AccurateUnderRealisticNoiseWithFewDepthPoints) {
         ++failures;
         continue;
       }
-      rot.push_back(rotationError(r.R_ji, p.R_ji) / kDeg);
+      rot.push_back(rotationError(r.R_ji, p.R_ji) / kRadPerDeg);
       trans.push_back((r.t_ji - p.t_ji).norm() / p.t_ji.norm());
     }
     // With 1 px noise on ~100 points the essential-matrix rotation is good to a few tenths
@@ -271,7 +271,7 @@ TEST(EpnpRansac, AccurateUnderRealisticNoiseWithManyDepthPoints) {
     const TwoViewProblem p = makeTwoViewProblem(o, rng);
     const RelativePoseResult r = solver.solve(p.correspondences);
     ASSERT_TRUE(r.ok) << r.message;
-    rot.push_back(rotationError(r.R_ji, p.R_ji) / kDeg);
+    rot.push_back(rotationError(r.R_ji, p.R_ji) / kRadPerDeg);
     trans.push_back((r.t_ji - p.t_ji).norm() / p.t_ji.norm());
   }
   // Bounds ~2x the medians measured with this seed (50 depth points: EPnP is at its best).

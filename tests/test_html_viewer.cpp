@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <unistd.h>
 
 #include <cmath>
@@ -15,8 +17,9 @@
 
 namespace rgbdvio {
 namespace {
+using test::kPi;
+using test::stampedPose;
 
-constexpr double kPi = 3.14159265358979323846;
 
 /// A folder with the layout of Debian's libjs-three whose scripts are one marker line each.
 std::string fakeThreeJs(const std::string& name) {
@@ -44,12 +47,6 @@ std::size_t count(const std::string& text, const std::string& what) {
   return n;
 }
 
-StampedPose pose(int64_t t_ns, const Eigen::Vector3d& p) {
-  StampedPose s;
-  s.t_ns = t_ns;
-  s.T_w_b = Transform(Eigen::Quaterniond::Identity(), p);
-  return s;
-}
 
 TEST(HtmlViewer, NamesTheMissingThreeJsAndItsPackage) {
   try {
@@ -75,11 +72,11 @@ TEST(HtmlViewer, InlinesEveryScriptAndKeepsTheirScriptEndsInside) {
 TEST(HtmlViewer, SceneIsAlignedAndEscaped) {
   ViewerScene scene;
   scene.title = "a </script> \"title\" & <b>";
-  for (int i = 0; i < 4; ++i) scene.ground_truth.push_back(pose(1'000'000'000 + i * 100'000'000, {1.0 * i, 0, 0}));
+  for (int i = 0; i < 4; ++i) scene.ground_truth.push_back(stampedPose(1'000'000'000 + i * 100'000'000, {1.0 * i, 0, 0}));
   ViewerEstimate e;
   e.label = "est";
   e.scored = true;
-  for (int i = 0; i < 4; ++i) e.trajectory.push_back(pose(1'050'000'000 + i * 100'000'000, {1.0 * i, 0, 0}));
+  for (int i = 0; i < 4; ++i) e.trajectory.push_back(stampedPose(1'050'000'000 + i * 100'000'000, {1.0 * i, 0, 0}));
   // x_gt = R_z(90°) x_est + (1, 2, 3); the estimate's poses 0, 1, 3 are matched.
   e.evaluation.ate.alignment.R_gt_est = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   e.evaluation.ate.alignment.p_gt_est = Eigen::Vector3d(1, 2, 3);
@@ -111,7 +108,7 @@ TEST(HtmlViewer, SceneIsAlignedAndEscaped) {
 TEST(HtmlViewer, ThinsLongTrajectoriesKeepingTheLastPose) {
   ViewerScene scene;
   const int n = 50'001;
-  for (int i = 0; i < n; ++i) scene.ground_truth.push_back(pose(int64_t{i} * 5'000'000, {0.001 * i, 0, 0}));
+  for (int i = 0; i < n; ++i) scene.ground_truth.push_back(stampedPose(int64_t{i} * 5'000'000, {0.001 * i, 0, 0}));
   const std::string page = viewerHtml(scene, fakeThreeJs("viewer_thin"));
   const std::size_t t0 = page.find("\"path\":{\"t\":[");
   ASSERT_NE(t0, std::string::npos);

@@ -15,6 +15,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -28,17 +30,13 @@
 
 namespace rgbdvio::sim {
 namespace {
+using test::noiseLibrary;
+using test::slurp;
 
 namespace fs = std::filesystem;
 
 PinholeCamera camera640() {
   return PinholeCamera(640, 480, 460.0, 460.0, 319.5, 239.5);
-}
-
-std::shared_ptr<TextureLibrary> noiseLibrary() {
-  auto lib = std::make_shared<TextureLibrary>();
-  lib->add(makeProceduralTexture(ProceduralPattern::value_noise, "noise", 5, Eigen::Vector3f(120, 140, 160), 256));
-  return lib;
 }
 
 // A 40 m wall at z = z_m facing the camera (camera frame = world frame at the identity pose).
@@ -241,13 +239,6 @@ TEST(SimRealCamera, MoversCrossTheViewDuringTheirWalkOnly) {
   EXPECT_NEAR(centreDepth(3.0), 4.0f, 1e-4f);          // walked on (x = +1 m)
   EXPECT_NEAR(centreDepth(5.0), 4.0f, 1e-4f);          // gone
   EXPECT_THROW(scene.addMover(first, Eigen::Vector3d::Zero(), 0.0, 1.0), InputError);  // overlaps
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 // The frame of least stamp in an ASL image folder.

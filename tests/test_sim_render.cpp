@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <opencv2/core.hpp>
 
 #include <cmath>
@@ -20,17 +22,12 @@
 
 namespace rgbdvio::sim {
 namespace {
+using test::noiseLibrary;
 
 constexpr double kPi = 3.14159265358979323846;
 
 PinholeCamera structureCore() {
   return PinholeCamera(640, 480, 459.357, 459.764, 332.695, 258.998);
-}
-
-std::shared_ptr<TextureLibrary> noiseLibrary() {
-  auto lib = std::make_shared<TextureLibrary>();
-  lib->add(makeProceduralTexture(ProceduralPattern::value_noise, "noise", 5, Eigen::Vector3f(120, 140, 160), 256));
-  return lib;
 }
 
 // A square wall of side 40 m through the point p_c (camera frame = world frame here), with

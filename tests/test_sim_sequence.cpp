@@ -16,6 +16,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_helpers.h"
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -26,6 +28,7 @@
 
 namespace rgbdvio::sim {
 namespace {
+using test::slurp;
 
 namespace fs = std::filesystem;
 
@@ -84,13 +87,6 @@ std::vector<std::pair<int64_t, std::string>> readImageList(const std::string& pa
     rows.emplace_back(std::stoll(line.substr(0, comma)), line.substr(comma + 1));
   }
   return rows;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 TEST(SequenceWriter, WritesADatasetThatReadsBackWithMonotonicTimestamps) {

@@ -103,7 +103,8 @@ if(RGBDVIO_BUILD_TESTS AND TARGET rgbdvio_run AND TARGET rgbdvio_sim AND TARGET 
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/ros1_node_test.sh compressed ${_work} ${_tools} "${_node}")
   # The two bags take about 1 GB: removed once the tests that play them have run.
   add_test(NAME ros1_cleanup_simulated_bags COMMAND ${CMAKE_COMMAND} -E remove -f ${_work}/raw.bag ${_work}/compressed.bag)
-  set_tests_properties(ros1_setup_simulated_bags PROPERTIES FIXTURES_SETUP ros1_bags SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(ros1_setup_simulated_bags PROPERTIES FIXTURES_SETUP ros1_bags SKIP_RETURN_CODE 77 TIMEOUT 300
+                       COST 25)
   set_tests_properties(ros1_cleanup_simulated_bags PROPERTIES FIXTURES_CLEANUP ros1_bags)
   set_tests_properties(ros1_node_matches_rgbdvio_run_raw_images
                        ros1_node_matches_rgbdvio_run_compressed_colour_float_depth

@@ -29,6 +29,6 @@ if(WROMA_BUILD_TESTS)
     add_test(NAME wroma_device_loop_runs_on_a_simulated_sequence
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/smoke_test.sh ${WROMA_SIM_TOOL} $<TARGET_FILE:wroma_device_loop>
                      ${CMAKE_CURRENT_BINARY_DIR}/smoke)
-    set_tests_properties(wroma_device_loop_runs_on_a_simulated_sequence PROPERTIES TIMEOUT 600)
+    set_tests_properties(wroma_device_loop_runs_on_a_simulated_sequence PROPERTIES TIMEOUT 600 COST 20)
   endif()
 endif()

@@ -15,14 +15,15 @@ target_compile_options(wroma_closed_loop PRIVATE -Wall -Wextra -Wpedantic)
 if(WROMA_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  foreach(test_name test_user_model test_closed_loop_trial)
-    add_executable(wroma_${test_name} ${CMAKE_CURRENT_SOURCE_DIR}/tests/${test_name}.cpp)
-    target_link_libraries(wroma_${test_name} PRIVATE wroma_closed_loop GTest::gtest_main)
-    target_compile_options(wroma_${test_name} PRIVATE -Wall -Wextra -Wpedantic)
-    target_compile_definitions(wroma_${test_name} PRIVATE WROMA_TEST_MODEL_DIR="${WROMA_MODEL_DIR}"
-                                                         WROMA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../..")
-    gtest_discover_tests(wroma_${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-  endforeach()
+  # One program, one unity translation unit: each file alone parsed the same headers again.
+  add_executable(wroma_closed_loop_tests ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_user_model.cpp
+                                         ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_closed_loop_trial.cpp)
+  set_target_properties(wroma_closed_loop_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  target_link_libraries(wroma_closed_loop_tests PRIVATE wroma_closed_loop GTest::gtest_main)
+  target_compile_options(wroma_closed_loop_tests PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_definitions(wroma_closed_loop_tests PRIVATE WROMA_TEST_MODEL_DIR="${WROMA_MODEL_DIR}"
+                                                             WROMA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../..")
+  gtest_discover_tests(wroma_closed_loop_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 COST 20)
 endif()
 
 add_executable(wroma_detect_frames ${CMAKE_CURRENT_SOURCE_DIR}/tools/wroma_detect_frames.cpp)

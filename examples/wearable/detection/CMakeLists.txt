@@ -23,15 +23,14 @@ if(WROMA_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   file(GLOB WROMA_DETECTION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.cpp)
-  foreach(test_src ${WROMA_DETECTION_TESTS})
-    get_filename_component(test_name ${test_src} NAME_WE)
-    add_executable(wroma_${test_name} ${test_src})
-    target_link_libraries(wroma_${test_name} PRIVATE wroma_detection GTest::gtest_main)
-    target_compile_options(wroma_${test_name} PRIVATE -Wall -Wextra -Wpedantic)
-    target_compile_definitions(
-      wroma_${test_name} PRIVATE WROMA_TEST_MODEL_DIR="${WROMA_MODEL_DIR}"
-                                 WROMA_TEST_TEXTURE_DIR="${WROMA_TEXTURE_DIR}"
-                                 WROMA_TEST_DARKNET_DATA_DIR="${WROMA_DARKNET_DATA_DIR}")
-    gtest_discover_tests(wroma_${test_name} DISCOVERY_TIMEOUT 60)
-  endforeach()
+  # One program, one unity translation unit: each file alone parsed the same headers again.
+  add_executable(wroma_detection_tests ${WROMA_DETECTION_TESTS})
+  set_target_properties(wroma_detection_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+  target_link_libraries(wroma_detection_tests PRIVATE wroma_detection GTest::gtest_main)
+  target_compile_options(wroma_detection_tests PRIVATE -Wall -Wextra -Wpedantic)
+  target_compile_definitions(
+    wroma_detection_tests PRIVATE WROMA_TEST_MODEL_DIR="${WROMA_MODEL_DIR}"
+                                  WROMA_TEST_TEXTURE_DIR="${WROMA_TEXTURE_DIR}"
+                                  WROMA_TEST_DARKNET_DATA_DIR="${WROMA_DARKNET_DATA_DIR}")
+  gtest_discover_tests(wroma_detection_tests DISCOVERY_TIMEOUT 60)
 endif()
