@@ -6,7 +6,8 @@ set -euo pipefail
 run=$1
 dir=$2
 mkdir -p "$dir"
-seq=(sim:handheld_loop --sim-duration 4 --sim-seed 2 --quiet)
+# No wall-clock cap on a solve: under load the cap would stop two runs at different iterations.
+seq=(sim:handheld_loop --sim-duration 4 --sim-seed 2 --quiet --set max_solver_time_s=1000)
 cat > "$dir/batch.txt" <<LINES
 # the full mode, then no_depth with a frame burst
 --out $dir/a.tum --json $dir/a.json

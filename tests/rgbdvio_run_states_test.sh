@@ -9,7 +9,8 @@ sim=$2
 dir=$3
 mkdir -p "$dir"
 "$sim" --builtin handheld_loop --duration 8 --seed 2 --quiet --out "$dir/seq"
-opts=(--quiet --no-gt)
+# No wall-clock cap on a solve: under load the cap would stop two runs at different iterations.
+opts=(--quiet --no-gt --set max_solver_time_s=1000)
 "$run" "$dir/seq" "${opts[@]}" --out "$dir/a.tum" --states "$dir/a.csv"
 head -1 "$dir/a.csv" | grep -q '^#t_ns,p_x,p_y,p_z,q_w,q_x,q_y,q_z,v_x,v_y,v_z,bg_x,bg_y,bg_z,ba_x,ba_y,ba_z,status,keyframe$'
 poses=$(grep -vc '^#' "$dir/a.tum")

@@ -8,9 +8,14 @@ import pytest
 import rgbdvio
 
 
+# No wall-clock cap on a solve in the runs compared byte for byte: under load the cap would stop
+# the two at different iterations.
+UNCAPPED = {"max_solver_time_s": 1000.0}
+
+
 def cli_run(tool, sequence, out, *args):
     json_path = out.with_suffix(".json")
-    tool("rgbdvio_run", sequence, "--out", out, "--json", json_path, "--quiet", *args)
+    tool("rgbdvio_run", sequence, "--out", out, "--json", json_path, "--quiet", "--set", "max_solver_time_s=1000", *args)
     return json.loads(json_path.read_text())
 
 
@@ -18,7 +23,7 @@ def cli_run(tool, sequence, out, *args):
 def test_run_writes_the_trajectory_and_summary_of_rgbdvio_run(sequence, tmp_root, tool, mode):
     cli_out = tmp_root / f"run_cli_{mode}.tum"
     summary = cli_run(tool, sequence, cli_out, "--mode", mode)
-    result = rgbdvio.run(sequence, mode=mode)
+    result = rgbdvio.run(sequence, UNCAPPED, mode=mode)
     py_out = tmp_root / f"run_py_{mode}.tum"
     result.trajectory.save(py_out)
     assert py_out.read_bytes() == cli_out.read_bytes()
@@ -60,7 +65,7 @@ def test_a_dataset_object_with_faults_and_a_frame_limit(sequence, tmp_root, tool
     summary = cli_run(tool, sequence, cli_out, "--faults", "drop=2:2.5,depth_outage=3:3.5", "--max-frames", "130",
                       "--no-prefetch", "--no-gt")
     ds = rgbdvio.open_dataset(sequence)
-    result = rgbdvio.run(ds, faults="drop=2:2.5,depth_outage=3:3.5", max_frames=130, prefetch=False, gt=False)
+    result = rgbdvio.run(ds, UNCAPPED, faults="drop=2:2.5,depth_outage=3:3.5", max_frames=130, prefetch=False, gt=False)
     py_out = tmp_root / "run_py_faults.tum"
     result.trajectory.save(py_out)
     assert py_out.read_bytes() == cli_out.read_bytes()
