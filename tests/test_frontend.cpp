@@ -674,6 +674,95 @@ TEST(FeatureTracker, GyroPredictionKeepsTracksUnderFastRotation) {
   EXPECT_GE(with_fast, without_fast);
 }
 
+// A feature new in a frame has no track; with new_feature_gyro_velocity its velocity is that of
+// its ray under the given rotation, which for a turning camera and a far plane is the tracked
+// features' velocity too; without it, zero. Tracked features are the same either way.
+TEST(FeatureTracker, NewFeaturesGetTheGyroRotationsVelocity) {
+  PlaneScene scene;
+  scene.planes.push_back(TexturedPlane::frontoParallel(test::makeTexture(2000, 1400, 11), {0.0, 0.0, 2.0}, 0.003));
+  const double rate = deg(60.0);  // rad/s about y
+  const double dt = 1e-9 * static_cast<double>(kFramePeriodNs);
+  for (const bool on : {false, true}) {
+    FeatureTrackerOptions o;
+    o.new_feature_gyro_velocity = on;
+    o.max_features = 60;
+    o.detect_min_missing = 1;
+    FeatureTracker tracker(scene.camera, o);
+    Eigen::Matrix3d R_w_cprev = Eigen::Matrix3d::Identity();
+    FrameFeatures ff;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Matrix3d R_w_c = expSO3(Eigen::Vector3d(0.0, rate * dt * k, 0.0));
+      const Eigen::Matrix3d R_cprev_ccur = R_w_cprev.transpose() * R_w_c;
+      ff = tracker.track(scene.render(Transform(R_w_c, Eigen::Vector3d::Zero()), k * kFramePeriodNs, 0.0, 1, false),
+                         k > 0 ? &R_cprev_ccur : nullptr);
+      R_w_cprev = R_w_c;
+    }
+    int fresh = 0;
+    int tracked = 0;
+    for (const TrackedFeature& f : ff.features) {
+      // The ray x was π(Exp(ω Δt) [x; 1]) a frame earlier (the camera turns by Exp(ω t)).
+      const Eigen::Vector3d p = expSO3(Eigen::Vector3d(0.0, rate * dt, 0.0)) * f.xy.homogeneous();
+      const Eigen::Vector2d expected = (f.xy - p.head<2>() / p.z()) / dt;
+      if (f.track_length == 1) {
+        ++fresh;
+        if (on) {
+          EXPECT_NEAR((f.velocity_xy_s - expected).norm(), 0.0, 1e-9) << "feature " << f.id;
+          EXPECT_NEAR(f.velocity_px_s.x(), scene.camera.focalLength() * expected.x(),
+                      0.05 * std::abs(scene.camera.focalLength() * expected.x()));
+        } else {
+          EXPECT_EQ(f.velocity_xy_s, Eigen::Vector2d::Zero());
+        }
+      } else {
+        ++tracked;
+        // KLT's velocity over one frame: within a third of a pixel per frame of the rotation's.
+        EXPECT_NEAR((f.velocity_xy_s - expected).norm() * dt * scene.camera.focalLength(), 0.0, 0.3);
+      }
+    }
+    EXPECT_GT(tracked, 20);
+    EXPECT_GT(fresh, 0) << "the turn must bring new corners in at the image's edge";
+  }
+}
+
+/// Two frames of a turn of 0.6° about y, the second one's grey levels times `gain`; the
+/// second frame's features (its counters and pixels) with klt_gain_compensation `on`.
+FrameFeatures trackThroughAGainStep(const PlaneScene& scene, double gain, bool on) {
+  FeatureTrackerOptions o;
+  o.klt_gain_compensation = on;
+  o.refine_against_template = false;  // the KLT pass alone (the refinement is gain-invariant)
+  FeatureTracker tracker(scene.camera, o);
+  tracker.track(scene.render(Transform(), 0, 0.0, 1, false));
+  const Eigen::Matrix3d R = expSO3(Eigen::Vector3d(0.0, deg(0.6), 0.0));
+  RgbdFrame next = scene.render(Transform(R, Eigen::Vector3d::Zero()), kFramePeriodNs, 0.0, 1, false);
+  next.image.convertTo(next.image, CV_8U, gain);
+  return tracker.track(next, &R);
+}
+
+TEST(FeatureTracker, GainCompensationKeepsTracksThroughAnExposureStep) {
+  PlaneScene scene;
+  scene.planes.push_back(TexturedPlane::frontoParallel(test::makeTexture(2000, 1400, 11), {0.0, 0.0, 2.0}, 0.003));
+  for (const double gain : {1.25, 0.7}) {
+    const FrameFeatures off = trackThroughAGainStep(scene, gain, false);
+    const FrameFeatures on = trackThroughAGainStep(scene, gain, true);
+    const int offered = on.num_tracked + on.num_lost_klt + on.num_rejected_fb + on.num_rejected_border +
+                        on.num_rejected_ransac + on.num_thinned;
+    std::printf("[ frontend ] gain %.2f: tracks kept %d (without compensation) / %d (with) of %d, gain found %.3f\n",
+                gain, off.num_tracked + off.num_thinned, on.num_tracked + on.num_thinned, offered, on.klt_gain);
+    EXPECT_NEAR(on.klt_gain, gain, 0.02 * gain);
+    EXPECT_DOUBLE_EQ(off.klt_gain, 1.0);
+    EXPECT_GE(on.num_tracked + on.num_thinned, static_cast<int>(0.9 * offered));
+    EXPECT_GT(on.num_tracked + on.num_thinned, off.num_tracked + off.num_thinned);
+  }
+  // Without a change of brightness the option changes nothing.
+  const FrameFeatures off = trackThroughAGainStep(scene, 1.0, false);
+  const FrameFeatures on = trackThroughAGainStep(scene, 1.0, true);
+  EXPECT_DOUBLE_EQ(on.klt_gain, 1.0);
+  ASSERT_EQ(on.features.size(), off.features.size());
+  for (size_t i = 0; i < on.features.size(); ++i) {
+    EXPECT_EQ(on.features[i].id, off.features[i].id);
+    EXPECT_EQ(on.features[i].uv, off.features[i].uv);
+  }
+}
+
 TEST(KeyframeSelector, StillCameraGetsAKeyframeEveryMaxInterval) {
   // 60 features that never move, 30 Hz: no parallax, so only the interval makes keyframes.
   FrameFeatures ff;

@@ -90,6 +90,11 @@ const char* kUsage =
     "                   extrinsic_deg=1.5,depth_scale=0.02,depth_noise=2,blur_px=6,frame_jitter_ms=2\n"
     "                   (docs/robustness.md lists every key)\n"
     "  --timing-csv F   per-frame log: t, status, stage times, resident memory, t_d\n"
+    "  --tracks-csv F   every feature of every frame as the estimator receives it (after the\n"
+    "                   rolling-shutter correction of xy, before --oracle-tracks): t_ns, id,\n"
+    "                   track length, pixel u, v, normalized x, y, depth (0: none)\n"
+    "  --frontend-csv F per-frame counts of the front end: tracked, new, lost by KLT, rejected by\n"
+    "                   the forward-backward check, the border, the RANSAC, thinned, with depth\n"
     "  --states FILE    per-frame full state as EuRoC's state ground truth has it (t_ns, p,\n"
     "                   q(w,x,y,z), v, b_g, b_a), then status and keyframe: the biases beside\n"
     "                   a simulated sequence's state_groundtruth_estimate0/data.csv\n"
@@ -133,6 +138,8 @@ struct Arguments {
   std::string options_file;
   std::string faults;
   std::string timing_csv;
+  std::string tracks_csv;
+  std::string frontend_csv;
   std::string states_csv;
   bool prefetch = true;
   std::vector<std::string> option_assignments;
@@ -199,6 +206,10 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->prefetch = false;
     } else if (s == "--timing-csv") {
       a->timing_csv = value();
+    } else if (s == "--tracks-csv") {
+      a->tracks_csv = value();
+    } else if (s == "--frontend-csv") {
+      a->frontend_csv = value();
     } else if (s == "--states") {
       a->states_csv = value();
     } else if (s == "--print-options") {
@@ -299,7 +310,7 @@ std::string fmt(double v, int digits = 3) {
 
 // The options one line of a --batch file may set; the rest belong to the whole program.
 bool isPerRunOption(const std::string& flag) {
-  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--states", "--mode",
+  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--tracks-csv", "--frontend-csv", "--states", "--mode",
                                         "--estimate-td", "--estimate-extrinsic", "--estimate-depth-scale", "--threads", "--options", "--set",
                                         "--faults", "--oracle-tracks", "--html"};
   for (const char* f : kPerRun) {
@@ -343,6 +354,8 @@ std::vector<Arguments> readBatch(const Arguments& global) {
     merged.json = run.json;
     merged.html = run.html;
     merged.timing_csv = run.timing_csv;
+    merged.tracks_csv = run.tracks_csv;
+    merged.frontend_csv = run.frontend_csv;
     merged.states_csv = run.states_csv;
     merged.mode = run.mode;
     merged.estimate_td = run.estimate_td;
@@ -383,13 +396,28 @@ class EstimatorRun {
       throw rgbdvio::ConfigError(args.dataset + ": the dataset carries no calibration; give one with --config FILE");
     }
     estimator_ = std::make_unique<rgbdvio::Estimator>(cal->camera, cal->T_b_c, estimatorOptionsFor(args, *cal));
+    if (!args.tracks_csv.empty()) {
+      tracks_log_.open(args.tracks_csv);
+      if (!tracks_log_) throw rgbdvio::DataError(args.tracks_csv + ": cannot write");
+      tracks_log_ << "t_ns,id,length,u,v,x,y,depth_m\n";
+      tracks_log_.precision(9);
+    }
+    if (!args.frontend_csv.empty()) {
+      frontend_log_.open(args.frontend_csv);
+      if (!frontend_log_) throw rgbdvio::DataError(args.frontend_csv + ": cannot write");
+      frontend_log_ << "t_ns,tracked,new,lost_klt,rejected_fb,rejected_border,rejected_ransac,thinned,with_depth\n";
+    }
     if (args.oracle_tracks) {
       std::optional<rgbdvio::Trajectory> gt =
           args.gt.empty() ? reader_->groundTruth() : std::optional<rgbdvio::Trajectory>(rgbdvio::readTrajectory(args.gt));
       if (!gt) throw rgbdvio::ConfigError("--oracle-tracks needs a ground truth: the dataset's, or --gt FILE");
       oracle_ = std::make_unique<rgbdvio::OracleTracks>(std::move(*gt), cal->camera, cal->T_b_c);
-      estimator_->setFeatureHook(
-          [this](int64_t t_ns, rgbdvio::FrameFeatures& features) { oracle_->apply(t_ns, features); });
+    }
+    if (oracle_ || tracks_log_.is_open() || frontend_log_.is_open()) {
+      estimator_->setFeatureHook([this](int64_t t_ns, rgbdvio::FrameFeatures& features) {
+        logFeatures(features);
+        if (oracle_) oracle_->apply(t_ns, features);
+      });
     }
     T_b_c_given_ = cal->T_b_c;
     T_b_c_last_ = cal->T_b_c;
@@ -600,6 +628,21 @@ class EstimatorRun {
     rgbdvio::writeViewerHtml(args_.html, scene);
   }
 
+  // --tracks-csv and --frontend-csv: the features as the front end gave them to the estimator.
+  void logFeatures(const rgbdvio::FrameFeatures& f) {
+    if (tracks_log_.is_open()) {
+      for (const rgbdvio::TrackedFeature& p : f.features) {
+        tracks_log_ << f.t_ns << "," << p.id << "," << p.track_length << "," << p.uv.x() << "," << p.uv.y() << ","
+                    << p.xy.x() << "," << p.xy.y() << "," << p.depth_m << "\n";
+      }
+    }
+    if (frontend_log_.is_open()) {
+      frontend_log_ << f.t_ns << "," << f.num_tracked << "," << f.num_new << "," << f.num_lost_klt << ","
+                    << f.num_rejected_fb << "," << f.num_rejected_border << "," << f.num_rejected_ransac << ","
+                    << f.num_thinned << "," << f.num_with_depth << "\n";
+    }
+  }
+
   void processFrame(const rgbdvio::RgbdFrame& frame) {
     const rgbdvio::EstimatorResult r = estimator_->addFrame(frame);
     ++frames_;
@@ -664,6 +707,8 @@ class EstimatorRun {
   std::unique_ptr<rgbdvio::Estimator> estimator_;
   std::unique_ptr<rgbdvio::OracleTracks> oracle_;  ///< --oracle-tracks
   std::ofstream timing_log_;
+  std::ofstream tracks_log_;    ///< --tracks-csv
+  std::ofstream frontend_log_;  ///< --frontend-csv
   std::ofstream states_log_;
   std::chrono::steady_clock::time_point wall0_;
   bool done_ = false;

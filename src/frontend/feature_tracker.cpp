@@ -56,6 +56,8 @@ void FeatureTrackerOptions::validate() const {
           "-1..klt_pyramid_levels, got " + std::to_string(klt_backward_levels));
   require(klt_max_iterations > 0, "klt_max_iterations", "> 0, got " + std::to_string(klt_max_iterations));
   require(klt_epsilon > 0.0 && std::isfinite(klt_epsilon), "klt_epsilon", "> 0, got " + std::to_string(klt_epsilon));
+  require(klt_gain_min_change >= 0.0 && klt_gain_min_change < 1.0, "klt_gain_min_change",
+          "in [0, 1), got " + std::to_string(klt_gain_min_change));
   require(forward_backward_max_px > 0.0 && std::isfinite(forward_backward_max_px), "forward_backward_max_px",
           "> 0, got " + std::to_string(forward_backward_max_px));
   require(border_px >= 0, "border_px", ">= 0, got " + std::to_string(border_px));
@@ -154,6 +156,14 @@ void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFea
   }
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, options_.klt_max_iterations,
                                   options_.klt_epsilon);
+  if (options_.klt_gain_compensation && !prev_grey_.empty()) {
+    const double gain = estimateGain();
+    if (std::abs(gain - 1.0) > options_.klt_gain_min_change) {
+      prev_grey_.convertTo(scaled_grey_, CV_8U, gain);
+      cv::buildOpticalFlowPyramid(scaled_grey_, prev_pyramid_, klt_window_, options_.klt_pyramid_levels, true);
+      out.klt_gain = gain;
+    }
+  }
   cv::calcOpticalFlowPyrLK(prev_pyramid_, cur_pyramid_, prev_pts_, cur_pts_, status_, err_, klt_window_,
                            options_.klt_pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
   keep_.assign(n, 1);
@@ -193,6 +203,29 @@ void FeatureTracker::trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFea
     }
   }
   compact();
+}
+
+double FeatureTracker::estimateGain() const {
+  const int r = options_.klt_window_px / 2;
+  const cv::Rect image(0, 0, grey_.cols, grey_.rows);
+  std::vector<double> ratios;
+  ratios.reserve(prev_pts_.size());
+  for (size_t i = 0; i < prev_pts_.size(); ++i) {
+    const cv::Rect a = cv::Rect(static_cast<int>(std::lround(prev_pts_[i].x)) - r,
+                                static_cast<int>(std::lround(prev_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) & image;
+    const cv::Rect b = cv::Rect(static_cast<int>(std::lround(cur_pts_[i].x)) - r,
+                                static_cast<int>(std::lround(cur_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) & image;
+    if (a.area() < (r + 1) * (r + 1) || b.area() < (r + 1) * (r + 1)) continue;
+    const double before = cv::mean(prev_grey_(a))[0];
+    const double after = cv::mean(grey_(b))[0];
+    // Dark or saturated patches do not scale with the exposure.
+    if (before < 10.0 || after < 10.0 || before > 245.0 || after > 245.0) continue;
+    ratios.push_back(after / before);
+  }
+  if (ratios.size() < 10) return 1.0;
+  const auto mid = ratios.begin() + static_cast<std::ptrdiff_t>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
 }
 
 // Each KLT result aligned to its track's first patch: the error of one alignment instead of the
@@ -338,6 +371,8 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
   out.features.reserve(static_cast<size_t>(options_.max_features));
 
   Clock::time_point t0 = Clock::now();
+  // The previous image stays for the gain estimate (grey_ is refilled below).
+  if (options_.klt_gain_compensation) std::swap(prev_grey_, grey_);
   if (image.type() == CV_8UC3) {
     cv::cvtColor(image, grey_, cv::COLOR_BGR2GRAY);
   } else {
@@ -368,6 +403,7 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
 
   t0 = Clock::now();
   const double dt_s = has_previous_ ? 1e-9 * static_cast<double>(frame.t_ns - prev_t_ns_) : 0.0;
+  const bool rotation_velocity = options_.new_feature_gyro_velocity && R_cprev_ccur != nullptr;
   const size_t n = cur_pts_.size();
   for (size_t i = 0; i < n; ++i) {
     TrackedFeature f;
@@ -378,6 +414,14 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
     if (f.track_length > 1 && dt_s > 0.0) {
       f.velocity_px_s = (f.uv - Eigen::Vector2d(prev_pts_[i].x, prev_pts_[i].y)) / dt_s;
       f.velocity_xy_s = (f.xy - prev_xy_[i]) / dt_s;
+    } else if (rotation_velocity && dt_s > 0.0) {
+      // The ray's direction in the previous frame, if the camera only turned.
+      const Eigen::Vector3d p = *R_cprev_ccur * f.xy.homogeneous();
+      if (p.z() > 1e-3) {
+        const Eigen::Vector2d xy_prev = p.head<2>() / p.z();
+        f.velocity_xy_s = (f.xy - xy_prev) / dt_s;
+        f.velocity_px_s = (f.uv - camera_.normalizedToPixel(xy_prev)) / dt_s;
+      }
     }
     if (frame.hasDepth()) {
       f.depth_m = associateDepth(frame.depth, depthPixel(f), options_.depth);

@@ -52,9 +52,25 @@ struct FeatureTrackerOptions {
   /// levels to find a large motion: full resolution alone (0) costs a quarter of the
   /// forward pass and rejects the same bad tracks (docs/experiments/frontend_tracking.md, "Cheaper tracking").
   int klt_backward_levels = 0;
+  /// Gain compensation of the forward-backward KLT (whose cost, unlike the template
+  /// refinement's, is not invariant to the image's brightness): the gain between the previous
+  /// and the current frame is the median, over the tracked features, of the ratio of the mean
+  /// grey level of a (klt_window_px)² patch at the feature's first guess in the current image to
+  /// that at its pixel in the previous one. When it differs from 1 by more than
+  /// klt_gain_min_change (relative), KLT runs on the previous image multiplied by it (an
+  /// exposure or gain step of the camera's auto-exposure); otherwise on the images as they are.
+  bool klt_gain_compensation = false;
+  double klt_gain_min_change = 0.02;
   int border_px = 2;  ///< features closer to the image border are dropped
   /// Rotate previous points by R_cprev_ccur (when track() is given one) as KLT's first guess.
   bool use_gyro_prediction = true;
+  /// A feature new in this frame has no track to measure its image velocity from; with this
+  /// (and a rotation R_cprev_ccur given to track()) it gets the velocity of its ray under that
+  /// rotation, (x − π(R_cprev_ccur [x; 1])) / Δt, instead of zero. Whatever reads the velocity
+  /// then treats a new feature as it treats a tracked one: the rolling-shutter correction of
+  /// its coordinates (rolling_shutter.h, the first sight of a landmark included) and the
+  /// depth lookup at the depth's capture time.
+  bool new_feature_gyro_velocity = false;
   // ---- drift correction (patch_template.h) ----
   /// Refine every KLT result against the patch the track started with, so that the errors of
   /// frame-to-frame tracking do not add up along the track. On the suite's ten sequences the
@@ -138,6 +154,7 @@ struct FrameFeatures {
   int num_refined = 0;            ///< tracks refined against their template (refine_against_template)
   int num_retemplated = 0;        ///< tracks that took a new template in this frame
   int num_refine_iterations = 0;  ///< Lucas-Kanade steps of this frame's refinements, summed
+  double klt_gain = 1.0;          ///< gain applied to the previous image for KLT (klt_gain_compensation)
 };
 
 class FeatureTracker {
@@ -171,6 +188,9 @@ class FeatureTracker {
 
  private:
   void trackPrevious(const Eigen::Matrix3d* R_cprev_ccur, FrameFeatures& out);
+  /// klt_gain_compensation: the gain from the previous image to grey_ at the first guesses
+  /// cur_pts_ (1 when too few patches are bright enough to tell).
+  double estimateGain() const;
   void rejectWithRansac(FrameFeatures& out);
   void thinAndDetect(FrameFeatures& out);
   /// Aligns each pts[i] of the grey image (parallel to templates_) whose track is at least
@@ -192,6 +212,7 @@ class FeatureTracker {
   bool has_previous_ = false;
   int64_t prev_t_ns_ = 0;
   std::vector<cv::Mat> prev_pyramid_;
+  cv::Mat prev_grey_;  ///< the previous image, kept with klt_gain_compensation
   std::vector<cv::Point2f> prev_pts_;
   std::vector<Eigen::Vector2d> prev_xy_;
   std::vector<uint64_t> ids_;
@@ -203,6 +224,7 @@ class FeatureTracker {
 
   // Per-frame work buffers, reserved once.
   cv::Mat grey_;
+  cv::Mat scaled_grey_;  ///< the previous image times the gain (klt_gain_compensation)
   cv::Mat mask_;
   std::vector<cv::Mat> cur_pyramid_;
   std::vector<cv::Point2f> cur_pts_;
