@@ -94,7 +94,8 @@ const char* kUsage =
     "                   rolling-shutter correction of xy, before --oracle-tracks): t_ns, id,\n"
     "                   track length, pixel u, v, normalized x, y, depth (0: none)\n"
     "  --frontend-csv F per-frame counts of the front end: tracked, new, lost by KLT, rejected by\n"
-    "                   the forward-backward check, the border, the RANSAC, thinned, with depth\n"
+    "                   the forward-backward check, the border, the RANSAC, thinned, with depth,\n"
+    "                   the gain KLT applied (tracker.klt_gain_compensation; 1: none)\n"
     "  --states FILE    per-frame full state as EuRoC's state ground truth has it (t_ns, p,\n"
     "                   q(w,x,y,z), v, b_g, b_a), then status and keyframe: the biases beside\n"
     "                   a simulated sequence's state_groundtruth_estimate0/data.csv\n"
@@ -405,7 +406,7 @@ class EstimatorRun {
     if (!args.frontend_csv.empty()) {
       frontend_log_.open(args.frontend_csv);
       if (!frontend_log_) throw rgbdvio::DataError(args.frontend_csv + ": cannot write");
-      frontend_log_ << "t_ns,tracked,new,lost_klt,rejected_fb,rejected_border,rejected_ransac,thinned,with_depth\n";
+      frontend_log_ << "t_ns,tracked,new,lost_klt,rejected_fb,rejected_border,rejected_ransac,thinned,with_depth,klt_gain\n";
     }
     if (args.oracle_tracks) {
       std::optional<rgbdvio::Trajectory> gt =
@@ -639,7 +640,7 @@ class EstimatorRun {
     if (frontend_log_.is_open()) {
       frontend_log_ << f.t_ns << "," << f.num_tracked << "," << f.num_new << "," << f.num_lost_klt << ","
                     << f.num_rejected_fb << "," << f.num_rejected_border << "," << f.num_rejected_ransac << ","
-                    << f.num_thinned << "," << f.num_with_depth << "\n";
+                    << f.num_thinned << "," << f.num_with_depth << "," << f.klt_gain << "\n";
     }
   }
 
