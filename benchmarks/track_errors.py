@@ -13,7 +13,8 @@ through the true pose at the frame's stamp (the logged xy is already corrected t
 for the rolling shutter). The error, in pixels (fx, fy times the normalized error), is
 reported:
 - over all observations and over the keyframes' (--timing gives which frames were keyframes:
-  only they enter the window);
+  only they enter the window), and how many tracks are new at the first keyframe that sees
+  them (that observation anchors the landmark);
 - by track length;
 - by image region (distance from the image centre over the half diagonal; row third, which a
   rolling shutter would show);
@@ -195,6 +196,14 @@ def main():
     print(f"all observations after the first sight: {stats(err)}")
     if keyframe_t is not None:
         print(f"keyframes only (what the window sees): {stats(err[r[:, 7] > 0])}")
+    if keyframe_t is not None:
+        # A landmark's anchor is its first observation at a keyframe: how many are first sights.
+        at_kf = tracks[np.isin(tracks[:, 0].astype(np.int64), np.array(sorted(keyframe_t), dtype=np.int64))]
+        _, first_rows, counts = np.unique(at_kf[:, 1].astype(np.int64), return_index=True, return_counts=True)
+        multi = counts >= 2
+        print(f"tracks seen at {len(keyframe_t)} keyframes: {len(first_rows)}, {int(multi.sum())} of them at two or "
+              f"more; new (length 1) at the first keyframe that sees them: {100 * np.mean(at_kf[first_rows, 2] == 1):.1f} "
+              f"% of all, {100 * np.mean(at_kf[first_rows[multi], 2] == 1):.1f} % of those seen twice or more")
     print("by track length:")
     for lo, hi in ((2, 2), (3, 4), (5, 9), (10, 19), (20, 39), (40, 79), (80, 10 ** 9)):
         m = (r[:, 1] >= lo) & (r[:, 1] <= hi)
