@@ -4,7 +4,7 @@
 tracks the ground truth predicts, and the tracks lost at exposure changes.
 
     /usr/bin/python3 benchmarks/track_errors.py SEQ_DIR TRACKS.csv [--frontend FRONTEND.csv]
-        [--timing TIMING.csv] [--rotvec-deg RX,RY,RZ] [--step 0.05]
+        [--timing TIMING.csv] [--rotvec-deg RX,RY,RZ] [--step 0.05] [--interval T0,T1]
 
 Each track's point is placed where it was first seen with depth (its normalized ray times
 that depth, in the world of SEQ_DIR/groundtruth.tum through the calibration's T_b_c, as
@@ -80,6 +80,8 @@ def main():
     ap.add_argument("--timing")
     ap.add_argument("--rotvec-deg", default="0,0,0")
     ap.add_argument("--pixels", action="store_true", help="compare the logged pixels (at their row time), not xy")
+    ap.add_argument("--interval", help="T0,T1 in seconds of the sequence's stamps (e.g. a mover's span in the "
+                    "simulator's metadata.yaml): the observations inside against those outside")
     ap.add_argument("--step", type=float, default=0.05, help="|d log mean grey| of an exposure step")
     args = ap.parse_args()
     d = args.sequence
@@ -223,6 +225,15 @@ def main():
     print("frame-to-frame increment of the error (one step of tracking):")
     print(f"  at exposure-step frames: {stats(inc[r[:, 8] > 0])}")
     print(f"  at the other frames: {stats(inc[r[:, 8] == 0])}")
+
+    if args.interval:
+        t0, t1 = (float(x) for x in args.interval.split(","))
+        inside = (r[:, 0] * 1e-9 >= t0) & (r[:, 0] * 1e-9 <= t1)
+        kf = r[:, 7] > 0 if keyframe_t is not None else np.ones(len(r), bool)
+        for name, m in ((f"inside {t0}-{t1} s", inside), ("outside", ~inside)):
+            e = err[m & kf]
+            print(f"{'keyframe ' if keyframe_t is not None else ''}observations {name}: {stats(e)}, "
+                  f"{100 * np.mean(e > 20) if len(e) else 0:.2f} % > 20 px")
 
     if args.frontend:
         f = np.loadtxt(args.frontend, delimiter=",", skiprows=1)
