@@ -311,9 +311,23 @@ std::string fmt(double v, int digits = 3) {
 
 // The options one line of a --batch file may set; the rest belong to the whole program.
 bool isPerRunOption(const std::string& flag) {
-  static const char* const kPerRun[] = {"--out",     "--csv",     "--json", "--timing-csv", "--tracks-csv", "--frontend-csv", "--states", "--mode",
-                                        "--estimate-td", "--estimate-extrinsic", "--estimate-depth-scale", "--threads", "--options", "--set",
-                                        "--faults", "--oracle-tracks", "--html"};
+  static const char* const kPerRun[] = {"--out",
+                                        "--csv",
+                                        "--json",
+                                        "--timing-csv",
+                                        "--tracks-csv",
+                                        "--frontend-csv",
+                                        "--states",
+                                        "--mode",
+                                        "--estimate-td",
+                                        "--estimate-extrinsic",
+                                        "--estimate-depth-scale",
+                                        "--threads",
+                                        "--options",
+                                        "--set",
+                                        "--faults",
+                                        "--oracle-tracks",
+                                        "--html"};
   for (const char* f : kPerRun) {
     if (flag == f) return true;
   }
@@ -406,7 +420,8 @@ class EstimatorRun {
     if (!args.frontend_csv.empty()) {
       frontend_log_.open(args.frontend_csv);
       if (!frontend_log_) throw rgbdvio::DataError(args.frontend_csv + ": cannot write");
-      frontend_log_ << "t_ns,tracked,new,lost_klt,rejected_fb,rejected_border,rejected_ransac,thinned,with_depth,klt_gain\n";
+      frontend_log_
+          << "t_ns,tracked,new,lost_klt,rejected_fb,rejected_border,rejected_ransac,thinned,with_depth,klt_gain\n";
     }
     if (args.oracle_tracks) {
       std::optional<rgbdvio::Trajectory> gt =

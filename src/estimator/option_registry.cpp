@@ -229,8 +229,9 @@ const std::vector<Option>& table() {
              "pyramid levels of the backward pass (at most klt_pyramid_levels); -1: as the forward pass"),
       number(RGBDVIO_OPTION(tracker.border_px), atLeast(0), "px", "features closer to the image border are dropped"),
       flag(RGBDVIO_OPTION(tracker.use_gyro_prediction), "the gyroscope's rotation predicts KLT's starting points"),
-      flag(RGBDVIO_OPTION(tracker.klt_gain_compensation),
-           "KLT on the previous image times the gain between the frames (the tracked patches' median brightness ratio)"),
+      flag(
+          RGBDVIO_OPTION(tracker.klt_gain_compensation),
+          "KLT on the previous image times the gain between the frames (the tracked patches' median brightness ratio)"),
       number(RGBDVIO_OPTION(tracker.klt_gain_min_change), closedOpen(0, 1), "",
              "relative change of the gain below which KLT runs on the images as they are"),
       flag(RGBDVIO_OPTION(tracker.new_feature_gyro_velocity),

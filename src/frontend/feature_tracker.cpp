@@ -212,9 +212,11 @@ double FeatureTracker::estimateGain() const {
   ratios.reserve(prev_pts_.size());
   for (size_t i = 0; i < prev_pts_.size(); ++i) {
     const cv::Rect a = cv::Rect(static_cast<int>(std::lround(prev_pts_[i].x)) - r,
-                                static_cast<int>(std::lround(prev_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) & image;
+                                static_cast<int>(std::lround(prev_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) &
+                       image;
     const cv::Rect b = cv::Rect(static_cast<int>(std::lround(cur_pts_[i].x)) - r,
-                                static_cast<int>(std::lround(cur_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) & image;
+                                static_cast<int>(std::lround(cur_pts_[i].y)) - r, 2 * r + 1, 2 * r + 1) &
+                       image;
     if (a.area() < (r + 1) * (r + 1) || b.area() < (r + 1) * (r + 1)) continue;
     const double before = cv::mean(prev_grey_(a))[0];
     const double after = cv::mean(grey_(b))[0];
