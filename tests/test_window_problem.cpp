@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <random>
@@ -864,33 +865,35 @@ std::string failureOf(const EstimatorOptions& o, const NavState& last, const Tra
 
 TEST(HealthMonitor, EachFailureTriggersAboveItsThresholdOnly) {
   const EstimatorOptions o;
+  EXPECT_EQ(failureOf(o, NavState{}), "");
+  // Each check with a state just below its default threshold (no failure) and just above it
+  // (the failure named).
+  struct Case {
+    const char* what;
+    std::function<void(NavState&, double)> set;
+    double below, above;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"accelerometer bias, 2.5 m/s²", [](NavState& s, double x) { s.accel_bias = Eigen::Vector3d(0, 0, x); }, 2.49,
+       2.51, "accelerometer bias 2.51"},
+      {"gyroscope bias, 1 rad/s", [](NavState& s, double x) { s.gyro_bias = Eigen::Vector3d(x, 0, 0); }, 0.99, 1.01,
+       "gyroscope bias"},
+      {"speed, 10 m/s", [](NavState& s, double x) { s.v_w_b = Eigen::Vector3d(0, x, 0); }, 9.99, 10.01, "speed"},
+      {"position jump, 3 m", [](NavState& s, double x) { s.p_w_b = Eigen::Vector3d(x, 0, 0); }, 2.99, 3.01,
+       "position jump"},
+      {"rotation jump, 60°",
+       [](NavState& s, double deg) { s.q_w_b = rotation(Eigen::Vector3d(0, deg * M_PI / 180, 0)); }, 59.9, 60.1,
+       "rotation jump"},
+  };
+  for (const Case& c : cases) {
+    NavState s;
+    c.set(s, c.below);
+    EXPECT_EQ(failureOf(o, s), "") << c.what;
+    c.set(s, c.above);
+    EXPECT_NE(failureOf(o, s).find(c.message), std::string::npos) << c.what << ": " << failureOf(o, s);
+  }
   NavState s;
-  EXPECT_EQ(failureOf(o, s), "");
-  s.accel_bias = Eigen::Vector3d(0, 0, 2.49);
-  EXPECT_EQ(failureOf(o, s), "");
-  s.accel_bias = Eigen::Vector3d(0, 0, 2.51);
-  EXPECT_NE(failureOf(o, s).find("accelerometer bias 2.51"), std::string::npos);
-  s = NavState{};
-  s.gyro_bias = Eigen::Vector3d(0.99, 0, 0);
-  EXPECT_EQ(failureOf(o, s), "");
-  s.gyro_bias = Eigen::Vector3d(1.01, 0, 0);
-  EXPECT_NE(failureOf(o, s).find("gyroscope bias"), std::string::npos);
-  s = NavState{};
-  s.v_w_b = Eigen::Vector3d(0, 9.99, 0);
-  EXPECT_EQ(failureOf(o, s), "");
-  s.v_w_b = Eigen::Vector3d(0, 10.01, 0);
-  EXPECT_NE(failureOf(o, s).find("speed"), std::string::npos);
-  s = NavState{};
-  s.p_w_b = Eigen::Vector3d(2.99, 0, 0);
-  EXPECT_EQ(failureOf(o, s), "");
-  s.p_w_b = Eigen::Vector3d(3.01, 0, 0);
-  EXPECT_NE(failureOf(o, s).find("position jump"), std::string::npos);
-  s = NavState{};
-  s.q_w_b = rotation(Eigen::Vector3d(0, 59.9 * M_PI / 180, 0));
-  EXPECT_EQ(failureOf(o, s), "");
-  s.q_w_b = rotation(Eigen::Vector3d(0, 60.1 * M_PI / 180, 0));
-  EXPECT_NE(failureOf(o, s).find("rotation jump"), std::string::npos);
-  s = NavState{};
   s.p_w_b.x() = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NE(failureOf(o, s).find("non-finite state"), std::string::npos);
 }
