@@ -863,6 +863,22 @@ std::string failureOf(const EstimatorOptions& o, const NavState& last, const Tra
 
 }  // namespace
 
+TEST(WindowProblem, SolverOptionsFollowTheEstimatorOptions) {
+  EstimatorOptions o;
+  o.levenberg_marquardt = false;
+  o.max_solver_time_s = 0.4;
+  o.num_threads = 2;
+  ceres::Solver::Options so = windowSolverOptions(o, 7);
+  EXPECT_EQ(so.linear_solver_type, ceres::DENSE_SCHUR);
+  EXPECT_EQ(so.trust_region_strategy_type, ceres::DOGLEG);
+  EXPECT_EQ(so.max_num_iterations, 7);
+  EXPECT_EQ(so.max_solver_time_in_seconds, 0.4);
+  EXPECT_EQ(so.num_threads, 2);
+  EXPECT_EQ(so.logging_type, ceres::SILENT);
+  o.levenberg_marquardt = true;
+  EXPECT_EQ(windowSolverOptions(o, 7).trust_region_strategy_type, ceres::LEVENBERG_MARQUARDT);
+}
+
 TEST(HealthMonitor, EachFailureTriggersAboveItsThresholdOnly) {
   const EstimatorOptions o;
   EXPECT_EQ(failureOf(o, NavState{}), "");

@@ -57,12 +57,8 @@ struct MyWindow {
     addImuFactors(problem, window, options);
     addLandmarkFactors(problem, window, residuals, &loss);
     gauge.addSoftPrior(problem, window, prior != nullptr, false);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.max_num_iterations = iterations;
-    so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
+    ceres::Solve(windowSolverOptions(options, iterations), &problem, &summary);
     gauge.restoreAfterSolve(window, prior != nullptr, false, &stats);
   }
 

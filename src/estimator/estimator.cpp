@@ -545,18 +545,8 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   }
   gauge_.addSoftPrior(problem, window_, prior_ != nullptr, anchored_to_map);
 
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.trust_region_strategy_type = options_.levenberg_marquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
-  so.max_num_iterations = max_iterations;
-  so.max_solver_time_in_seconds = options_.max_solver_time_s;
-  so.num_threads = options_.num_threads;
-  // No explicit elimination ordering: Ceres' own (stable in insertion order) eliminates the
-  // landmarks just as well, while a ParameterBlockOrdering sorts each group by address, which
-  // made the rounding, and through the outlier decisions the trajectory, differ run to run.
-  so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(windowSolverOptions(options_, max_iterations), &problem, &summary);
   ++stats_.window_solves;
   if (options_.extrinsicEstimated()) T_b_c_ = calibration_.extrinsicTransform();
   if (summary.termination_type == ceres::NO_CONVERGENCE) ++stats_.window_solves_unconverged;

@@ -20,6 +20,7 @@
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 #include <ceres/problem.h>
+#include <ceres/solver.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -224,6 +225,23 @@ inline void addImuFactors(ceres::Problem& problem, SlidingWindow& window, const 
     }
     problem.AddResidualBlock(new ImuFactor(b.preint, g), nullptr, a.pose, a.speed_bias, b.pose, b.speed_bias);
   }
+}
+
+/// The settings of a window solve under `o`: dense Schur (the landmarks eliminated first), the
+/// trust region (levenberg_marquardt or dogleg), at most `max_iterations` and
+/// max_solver_time_s, num_threads, silent. No explicit elimination ordering: Ceres' own (stable
+/// in insertion order) eliminates the landmarks just as well, while a ParameterBlockOrdering
+/// sorts each group by address, which made the rounding, and through the outlier decisions the
+/// trajectory, differ run to run.
+inline ceres::Solver::Options windowSolverOptions(const EstimatorOptions& o, int max_iterations) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.trust_region_strategy_type = o.levenberg_marquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  so.max_num_iterations = max_iterations;
+  so.max_solver_time_in_seconds = o.max_solver_time_s;
+  so.num_threads = o.num_threads;
+  so.logging_type = ceres::SILENT;
+  return so;
 }
 
 /// Every landmark with an estimate and two observations or more: its λ block (constant
