@@ -70,8 +70,9 @@ run_pair() {  # label dataset args...
   for side in ref cand; do
     local bin=$ref
     [[ $side == cand ]] && bin=$cand
+    # No wall-clock cap on a solve: on a busy machine it would stop the two at different iterations.
     "$bin/bin/rgbdvio_run" "$data" --out "$work/out_$side/$label.tum" --csv "$work/out_$side/$label.csv" \
-      "$@" > "$work/out_$side/$label.log" 2>&1 || echo "rgbdvio_run failed ($side, $label)" >> "$work/out_$side/$label.tum"
+      --set max_solver_time_s=1000 "$@" > "$work/out_$side/$label.log" 2>&1 || echo "rgbdvio_run failed ($side, $label)" >> "$work/out_$side/$label.tum"
   done
   for ext in tum csv; do
     cmp -s "$work/out_ref/$label.$ext" "$work/out_cand/$label.$ext" || note "$label.$ext"
