@@ -319,7 +319,9 @@ int main(int argc, char** argv) {
 #ifdef WROMA_HAVE_CLOSED_LOOP
       csv_header +=
           ",misreadings,haptic_frames_sent,haptic_frames_accepted,detector_frames_bowl_visible,"
-          "detector_frames_bowl_detected,detector_false_boxes,init_time_s,estimator_resets,frames,wall_s";
+          "detector_frames_bowl_detected,detector_false_boxes,init_time_s,estimator_resets,frames,wall_s,"
+          "phase_orient_s,phase_walk_s,phase_near_s,phase_final_s,idle_orient_s,idle_walk_s,idle_near_s,"
+          "idle_final_s";
       // The device on one core per trial (the cost figure), OpenCV's own threads off:
       // the trial's thread CPU times then hold all of its work.
       cv::setNumThreads(1);
@@ -329,6 +331,9 @@ int main(int argc, char** argv) {
       std::vector<double> latency;
       double c_front = 0, c_window = 0, c_det = 0, c_guid = 0, c_render = 0, c_user = 0;
       int frames = 0;
+      // The successes' time per search phase (SearchPhaseClock) and, of it, the hand still.
+      int phase_n = 0;
+      double phase_sum[wroma::kSearchPhases] = {0, 0, 0, 0}, idle_sum[wroma::kSearchPhases] = {0, 0, 0, 0};
       // Trials are independent: `jobs` threads take them in turn (each trial has its own scene,
       // renderer, estimator and detector); the rows come out in seed order.
       std::vector<wroma::ClosedLoopResult> results(static_cast<size_t>(trials));
@@ -385,7 +390,19 @@ int main(int argc, char** argv) {
                       r.haptic_frames_sent, r.haptic_frames_accepted, r.detector_frames_bowl_visible,
                       r.detector_frames_bowl_detected, r.detector_false_boxes, r.init_time_s, r.estimator_resets,
                       r.cost.frames, wall);
-        csv_with.push_back(line);
+        std::string row = line;
+        for (const double* v : {r.phase_s, r.phase_idle_s}) {
+          for (int p = 0; p < wroma::kSearchPhases; ++p) {
+            char cell[32];
+            std::snprintf(cell, sizeof(cell), ",%.2f", v[p]);
+            row += cell;
+          }
+        }
+        csv_with.push_back(row);
+        if (r.success) {
+          ++phase_n;
+          for (int p = 0; p < wroma::kSearchPhases; ++p) phase_sum[p] += r.phase_s[p], idle_sum[p] += r.phase_idle_s[p];
+        }
         std::fprintf(stderr,
                      "wroma_trial: closed-loop trial %d/%d (seed %llu): %s in %.1f s, %d commands, bowl detected "
                      "on %d of %d detector frames it was in view, pose error %.2f m; %.0f s wall\n",
@@ -432,9 +449,21 @@ int main(int argc, char** argv) {
           det_frames, c_guid / std::max(1, det_frames), c_render / frames, c_user / frames);
       std::printf(
           "latency frame -> command: mean %.1f ms, p99 %.1f ms (%zu commands); CPU share of the device: "
-          "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n\n",
+          "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n",
           mean_lat, percentile(latency, 0.99), latency.size(), 100 * c_front / device, 100 * c_window / device,
           100 * c_det / device, 100 * c_guid / device);
+      std::string phase_json = "  \"phases_s\": {\"successes\": " + std::to_string(phase_n);
+      std::printf("phases (mean over the %d successes, s; of it the hand still):", phase_n);
+      for (int p = 0; p < wroma::kSearchPhases; ++p) {
+        const double m = phase_n ? phase_sum[p] / phase_n : 0.0, idle = phase_n ? idle_sum[p] / phase_n : 0.0;
+        const char* name = wroma::toString(static_cast<wroma::SearchPhase>(p));
+        std::printf("%s %s %.1f (%.1f still)", p ? "," : "", name, m, idle);
+        char cell[128];
+        std::snprintf(cell, sizeof(cell), ", \"%s\": %.3f, \"%s_still\": %.3f", name, m, name, idle);
+        phase_json += cell;
+      }
+      phase_json += "},\n";
+      std::printf("\n\n");
       char buf[4096];
       std::snprintf(
           buf, sizeof(buf),
@@ -461,7 +490,7 @@ int main(int argc, char** argv) {
           cl.policy.combined_far_only ? "true" : "false", cl.policy.backward_near_spoken ? "true" : "false",
           cl.policy.lost_pull_back ? "true" : "false", cl.policy.reached_margin ? "true" : "false",
           cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
-      extra_json = buf;
+      extra_json = std::string(buf) + phase_json;
 #endif
     }
     const Summary a = summarizeRows(rows_with);

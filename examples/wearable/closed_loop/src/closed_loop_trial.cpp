@@ -327,6 +327,40 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
 
 }  // namespace
 
+const char* toString(SearchPhase phase) {
+  switch (phase) {
+    case SearchPhase::orient:
+      return "orient";
+    case SearchPhase::walk:
+      return "walk";
+    case SearchPhase::near:
+      return "near";
+    case SearchPhase::final:
+      return "final";
+  }
+  return "?";
+}
+
+SearchPhaseClock::SearchPhaseClock(const Options& options) : o_(options) {
+  require(o_.walked_m > 0.0 && o_.arm_reach_m > o_.near_final_m && o_.near_final_m > 0.0,
+          "SearchPhaseClock::Options: expected walked_m > 0 and arm_reach_m > near_final_m > 0");
+  require(o_.still_m_s >= 0.0 && o_.still_deg_s >= 0.0, "SearchPhaseClock::Options: expected still_* >= 0");
+}
+
+void SearchPhaseClock::update(double t_s, double body_moved_m, double hand_distance_m, double hand_speed_m_s,
+                              double hand_rate_deg_s) {
+  require(t_s >= t_, "SearchPhaseClock::update: time went backwards");
+  const double dt = t_s - t_;
+  t_ = t_s;
+  const int k = static_cast<int>(phase_);
+  seconds_[k] += dt;
+  if (hand_speed_m_s < o_.still_m_s && hand_rate_deg_s < o_.still_deg_s) idle_[k] += dt;
+  // Milestones are first passages: a phase never returns.
+  if (phase_ == SearchPhase::orient && body_moved_m >= o_.walked_m) phase_ = SearchPhase::walk;
+  if (phase_ < SearchPhase::near && hand_distance_m <= o_.arm_reach_m) phase_ = SearchPhase::near;
+  if (phase_ < SearchPhase::final && hand_distance_m <= o_.near_final_m) phase_ = SearchPhase::final;
+}
+
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
                        const std::string& label, DeviceCommand* command, bool said_near) {
   PolicyContext ctx;
@@ -537,6 +571,10 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   uint8_t held_motors = 0;     // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
+  SearchPhaseClock::Options phase_o;
+  phase_o.arm_reach_m = o.user.arm_reach_m;
+  SearchPhaseClock phases(phase_o);
+  Eigen::Vector2d body_start = Eigen::Vector2d::Zero();
 
   for (size_t k = 0;; ++k) {
     const double t = dk + static_cast<double>(k + 1) * frame_period;
@@ -554,6 +592,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     if (t_escort0 >= 0.0 && t_search0 < 0.0 && t >= t_escort0 + prelude.escortDuration()) {
       t_search0 = t;
       user = std::make_unique<ContinuousUser>(o.user, prelude.at(0.0, prelude.escortDuration()), seed);
+      body_start = user->hand().body_xy;
       scheduler = std::make_unique<CommandScheduler>(sched_o);  // the first search command at once
       if (log != nullptr) *log << "closed loop, seed " << seed << ": search from t = " << t << " s\n";
     }
@@ -734,6 +773,14 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       const double d = (T_w_c.translation() - bowl).norm();
       const double ts = t - t_search0;
       if (result.time_within_reach_s < 0.0 && d <= o.user.arm_reach_m) result.time_within_reach_s = ts;
+      const double speed = (T_w_c.translation() - T_w_c_prev.translation()).norm() / frame_period;
+      const double rate_deg =
+          T_w_c_prev.rotation().angularDistance(T_w_c.rotation()) / kDeg / frame_period;
+      phases.update(ts, (user->hand().body_xy - body_start).norm(), d, speed, rate_deg);
+      for (int p = 0; p < kSearchPhases; ++p) {
+        result.phase_s[p] = phases.seconds()[p];
+        result.phase_idle_s[p] = phases.idleSeconds()[p];
+      }
       result.final_distance_m = d;
       if (d <= o.user.grasp_radius_m) {
         result.success = true;

@@ -313,6 +313,44 @@ TEST(DevicePolicy, ReachedOnlyWithinTheRadiusLessTheMemorysSigma) {
   EXPECT_EQ(c.guidance.kind, CommandKind::reached);
 }
 
+TEST(SearchPhaseClock, SplitsTheSearchAtTheMilestonesAndCountsTheStillHand) {
+  SearchPhaseClock::Options o;
+  SearchPhaseClock c(o);
+  // 2 s turning on the spot (the hand moves, the body does not), of which 0.5 s still.
+  c.update(0.0, 0.0, 4.0, 0.0, 0.0);
+  c.update(0.5, 0.0, 4.0, 0.0, 0.0);
+  c.update(2.0, 0.30, 4.0, 0.0, 40.0);  // the body has walked 0.3 m: orient ends
+  EXPECT_EQ(c.phase(), SearchPhase::walk);
+  c.update(6.0, 3.0, 0.65, 0.7, 0.0);  // within arm's reach
+  EXPECT_EQ(c.phase(), SearchPhase::near);
+  c.update(7.0, 3.0, 0.65, 0.0, 0.0);  // 1 s still (a sentence being said)
+  c.update(9.0, 3.0, 0.40, 0.1, 0.0);
+  c.update(10.0, 3.0, 0.28, 0.1, 0.0);
+  EXPECT_EQ(c.phase(), SearchPhase::final);
+  c.update(11.0, 3.0, 0.50, 0.1, 0.0);  // back out: a phase never returns
+  EXPECT_EQ(c.phase(), SearchPhase::final);
+  c.update(12.0, 3.0, 0.09, 0.02, 1.0);
+  const double* s = c.seconds();
+  const double* idle = c.idleSeconds();
+  EXPECT_DOUBLE_EQ(s[0], 2.0);
+  EXPECT_DOUBLE_EQ(s[1], 4.0);
+  EXPECT_DOUBLE_EQ(s[2], 4.0);
+  EXPECT_DOUBLE_EQ(s[3], 2.0);
+  EXPECT_DOUBLE_EQ(s[0] + s[1] + s[2] + s[3], 12.0);
+  EXPECT_DOUBLE_EQ(idle[0], 0.5);
+  EXPECT_DOUBLE_EQ(idle[1], 0.0);
+  EXPECT_DOUBLE_EQ(idle[2], 1.0);
+  EXPECT_DOUBLE_EQ(idle[3], 1.0);
+  // A start within reach skips orient and walk.
+  SearchPhaseClock d(o);
+  d.update(0.0, 0.0, 0.5, 0.0, 0.0);
+  EXPECT_EQ(d.phase(), SearchPhase::near);
+  EXPECT_THROW(d.update(-1.0, 0.0, 0.5, 0.0, 0.0), rgbdvio::ConfigError);
+  o.near_final_m = 0.8;
+  EXPECT_THROW(SearchPhaseClock{o}, rgbdvio::ConfigError);
+  EXPECT_STREQ(toString(SearchPhase::near), "near");
+}
+
 TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   ClosedLoopOptions o;
   o.detect_every = 0;

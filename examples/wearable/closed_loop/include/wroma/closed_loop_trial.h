@@ -154,6 +154,42 @@ struct ClosedLoopOptions {
   void validate() const;
 };
 
+/// Where a guided search spends its time, on the search clock, split at milestones of the true
+/// motion: `orient` until the person first walks (the body 0.25 m from where it started: the turn
+/// towards the target), `walk` until the hand is first within arm's reach, `near` until it is
+/// first within near_final_m (the hand brought down and across to the target), `final` until the
+/// grasp or the limit. A milestone passed early (e.g. a start within reach) skips its phase.
+/// Each phase also counts the time the hand was still (idle: waiting for a sentence or a
+/// reaction, or holding still).
+enum class SearchPhase { orient = 0, walk = 1, near = 2, final = 3 };
+constexpr int kSearchPhases = 4;
+const char* toString(SearchPhase phase);
+
+class SearchPhaseClock {
+ public:
+  struct Options {
+    double walked_m = 0.25;        ///< body displacement that ends `orient`
+    double arm_reach_m = 0.70;     ///< hand-to-target distance that ends `walk`
+    double near_final_m = 0.30;    ///< hand-to-target distance that ends `near`
+    double still_m_s = 0.03;       ///< below this hand speed ...
+    double still_deg_s = 3.0;      ///< ... and this rotation rate the hand is idle
+  };
+  explicit SearchPhaseClock(const Options& options);
+  /// The interval (t_prev, t] of the search clock: the body's distance from its start, the hand's
+  /// distance to the target at t, the hand's speed and rotation rate over the interval.
+  void update(double t_s, double body_moved_m, double hand_distance_m, double hand_speed_m_s, double hand_rate_deg_s);
+  SearchPhase phase() const { return phase_; }
+  const double* seconds() const { return seconds_; }  ///< per SearchPhase
+  const double* idleSeconds() const { return idle_; }
+
+ private:
+  Options o_;
+  SearchPhase phase_ = SearchPhase::orient;
+  double t_ = 0.0;
+  double seconds_[kSearchPhases] = {0, 0, 0, 0};
+  double idle_[kSearchPhases] = {0, 0, 0, 0};
+};
+
 /// Process CPU time of the device's parts over a trial (milliseconds summed over frames).
 struct ClosedLoopCost {
   double render_ms = 0.0;  ///< the simulator (not part of the device)
@@ -191,6 +227,10 @@ struct ClosedLoopResult {
   int estimator_resets = 0;
   double final_pose_error_m = 0.0;  ///< |p̂ − p| after aligning the first poses
   int misreadings = 0;
+  /// The search's time per SearchPhase (they add up to time_s) and, of it, the time the hand was
+  /// still (SearchPhaseClock).
+  double phase_s[kSearchPhases] = {0, 0, 0, 0};
+  double phase_idle_s[kSearchPhases] = {0, 0, 0, 0};
   ClosedLoopCost cost;
 };
 
