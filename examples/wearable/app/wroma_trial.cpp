@@ -72,6 +72,10 @@ void usage() {
                "                    motor (the user pulls the hand back) instead of asking to hold still\n"
                "  --reached-margin  closed loop: \"reached\" only within the reached radius minus the memory's sigma\n"
                "                    (at least 4 cm); else a short reach or shift\n"
+               "  --near-spoken-first closed loop: within reach, before a distance within reach was said, stop the motors\n"
+               "                    and say the distance; vibrate once it has been said\n"
+               "  --centre-behind F closed loop: the stored bowl F of its box's width (metres, at most 0.15) behind\n"
+               "                    the measured surface, along the ray's horizontal part (default 0: off)\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
                "                    towards it, not \"backward\"\n"
                "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
@@ -246,6 +250,10 @@ int main(int argc, char** argv) {
         cl.policy.lost_pull_back = true;
       } else if (a == "--reached-margin") {
         cl.policy.reached_margin = true;
+      } else if (a == "--near-spoken-first") {
+        cl.policy.near_spoken_first = true;
+      } else if (a == "--centre-behind") {
+        cl.guidance.centre_behind_surface = std::stod(value());
       } else if (a == "--behind-lateral") {
         cl.policy.behind_as_lateral = true;
       } else if (a == "--no-walk-while-walking") {
@@ -432,9 +440,10 @@ int main(int argc, char** argv) {
                   cl.policy.no_walk_while_walking ? "on" : "off", cl.policy.aim_before_reach ? "on" : "off",
                   cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
-                  "margin %s\n",
+                  "margin %s, near spoken first %s; stored bowl %.2f of the box width behind the surface\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
-                  cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off");
+                  cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
+                  cl.policy.near_spoken_first ? "on" : "off", cl.guidance.centre_behind_surface);
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -477,7 +486,7 @@ int main(int argc, char** argv) {
           "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
-          "\"glazed_bowl\": %s, \"detect_every\": %d},\n",
+          "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"centre_behind_surface\": %.3f},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -489,7 +498,8 @@ int main(int argc, char** argv) {
           cl.policy.aim_before_reach ? "true" : "false", cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg,
           cl.policy.combined_far_only ? "true" : "false", cl.policy.backward_near_spoken ? "true" : "false",
           cl.policy.lost_pull_back ? "true" : "false", cl.policy.reached_margin ? "true" : "false",
-          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
+          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
+          cl.policy.near_spoken_first ? "true" : "false", cl.guidance.centre_behind_surface);
       extra_json = std::string(buf) + phase_json;
 #endif
     }

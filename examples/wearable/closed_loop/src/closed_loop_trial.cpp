@@ -241,6 +241,13 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     c->haptic.motors = motorsFor(gm.direction);
   }
   const GuidanceOutput& g = c->guidance;
+  if (p.near_spoken_first && !ctx.said_near && g.range_known && g.p_h.norm() <= p.near_m &&
+      (g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward)) {
+    // Say that the target is within reach before any vibration within reach: the motors stop.
+    if (c->text.find(" metres") == std::string::npos) c->text += ", " + metresText(g.p_h.norm());
+    c->haptic = HapticCommand{0, 0};
+    return true;
+  }
   if (p.backward_near_spoken && !ctx.said_near && g.kind == CommandKind::backward && g.range_known &&
       g.p_h.norm() <= p.near_m) {
     // Say that the target is within reach before any backward vibration: spoken only.

@@ -245,6 +245,39 @@ TEST(DevicePolicy, BackwardWithinReachIsSpokenUntilTheUserKnowsItIsNear) {
   EXPECT_EQ(c.haptic.motors, motor::kBackward);
 }
 
+TEST(DevicePolicy, NearSpokenFirstSaysTheDistanceBeforeAnyVibrationWithinReach) {
+  DevicePolicyOptions p;
+  p.proportional = p.say_distance = p.hold = true;
+  p.near_spoken_first = true;
+  // Within reach, no near distance said yet: the motors stop and the distance is said.
+  for (const auto& [p_h, text] : {std::pair{Eigen::Vector3d(0.0, 0.5, 0.35), "move down, 0.6 metres"},
+                                  std::pair{Eigen::Vector3d(0.0, 0.0, 0.5), "forward, 0.5 metres"},
+                                  std::pair{Eigen::Vector3d(0.0, 0.1, -0.5), "move backward, 0.5 metres"}}) {
+    DeviceCommand c = commandFor(p_h);
+    ASSERT_TRUE(c.has_haptic);
+    ASSERT_NE(c.haptic.motors, 0);
+    EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+    EXPECT_EQ(c.text, text);
+    EXPECT_TRUE(c.has_haptic) << "a stop frame";
+    EXPECT_EQ(c.haptic.motors, 0);
+    EXPECT_EQ(c.haptic.duration_ms, 0);
+    EXPECT_LE(ContinuousUser::spokenDistance(c.text).value_or(9.0), p.near_m);
+  }
+  // Once said, the vibration.
+  DeviceCommand c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, true));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
+  // Beyond reach, and with the flag off: the vibration.
+  c = commandFor({0.0, 0.3, 2.0});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  p.near_spoken_first = false;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+}
+
 TEST(DevicePolicy, TrackingLostNextToTheTargetPullsTheHandBack) {
   DevicePolicyOptions p;
   p.lost_pull_back = true;

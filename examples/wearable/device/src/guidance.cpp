@@ -125,6 +125,8 @@ void GuidanceOptions::validate() const {
   require(bearing_consistency_deg >= 0.0 && bearing_consistency_deg < 90.0, "bearing_consistency_deg", "[0, 90)");
   require(sigma_seen_m >= 0.0 && sigma_growth_per_s >= 0.0 && sigma_growth_per_m >= 0.0, "sigma_*", "values >= 0");
   require(uncertain_sigma_m > 0.0, "uncertain_sigma_m", "> 0");
+  require(centre_behind_surface >= 0.0 && centre_behind_surface <= 1.0, "centre_behind_surface", "[0, 1]");
+  require(centre_behind_max_m >= 0.0, "centre_behind_max_m", ">= 0");
 }
 
 DepthPatchResult depthPatchMedian(const cv::Mat& depth, const Eigen::Vector2d& centre, const GuidanceOptions& o) {
@@ -257,7 +259,14 @@ GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_
     const Eigen::Vector3d ray_c = camera_.unproject(Eigen::Vector2d(c.x, c.y));  // (x, y, 1)
     if (depth.valid) {
       // Case I: the patch's median depth is the centre point's z in the camera frame.
-      const Eigen::Vector3d p_c = depth.depth_m * ray_c;
+      Eigen::Vector3d p_c = depth.depth_m * ray_c;
+      if (options_.centre_behind_surface > 0.0) {
+        const double width_m = target->box.width * depth.depth_m / camera_.fx();
+        const double push = std::min(options_.centre_behind_max_m, options_.centre_behind_surface * width_m);
+        Eigen::Vector3d along_w = T_w_c.rotation() * ray_c.normalized();
+        along_w.z() = 0.0;  // |along_w| = cos(elevation of the ray)
+        p_c += push * (T_w_c.rotation().conjugate() * along_w);
+      }
       memory_ = TargetMemory{T_w_c * p_c, true, t_ns, 0.0};
       out = commandForPoint(options_.T_h_c * p_c);
       out.target_case = TargetCase::in_view_depth;

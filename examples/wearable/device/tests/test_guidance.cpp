@@ -177,6 +177,40 @@ TEST(Guidance, CasesOneTwoThreeAndBack) {
   EXPECT_NEAR(out.p_h.norm(), p_w.norm(), 1e-6);
 }
 
+TEST(Guidance, CentreBehindSurfacePushesTheStoredPointAlongTheHorizontalRay) {
+  // A level camera: x right = world −y, y down = world −z, z forward = world x.
+  Eigen::Matrix3d R_level;
+  R_level << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  const Transform level(Eigen::Quaterniond(R_level), Eigen::Vector3d::Zero());
+  GuidanceOptions o = singleFrame();
+  // Off: the near surface 2 m ahead.
+  Guidance off(camera(), Transform::identity(), o);
+  off.update(0, level, {bowlAt(320, 240)}, flatDepth(2.0f));
+  ASSERT_TRUE(off.memory().has_value());
+  EXPECT_NEAR((off.memory()->p_w - Eigen::Vector3d(2.0, 0.0, 0.0)).norm(), 0.0, 1e-9);
+  // A 40 px box at 2 m with f = 500 px is 0.16 m wide: half of it behind the surface.
+  o.centre_behind_surface = 0.5;
+  Guidance g(camera(), Transform::identity(), o);
+  GuidanceOutput out = g.update(0, level, {bowlAt(320, 240)}, flatDepth(2.0f));
+  ASSERT_TRUE(g.memory().has_value());
+  EXPECT_NEAR((g.memory()->p_w - Eigen::Vector3d(2.08, 0.0, 0.0)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(out.distance_m, 2.08, 1e-9);
+  // Capped.
+  o.centre_behind_max_m = 0.05;
+  Guidance capped(camera(), Transform::identity(), o);
+  capped.update(0, level, {bowlAt(320, 240)}, flatDepth(2.0f));
+  EXPECT_NEAR(capped.memory()->p_w.x(), 2.05, 1e-9);
+  // Seen from straight above (camera z = world −z) the ray has no horizontal part: no push.
+  Eigen::Matrix3d R_down;
+  R_down << 0, -1, 0, -1, 0, 0, 0, 0, -1;
+  const Transform down(Eigen::Quaterniond(R_down), Eigen::Vector3d::Zero());
+  Guidance above(camera(), Transform::identity(), o);
+  above.update(0, down, {bowlAt(320, 240)}, flatDepth(0.6f));
+  EXPECT_NEAR((above.memory()->p_w - Eigen::Vector3d(0.0, 0.0, -0.6)).norm(), 0.0, 1e-6);  // depth is float
+  o.centre_behind_surface = 1.5;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+}
+
 TEST(Guidance, RememberedTargetBecomesUncertainWithTimeAndTravel) {
   GuidanceOptions o = singleFrame();
   o.sigma_seen_m = 0.02;

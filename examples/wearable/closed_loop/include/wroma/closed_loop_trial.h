@@ -88,6 +88,13 @@ struct DevicePolicyOptions {
   /// takes the backward motor as "turn round". Once the distance within reach has been said, the
   /// backward motor pulls the hand back.
   bool backward_near_spoken = false;
+  /// Within near_m, as long as the device has not said a distance within reach, a guided command
+  /// (lateral, forward or backward) stops the motors and says its distance ("move down, 0.6
+  /// metres"); the vibrations follow once it has been said. A user who last heard a distance
+  /// beyond reach reads a lateral motor as "aim" (tilt), the forward motor as "walk" and the
+  /// backward one as "turn round"; the vibration is felt a reaction time after its onset, the
+  /// sentence only once said. Generalizes backward_near_spoken.
+  bool near_spoken_first = false;
   /// Tracking lost with the device's last distance to the target within lost_back_within_m: the
   /// pause also runs the backward motor, so that the user pulls the hand back out of the depth
   /// sensor's minimum range (where the estimator cannot initialize) instead of holding still.

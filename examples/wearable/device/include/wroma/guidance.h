@@ -93,6 +93,15 @@ struct GuidanceOptions {
   /// by more than this angle; when it agrees, its range is kept with the fresh bearing.
   double bearing_consistency_deg = 10.0;
 
+  /// Case I: the patch at the box centre measures the object's near surface, not its centre.
+  /// With centre_behind_surface > 0 the stored point moves that fraction of the box's width
+  /// (in metres at the patch's depth: width_px · depth / f_x), at most centre_behind_max_m,
+  /// away from the camera along the ray's horizontal part (gravity along −z of the world
+  /// frame): the full push seen from the side, none from straight above, where the patch sees
+  /// into the object. 0.5 puts a round object's centre half its width behind its near wall.
+  double centre_behind_surface = 0.0;
+  double centre_behind_max_m = 0.15;
+
   /// Case III uncertainty: σ = sigma_seen_m + growth_per_s·(time since seen)
   ///                         + growth_per_m·(distance travelled since seen); uncertain above
   /// uncertain_sigma_m. It stands for VIO drift and for the object having been moved.
