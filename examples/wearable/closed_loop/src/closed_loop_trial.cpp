@@ -56,6 +56,14 @@ double wrapAngle(double a) {
   return std::atan2(std::sin(a), std::cos(a));
 }
 
+/// How long the device takes to say a sentence (words at its speech rate).
+double speakingSeconds(const std::string& text) {
+  std::istringstream is(text);
+  int words = 0;
+  for (std::string w; is >> w;) ++words;
+  return words * 60.0 / EspeakOptions().rate_wpm;
+}
+
 std::string hex(const HapticFrameBytes& b) {
   std::ostringstream os;
   for (size_t i = 0; i < b.size(); ++i) {
@@ -207,6 +215,9 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     }
     return true;
   }
+  // Nothing new while the first distance within reach is being said: a vibration now would be
+  // felt before the sentence is understood.
+  if (p.near_spoken_first && ctx.saying_near) return false;
   if (p.reached_margin && c->guidance.kind == CommandKind::reached) {
     GuidanceOutput& g = c->guidance;
     const double allowed = std::max(p.reached_min_m, ctx.reached_distance_m - g.target_sigma_m);
@@ -574,6 +585,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   bool have_est = false;
   int last_accepted = 0;
   bool said_near = false;      // the last distance the device said was within near_m
+  double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
   double last_range_m = -1.0;  // the device's distance at its last guided command (PolicyContext)
   uint8_t held_motors = 0;     // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
@@ -707,6 +719,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         ctx.said_near = said_near;
         ctx.last_range_m = last_range_m;
         ctx.reached_distance_m = go.reached_distance_m;
+        ctx.saying_near = t < near_said_at_s;
         if (!applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c)) c.reset();
       }
       if (c) {
@@ -737,7 +750,13 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           }
           user->hear(t - t_search0, c->text);
           // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
-          if (const auto d = ContinuousUser::spokenDistance(c->text)) said_near = *d <= o.policy.near_m;
+          if (const auto d = ContinuousUser::spokenDistance(c->text)) {
+            const bool near_now = *d <= o.policy.near_m;
+            if (o.policy.near_spoken_first && near_now && !said_near && !c->paused) {
+              near_said_at_s = t + speakingSeconds(c->text);
+            }
+            said_near = near_now;
+          }
           if (c->text.find("far away") != std::string::npos) said_near = false;
           // What the device last knew of the range; a pull back moves the hand away by its step.
           if (c->paused && c->has_haptic && (c->haptic.motors & motor::kBackward)) {

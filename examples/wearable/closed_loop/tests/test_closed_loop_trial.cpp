@@ -268,6 +268,16 @@ TEST(DevicePolicy, NearSpokenFirstSaysTheDistanceBeforeAnyVibrationWithinReach) 
   EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, true));
   EXPECT_EQ(c.haptic.motors, motor::kDown);
   EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
+  // While that sentence is being said nothing guided goes out; a pause still does.
+  PolicyContext saying;
+  saying.said_near = true;
+  saying.saying_near = true;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_FALSE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), saying, "bowl", &c));
+  DeviceCommand pause;
+  pause.paused = true;
+  pause.text = "tracking lost, scan slowly";
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), saying, "bowl", &pause));
   // Beyond reach, and with the flag off: the vibration.
   c = commandFor({0.0, 0.3, 2.0});
   EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));

@@ -93,7 +93,8 @@ struct DevicePolicyOptions {
   /// metres"); the vibrations follow once it has been said. A user who last heard a distance
   /// beyond reach reads a lateral motor as "aim" (tilt), the forward motor as "walk" and the
   /// backward one as "turn round"; the vibration is felt a reaction time after its onset, the
-  /// sentence only once said. Generalizes backward_near_spoken.
+  /// sentence only once said. No guided command goes out while that sentence is being said
+  /// (PolicyContext::saying_near). Generalizes backward_near_spoken.
   bool near_spoken_first = false;
   /// Tracking lost with the device's last distance to the target within lost_back_within_m: the
   /// pause also runs the backward motor, so that the user pulls the hand back out of the depth
@@ -116,6 +117,7 @@ struct PolicyContext {
   bool said_near = false;            ///< the last distance the device said was within near_m
   double last_range_m = -1.0;        ///< the device's distance to the target at its last guided command (-1: none)
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
+  bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
