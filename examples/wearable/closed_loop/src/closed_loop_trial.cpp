@@ -584,10 +584,10 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   rgbdvio::Transform last_est;
   bool have_est = false;
   int last_accepted = 0;
-  bool said_near = false;      // the last distance the device said was within near_m
+  bool said_near = false;        // the last distance the device said was within near_m
   double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
-  double last_range_m = -1.0;  // the device's distance at its last guided command (PolicyContext)
-  uint8_t held_motors = 0;     // DevicePolicyOptions::hold: the running lateral pattern
+  double last_range_m = -1.0;    // the device's distance at its last guided command (PolicyContext)
+  uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
   SearchPhaseClock::Options phase_o;
@@ -800,8 +800,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       const double ts = t - t_search0;
       if (result.time_within_reach_s < 0.0 && d <= o.user.arm_reach_m) result.time_within_reach_s = ts;
       const double speed = (T_w_c.translation() - T_w_c_prev.translation()).norm() / frame_period;
-      const double rate_deg =
-          T_w_c_prev.rotation().angularDistance(T_w_c.rotation()) / kDeg / frame_period;
+      const double rate_deg = T_w_c_prev.rotation().angularDistance(T_w_c.rotation()) / kDeg / frame_period;
       phases.update(ts, (user->hand().body_xy - body_start).norm(), d, speed, rate_deg);
       for (int p = 0; p < kSearchPhases; ++p) {
         result.phase_s[p] = phases.seconds()[p];

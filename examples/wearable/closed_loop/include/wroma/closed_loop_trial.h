@@ -177,11 +177,11 @@ const char* toString(SearchPhase phase);
 class SearchPhaseClock {
  public:
   struct Options {
-    double walked_m = 0.25;        ///< body displacement that ends `orient`
-    double arm_reach_m = 0.70;     ///< hand-to-target distance that ends `walk`
-    double near_final_m = 0.30;    ///< hand-to-target distance that ends `near`
-    double still_m_s = 0.03;       ///< below this hand speed ...
-    double still_deg_s = 3.0;      ///< ... and this rotation rate the hand is idle
+    double walked_m = 0.25;      ///< body displacement that ends `orient`
+    double arm_reach_m = 0.70;   ///< hand-to-target distance that ends `walk`
+    double near_final_m = 0.30;  ///< hand-to-target distance that ends `near`
+    double still_m_s = 0.03;     ///< below this hand speed ...
+    double still_deg_s = 3.0;    ///< ... and this rotation rate the hand is idle
   };
   explicit SearchPhaseClock(const Options& options);
   /// The interval (t_prev, t] of the search clock: the body's distance from its start, the hand's
