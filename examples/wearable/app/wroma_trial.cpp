@@ -72,6 +72,10 @@ void usage() {
                "                    motor (the user pulls the hand back) instead of asking to hold still\n"
                "  --reached-margin  closed loop: \"reached\" only within the reached radius minus the memory's sigma\n"
                "                    (at least 4 cm); else a short reach or shift\n"
+               "  --near-spoken-first closed loop: within reach, before a distance within reach was said, stop the motors\n"
+               "                    and say the distance; vibrate once it has been said\n"
+               "  --centre-behind F closed loop: the stored bowl F of its box's width (metres, at most 0.15) behind\n"
+               "                    the measured surface, along the ray's horizontal part (default 0: off)\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
                "                    towards it, not \"backward\"\n"
                "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
@@ -246,6 +250,10 @@ int main(int argc, char** argv) {
         cl.policy.lost_pull_back = true;
       } else if (a == "--reached-margin") {
         cl.policy.reached_margin = true;
+      } else if (a == "--near-spoken-first") {
+        cl.policy.near_spoken_first = true;
+      } else if (a == "--centre-behind") {
+        cl.guidance.centre_behind_surface = std::stod(value());
       } else if (a == "--behind-lateral") {
         cl.policy.behind_as_lateral = true;
       } else if (a == "--no-walk-while-walking") {
@@ -319,7 +327,9 @@ int main(int argc, char** argv) {
 #ifdef WROMA_HAVE_CLOSED_LOOP
       csv_header +=
           ",misreadings,haptic_frames_sent,haptic_frames_accepted,detector_frames_bowl_visible,"
-          "detector_frames_bowl_detected,detector_false_boxes,init_time_s,estimator_resets,frames,wall_s";
+          "detector_frames_bowl_detected,detector_false_boxes,init_time_s,estimator_resets,frames,wall_s,"
+          "phase_orient_s,phase_walk_s,phase_near_s,phase_final_s,idle_orient_s,idle_walk_s,idle_near_s,"
+          "idle_final_s";
       // The device on one core per trial (the cost figure), OpenCV's own threads off:
       // the trial's thread CPU times then hold all of its work.
       cv::setNumThreads(1);
@@ -329,6 +339,9 @@ int main(int argc, char** argv) {
       std::vector<double> latency;
       double c_front = 0, c_window = 0, c_det = 0, c_guid = 0, c_render = 0, c_user = 0;
       int frames = 0;
+      // The successes' time per search phase (SearchPhaseClock) and, of it, the hand still.
+      int phase_n = 0;
+      double phase_sum[wroma::kSearchPhases] = {0, 0, 0, 0}, idle_sum[wroma::kSearchPhases] = {0, 0, 0, 0};
       // Trials are independent: `jobs` threads take them in turn (each trial has its own scene,
       // renderer, estimator and detector); the rows come out in seed order.
       std::vector<wroma::ClosedLoopResult> results(static_cast<size_t>(trials));
@@ -385,7 +398,19 @@ int main(int argc, char** argv) {
                       r.haptic_frames_sent, r.haptic_frames_accepted, r.detector_frames_bowl_visible,
                       r.detector_frames_bowl_detected, r.detector_false_boxes, r.init_time_s, r.estimator_resets,
                       r.cost.frames, wall);
-        csv_with.push_back(line);
+        std::string row = line;
+        for (const double* v : {r.phase_s, r.phase_idle_s}) {
+          for (int p = 0; p < wroma::kSearchPhases; ++p) {
+            char cell[32];
+            std::snprintf(cell, sizeof(cell), ",%.2f", v[p]);
+            row += cell;
+          }
+        }
+        csv_with.push_back(row);
+        if (r.success) {
+          ++phase_n;
+          for (int p = 0; p < wroma::kSearchPhases; ++p) phase_sum[p] += r.phase_s[p], idle_sum[p] += r.phase_idle_s[p];
+        }
         std::fprintf(stderr,
                      "wroma_trial: closed-loop trial %d/%d (seed %llu): %s in %.1f s, %d commands, bowl detected "
                      "on %d of %d detector frames it was in view, pose error %.2f m; %.0f s wall\n",
@@ -415,9 +440,10 @@ int main(int argc, char** argv) {
                   cl.policy.no_walk_while_walking ? "on" : "off", cl.policy.aim_before_reach ? "on" : "off",
                   cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
-                  "margin %s\n",
+                  "margin %s, near spoken first %s; stored bowl %.2f of the box width behind the surface\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
-                  cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off");
+                  cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
+                  cl.policy.near_spoken_first ? "on" : "off", cl.guidance.centre_behind_surface);
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -432,9 +458,21 @@ int main(int argc, char** argv) {
           det_frames, c_guid / std::max(1, det_frames), c_render / frames, c_user / frames);
       std::printf(
           "latency frame -> command: mean %.1f ms, p99 %.1f ms (%zu commands); CPU share of the device: "
-          "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n\n",
+          "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n",
           mean_lat, percentile(latency, 0.99), latency.size(), 100 * c_front / device, 100 * c_window / device,
           100 * c_det / device, 100 * c_guid / device);
+      std::string phase_json = "  \"phases_s\": {\"successes\": " + std::to_string(phase_n);
+      std::printf("phases (mean over the %d successes, s; of it the hand still):", phase_n);
+      for (int p = 0; p < wroma::kSearchPhases; ++p) {
+        const double m = phase_n ? phase_sum[p] / phase_n : 0.0, idle = phase_n ? idle_sum[p] / phase_n : 0.0;
+        const char* name = wroma::toString(static_cast<wroma::SearchPhase>(p));
+        std::printf("%s %s %.1f (%.1f still)", p ? "," : "", name, m, idle);
+        char cell[128];
+        std::snprintf(cell, sizeof(cell), ", \"%s\": %.3f, \"%s_still\": %.3f", name, m, name, idle);
+        phase_json += cell;
+      }
+      phase_json += "},\n";
+      std::printf("\n\n");
       char buf[4096];
       std::snprintf(
           buf, sizeof(buf),
@@ -448,7 +486,7 @@ int main(int argc, char** argv) {
           "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
-          "\"glazed_bowl\": %s, \"detect_every\": %d},\n",
+          "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"centre_behind_surface\": %.3f},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -460,8 +498,9 @@ int main(int argc, char** argv) {
           cl.policy.aim_before_reach ? "true" : "false", cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg,
           cl.policy.combined_far_only ? "true" : "false", cl.policy.backward_near_spoken ? "true" : "false",
           cl.policy.lost_pull_back ? "true" : "false", cl.policy.reached_margin ? "true" : "false",
-          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every);
-      extra_json = buf;
+          cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
+          cl.policy.near_spoken_first ? "true" : "false", cl.guidance.centre_behind_surface);
+      extra_json = std::string(buf) + phase_json;
 #endif
     }
     const Summary a = summarizeRows(rows_with);

@@ -56,6 +56,14 @@ double wrapAngle(double a) {
   return std::atan2(std::sin(a), std::cos(a));
 }
 
+/// How long the device takes to say a sentence (words at its speech rate).
+double speakingSeconds(const std::string& text) {
+  std::istringstream is(text);
+  int words = 0;
+  for (std::string w; is >> w;) ++words;
+  return words * 60.0 / EspeakOptions().rate_wpm;
+}
+
 std::string hex(const HapticFrameBytes& b) {
   std::ostringstream os;
   for (size_t i = 0; i < b.size(); ++i) {
@@ -207,6 +215,9 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     }
     return true;
   }
+  // Nothing new while the first distance within reach is being said: a vibration now would be
+  // felt before the sentence is understood.
+  if (p.near_spoken_first && ctx.saying_near) return false;
   if (p.reached_margin && c->guidance.kind == CommandKind::reached) {
     GuidanceOutput& g = c->guidance;
     const double allowed = std::max(p.reached_min_m, ctx.reached_distance_m - g.target_sigma_m);
@@ -241,6 +252,13 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     c->haptic.motors = motorsFor(gm.direction);
   }
   const GuidanceOutput& g = c->guidance;
+  if (p.near_spoken_first && !ctx.said_near && g.range_known && g.p_h.norm() <= p.near_m &&
+      (g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward)) {
+    // Say that the target is within reach before any vibration within reach: the motors stop.
+    if (c->text.find(" metres") == std::string::npos) c->text += ", " + metresText(g.p_h.norm());
+    c->haptic = HapticCommand{0, 0};
+    return true;
+  }
   if (p.backward_near_spoken && !ctx.said_near && g.kind == CommandKind::backward && g.range_known &&
       g.p_h.norm() <= p.near_m) {
     // Say that the target is within reach before any backward vibration: spoken only.
@@ -326,6 +344,40 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
 }
 
 }  // namespace
+
+const char* toString(SearchPhase phase) {
+  switch (phase) {
+    case SearchPhase::orient:
+      return "orient";
+    case SearchPhase::walk:
+      return "walk";
+    case SearchPhase::near:
+      return "near";
+    case SearchPhase::final:
+      return "final";
+  }
+  return "?";
+}
+
+SearchPhaseClock::SearchPhaseClock(const Options& options) : o_(options) {
+  require(o_.walked_m > 0.0 && o_.arm_reach_m > o_.near_final_m && o_.near_final_m > 0.0,
+          "SearchPhaseClock::Options: expected walked_m > 0 and arm_reach_m > near_final_m > 0");
+  require(o_.still_m_s >= 0.0 && o_.still_deg_s >= 0.0, "SearchPhaseClock::Options: expected still_* >= 0");
+}
+
+void SearchPhaseClock::update(double t_s, double body_moved_m, double hand_distance_m, double hand_speed_m_s,
+                              double hand_rate_deg_s) {
+  require(t_s >= t_, "SearchPhaseClock::update: time went backwards");
+  const double dt = t_s - t_;
+  t_ = t_s;
+  const int k = static_cast<int>(phase_);
+  seconds_[k] += dt;
+  if (hand_speed_m_s < o_.still_m_s && hand_rate_deg_s < o_.still_deg_s) idle_[k] += dt;
+  // Milestones are first passages: a phase never returns.
+  if (phase_ == SearchPhase::orient && body_moved_m >= o_.walked_m) phase_ = SearchPhase::walk;
+  if (phase_ < SearchPhase::near && hand_distance_m <= o_.arm_reach_m) phase_ = SearchPhase::near;
+  if (phase_ < SearchPhase::final && hand_distance_m <= o_.near_final_m) phase_ = SearchPhase::final;
+}
 
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, bool walking,
                        const std::string& label, DeviceCommand* command, bool said_near) {
@@ -532,11 +584,16 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   rgbdvio::Transform last_est;
   bool have_est = false;
   int last_accepted = 0;
-  bool said_near = false;      // the last distance the device said was within near_m
-  double last_range_m = -1.0;  // the device's distance at its last guided command (PolicyContext)
-  uint8_t held_motors = 0;     // DevicePolicyOptions::hold: the running lateral pattern
+  bool said_near = false;        // the last distance the device said was within near_m
+  double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
+  double last_range_m = -1.0;    // the device's distance at its last guided command (PolicyContext)
+  uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
+  SearchPhaseClock::Options phase_o;
+  phase_o.arm_reach_m = o.user.arm_reach_m;
+  SearchPhaseClock phases(phase_o);
+  Eigen::Vector2d body_start = Eigen::Vector2d::Zero();
 
   for (size_t k = 0;; ++k) {
     const double t = dk + static_cast<double>(k + 1) * frame_period;
@@ -554,6 +611,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     if (t_escort0 >= 0.0 && t_search0 < 0.0 && t >= t_escort0 + prelude.escortDuration()) {
       t_search0 = t;
       user = std::make_unique<ContinuousUser>(o.user, prelude.at(0.0, prelude.escortDuration()), seed);
+      body_start = user->hand().body_xy;
       scheduler = std::make_unique<CommandScheduler>(sched_o);  // the first search command at once
       if (log != nullptr) *log << "closed loop, seed " << seed << ": search from t = " << t << " s\n";
     }
@@ -661,6 +719,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         ctx.said_near = said_near;
         ctx.last_range_m = last_range_m;
         ctx.reached_distance_m = go.reached_distance_m;
+        ctx.saying_near = t < near_said_at_s;
         if (!applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c)) c.reset();
       }
       if (c) {
@@ -691,7 +750,13 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           }
           user->hear(t - t_search0, c->text);
           // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
-          if (const auto d = ContinuousUser::spokenDistance(c->text)) said_near = *d <= o.policy.near_m;
+          if (const auto d = ContinuousUser::spokenDistance(c->text)) {
+            const bool near_now = *d <= o.policy.near_m;
+            if (o.policy.near_spoken_first && near_now && !said_near && !c->paused) {
+              near_said_at_s = t + speakingSeconds(c->text);
+            }
+            said_near = near_now;
+          }
           if (c->text.find("far away") != std::string::npos) said_near = false;
           // What the device last knew of the range; a pull back moves the hand away by its step.
           if (c->paused && c->has_haptic && (c->haptic.motors & motor::kBackward)) {
@@ -734,6 +799,13 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       const double d = (T_w_c.translation() - bowl).norm();
       const double ts = t - t_search0;
       if (result.time_within_reach_s < 0.0 && d <= o.user.arm_reach_m) result.time_within_reach_s = ts;
+      const double speed = (T_w_c.translation() - T_w_c_prev.translation()).norm() / frame_period;
+      const double rate_deg = T_w_c_prev.rotation().angularDistance(T_w_c.rotation()) / kDeg / frame_period;
+      phases.update(ts, (user->hand().body_xy - body_start).norm(), d, speed, rate_deg);
+      for (int p = 0; p < kSearchPhases; ++p) {
+        result.phase_s[p] = phases.seconds()[p];
+        result.phase_idle_s[p] = phases.idleSeconds()[p];
+      }
       result.final_distance_m = d;
       if (d <= o.user.grasp_radius_m) {
         result.success = true;

@@ -245,6 +245,49 @@ TEST(DevicePolicy, BackwardWithinReachIsSpokenUntilTheUserKnowsItIsNear) {
   EXPECT_EQ(c.haptic.motors, motor::kBackward);
 }
 
+TEST(DevicePolicy, NearSpokenFirstSaysTheDistanceBeforeAnyVibrationWithinReach) {
+  DevicePolicyOptions p;
+  p.proportional = p.say_distance = p.hold = true;
+  p.near_spoken_first = true;
+  // Within reach, no near distance said yet: the motors stop and the distance is said.
+  for (const auto& [p_h, text] : {std::pair{Eigen::Vector3d(0.0, 0.5, 0.35), "move down, 0.6 metres"},
+                                  std::pair{Eigen::Vector3d(0.0, 0.0, 0.5), "forward, 0.5 metres"},
+                                  std::pair{Eigen::Vector3d(0.0, 0.1, -0.5), "move backward, 0.5 metres"}}) {
+    DeviceCommand c = commandFor(p_h);
+    ASSERT_TRUE(c.has_haptic);
+    ASSERT_NE(c.haptic.motors, 0);
+    EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+    EXPECT_EQ(c.text, text);
+    EXPECT_TRUE(c.has_haptic) << "a stop frame";
+    EXPECT_EQ(c.haptic.motors, 0);
+    EXPECT_EQ(c.haptic.duration_ms, 0);
+    EXPECT_LE(ContinuousUser::spokenDistance(c.text).value_or(9.0), p.near_m);
+  }
+  // Once said, the vibration.
+  DeviceCommand c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, true));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
+  // While that sentence is being said nothing guided goes out; a pause still does.
+  PolicyContext saying;
+  saying.said_near = true;
+  saying.saying_near = true;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_FALSE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), saying, "bowl", &c));
+  DeviceCommand pause;
+  pause.paused = true;
+  pause.text = "tracking lost, scan slowly";
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), saying, "bowl", &pause));
+  // Beyond reach, and with the flag off: the vibration.
+  c = commandFor({0.0, 0.3, 2.0});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  p.near_spoken_first = false;
+  c = commandFor({0.0, 0.5, 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), false, "bowl", &c, false));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+}
+
 TEST(DevicePolicy, TrackingLostNextToTheTargetPullsTheHandBack) {
   DevicePolicyOptions p;
   p.lost_pull_back = true;
@@ -311,6 +354,44 @@ TEST(DevicePolicy, ReachedOnlyWithinTheRadiusLessTheMemorysSigma) {
   c.guidance.target_sigma_m = 0.05;
   EXPECT_TRUE(applyDevicePolicy(DevicePolicyOptions(), Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
   EXPECT_EQ(c.guidance.kind, CommandKind::reached);
+}
+
+TEST(SearchPhaseClock, SplitsTheSearchAtTheMilestonesAndCountsTheStillHand) {
+  SearchPhaseClock::Options o;
+  SearchPhaseClock c(o);
+  // 2 s turning on the spot (the hand moves, the body does not), of which 0.5 s still.
+  c.update(0.0, 0.0, 4.0, 0.0, 0.0);
+  c.update(0.5, 0.0, 4.0, 0.0, 0.0);
+  c.update(2.0, 0.30, 4.0, 0.0, 40.0);  // the body has walked 0.3 m: orient ends
+  EXPECT_EQ(c.phase(), SearchPhase::walk);
+  c.update(6.0, 3.0, 0.65, 0.7, 0.0);  // within arm's reach
+  EXPECT_EQ(c.phase(), SearchPhase::near);
+  c.update(7.0, 3.0, 0.65, 0.0, 0.0);  // 1 s still (a sentence being said)
+  c.update(9.0, 3.0, 0.40, 0.1, 0.0);
+  c.update(10.0, 3.0, 0.28, 0.1, 0.0);
+  EXPECT_EQ(c.phase(), SearchPhase::final);
+  c.update(11.0, 3.0, 0.50, 0.1, 0.0);  // back out: a phase never returns
+  EXPECT_EQ(c.phase(), SearchPhase::final);
+  c.update(12.0, 3.0, 0.09, 0.02, 1.0);
+  const double* s = c.seconds();
+  const double* idle = c.idleSeconds();
+  EXPECT_DOUBLE_EQ(s[0], 2.0);
+  EXPECT_DOUBLE_EQ(s[1], 4.0);
+  EXPECT_DOUBLE_EQ(s[2], 4.0);
+  EXPECT_DOUBLE_EQ(s[3], 2.0);
+  EXPECT_DOUBLE_EQ(s[0] + s[1] + s[2] + s[3], 12.0);
+  EXPECT_DOUBLE_EQ(idle[0], 0.5);
+  EXPECT_DOUBLE_EQ(idle[1], 0.0);
+  EXPECT_DOUBLE_EQ(idle[2], 1.0);
+  EXPECT_DOUBLE_EQ(idle[3], 1.0);
+  // A start within reach skips orient and walk.
+  SearchPhaseClock d(o);
+  d.update(0.0, 0.0, 0.5, 0.0, 0.0);
+  EXPECT_EQ(d.phase(), SearchPhase::near);
+  EXPECT_THROW(d.update(-1.0, 0.0, 0.5, 0.0, 0.0), rgbdvio::ConfigError);
+  o.near_final_m = 0.8;
+  EXPECT_THROW(SearchPhaseClock{o}, rgbdvio::ConfigError);
+  EXPECT_STREQ(toString(SearchPhase::near), "near");
 }
 
 TEST(ClosedLoopOptions, ValidateRejectsBadFields) {

@@ -88,6 +88,14 @@ struct DevicePolicyOptions {
   /// takes the backward motor as "turn round". Once the distance within reach has been said, the
   /// backward motor pulls the hand back.
   bool backward_near_spoken = false;
+  /// Within near_m, as long as the device has not said a distance within reach, a guided command
+  /// (lateral, forward or backward) stops the motors and says its distance ("move down, 0.6
+  /// metres"); the vibrations follow once it has been said. A user who last heard a distance
+  /// beyond reach reads a lateral motor as "aim" (tilt), the forward motor as "walk" and the
+  /// backward one as "turn round"; the vibration is felt a reaction time after its onset, the
+  /// sentence only once said. No guided command goes out while that sentence is being said
+  /// (PolicyContext::saying_near). Generalizes backward_near_spoken.
+  bool near_spoken_first = false;
   /// Tracking lost with the device's last distance to the target within lost_back_within_m: the
   /// pause also runs the backward motor, so that the user pulls the hand back out of the depth
   /// sensor's minimum range (where the estimator cannot initialize) instead of holding still.
@@ -109,6 +117,7 @@ struct PolicyContext {
   bool said_near = false;            ///< the last distance the device said was within near_m
   double last_range_m = -1.0;        ///< the device's distance to the target at its last guided command (-1: none)
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
+  bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
@@ -154,6 +163,42 @@ struct ClosedLoopOptions {
   void validate() const;
 };
 
+/// Where a guided search spends its time, on the search clock, split at milestones of the true
+/// motion: `orient` until the person first walks (the body 0.25 m from where it started: the turn
+/// towards the target), `walk` until the hand is first within arm's reach, `near` until it is
+/// first within near_final_m (the hand brought down and across to the target), `final` until the
+/// grasp or the limit. A milestone passed early (e.g. a start within reach) skips its phase.
+/// Each phase also counts the time the hand was still (idle: waiting for a sentence or a
+/// reaction, or holding still).
+enum class SearchPhase { orient = 0, walk = 1, near = 2, final = 3 };
+constexpr int kSearchPhases = 4;
+const char* toString(SearchPhase phase);
+
+class SearchPhaseClock {
+ public:
+  struct Options {
+    double walked_m = 0.25;      ///< body displacement that ends `orient`
+    double arm_reach_m = 0.70;   ///< hand-to-target distance that ends `walk`
+    double near_final_m = 0.30;  ///< hand-to-target distance that ends `near`
+    double still_m_s = 0.03;     ///< below this hand speed ...
+    double still_deg_s = 3.0;    ///< ... and this rotation rate the hand is idle
+  };
+  explicit SearchPhaseClock(const Options& options);
+  /// The interval (t_prev, t] of the search clock: the body's distance from its start, the hand's
+  /// distance to the target at t, the hand's speed and rotation rate over the interval.
+  void update(double t_s, double body_moved_m, double hand_distance_m, double hand_speed_m_s, double hand_rate_deg_s);
+  SearchPhase phase() const { return phase_; }
+  const double* seconds() const { return seconds_; }  ///< per SearchPhase
+  const double* idleSeconds() const { return idle_; }
+
+ private:
+  Options o_;
+  SearchPhase phase_ = SearchPhase::orient;
+  double t_ = 0.0;
+  double seconds_[kSearchPhases] = {0, 0, 0, 0};
+  double idle_[kSearchPhases] = {0, 0, 0, 0};
+};
+
 /// Process CPU time of the device's parts over a trial (milliseconds summed over frames).
 struct ClosedLoopCost {
   double render_ms = 0.0;  ///< the simulator (not part of the device)
@@ -191,6 +236,10 @@ struct ClosedLoopResult {
   int estimator_resets = 0;
   double final_pose_error_m = 0.0;  ///< |p̂ − p| after aligning the first poses
   int misreadings = 0;
+  /// The search's time per SearchPhase (they add up to time_s) and, of it, the time the hand was
+  /// still (SearchPhaseClock).
+  double phase_s[kSearchPhases] = {0, 0, 0, 0};
+  double phase_idle_s[kSearchPhases] = {0, 0, 0, 0};
   ClosedLoopCost cost;
 };
 
