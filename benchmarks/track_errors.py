@@ -32,27 +32,13 @@ import argparse
 import csv
 import glob
 import os
-import re
 import sys
 
 import cv2
 import numpy as np
 
+from calibration_yaml import yaml_matrix, yaml_scalar
 from trajectory_math import rotation_matrix
-
-
-def yaml_matrix(text, key):
-    m = re.search(key + r":.*?data:\s*\[([^\]]*)\]", text, re.S)
-    if not m:
-        sys.exit(f"calibration.yaml: no {key}")
-    return np.array([float(x) for x in m.group(1).replace("\n", " ").split(",")])
-
-
-def yaml_scalar(text, key):
-    m = re.search(r"^\s*" + key + r":\s*([-+0-9.eE]+)", text, re.M)
-    if not m:
-        sys.exit(f"calibration.yaml: no {key}")
-    return float(m.group(1))
 
 
 def exp_so3(r):
