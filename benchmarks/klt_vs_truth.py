@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from calibration_yaml import yaml_matrix, yaml_scalar
-from trajectory_math import rotation_matrix
+from trajectory_math import interpolate_pose
 
 
 def main():
@@ -45,12 +45,7 @@ def main():
 
     def T_w_c(t_ns):
         t = 1e-9 * t_ns
-        i = int(np.clip(np.searchsorted(gt[:, 0], t) - 1, 0, len(gt) - 2))
-        a = (t - gt[i, 0]) / (gt[i + 1, 0] - gt[i, 0])
-        q0, q1 = gt[i, 4:8], gt[i + 1, 4:8]
-        q1 = q1 if q0 @ q1 > 0 else -q1
-        R_w_b = rotation_matrix((1 - a) * q0 + a * q1)
-        p_w_b = (1 - a) * gt[i, 1:4] + a * gt[i + 1, 1:4]
+        R_w_b, p_w_b = interpolate_pose(gt, t)
         return R_w_b @ R_b_c, R_w_b @ p_b_c + p_w_b
 
     def image(k):

@@ -22,3 +22,14 @@ def umeyama(src, dst, with_scale):
     R = U @ W @ Vt
     s = (sv * np.diag(W)).sum() / ((S ** 2).sum() / len(src)) if with_scale else 1.0
     return R, md - s * R @ ms, s
+
+
+def interpolate_pose(gt, t):
+    """(R_w_b, p_w_b) at time t (s) from rows (t, p, q(x, y, z, w)) of a TUM trajectory: the
+    neighbouring poses blended linearly (quaternions on the same hemisphere, renormalized by
+    rotation_matrix); clamped to the first or last interval outside it."""
+    i = int(np.clip(np.searchsorted(gt[:, 0], t) - 1, 0, len(gt) - 2))
+    a = (t - gt[i, 0]) / (gt[i + 1, 0] - gt[i, 0])
+    q0, q1 = gt[i, 4:8], gt[i + 1, 4:8]
+    q1 = q1 if q0 @ q1 > 0 else -q1
+    return rotation_matrix((1 - a) * q0 + a * q1), (1 - a) * gt[i, 1:4] + a * gt[i + 1, 1:4]
