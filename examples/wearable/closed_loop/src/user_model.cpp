@@ -92,11 +92,15 @@ void ContinuousUser::feel(double t_on_s, uint8_t motors, double duration_s) {
                                [](double t, const Stimulus& x) { return t < x.t_s; });
     pending_.insert(it, std::move(s));
   };
-  insert({on, 0, felt, ""});
+  // The running pattern is replaced now: it does not stop on its own any more.
+  pending_.erase(std::remove_if(pending_.begin(), pending_.end(),
+                                [&](const Stimulus& x) { return x.kind == 2 && x.stops_s > t_on_s; }),
+                 pending_.end());
+  insert({on, 0, felt, "", 0.0});
   if (felt != 0 && duration_s > 0.0) {
-    // The end of the vibration is felt after its own reaction time; a later onset supersedes it.
+    // The end of the vibration is felt after its own reaction time.
     const double off = std::max(on, t_on_s + duration_s + reactionTime());
-    insert({off, 2, felt, ""});
+    insert({off, 2, felt, "", t_on_s + duration_s});
   }
 }
 
@@ -105,7 +109,7 @@ void ContinuousUser::hear(double t_s, const std::string& sentence) {
   int words = 0;
   for (std::string w; is >> w;) ++words;
   const double spoken_s = words * 60.0 / o_.speech_rate_wpm;
-  Stimulus s{t_s + spoken_s + reactionTime(), 1, 0, sentence};
+  Stimulus s{t_s + spoken_s + reactionTime(), 1, 0, sentence, 0.0};
   auto it =
       std::upper_bound(pending_.begin(), pending_.end(), s.t_s, [](double t, const Stimulus& x) { return t < x.t_s; });
   pending_.insert(it, std::move(s));

@@ -175,6 +175,31 @@ TEST(ContinuousUser, FarForwardWalksTheSpokenDistanceAtWalkingSpeed) {
   EXPECT_NEAR(peak, o.walk_speed_m_s, 0.02);
 }
 
+TEST(ContinuousUser, APatternReplacedByTheSameMotorsIsFeltAsOne) {
+  ContinuousUserOptions o;
+  o.walk_heading_sd_deg = 0.0;
+  o.misread_probability = 0.0;
+  // The forward motor far away: a walk while it runs. Four 1 s patterns, each sent 0.8 s after
+  // the last, vibrate without a break from 0 to 3.4 s: the walk must not stop in between.
+  ContinuousUser user(o, standing(), 17);
+  double slowest = 1e9, last = 0.0;
+  for (int i = 0; i <= 52; ++i) {
+    const double t = 0.05 * i;
+    user.advanceTo(t);
+    if (i % 16 == 0) user.feel(t, motor::kForward, 1.0);  // at 0, 0.8, 1.6 and 2.4 s
+    // At full speed from about 1.1 s (a reaction time, then 0.7 s of acceleration).
+    if (t > 1.5) slowest = std::min(slowest, (user.hand().p.x() - last) / 0.05);
+    last = user.hand().p.x();
+  }
+  EXPECT_NEAR(slowest, o.walk_speed_m_s, 0.02) << "the walk paused where one pattern replaced the next";
+  // Once the last pattern has ended (and been felt to end), the walk stops.
+  user.advanceTo(6.0);
+  const double stopped = user.hand().p.x();
+  user.advanceTo(7.0);
+  EXPECT_DOUBLE_EQ(user.hand().p.x(), stopped);
+  EXPECT_GT(stopped, 1.5);
+}
+
 TEST(ContinuousUser, MisreadsOnlyNeighbouringMotorsAtTheParameterizedRate) {
   ContinuousUserOptions o;
   o.misread_probability = 0.1;

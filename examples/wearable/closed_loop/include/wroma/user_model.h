@@ -76,7 +76,9 @@ class ContinuousUser {
  public:
   ContinuousUser(const ContinuousUserOptions& options, const HandState& start, uint64_t seed);
 
-  /// A vibration pattern started at `t_on_s` with `motors` for `duration_s` (0 = stop).
+  /// A vibration pattern started at `t_on_s` with `motors` for `duration_s` (0 = stop). It
+  /// replaces the pattern running at t_on_s, as the motor unit does: that one never ends on its
+  /// own, so with the same motors the vibration is felt as one.
   void feel(double t_on_s, uint8_t motors, double duration_s);
   /// A sentence that started at `t_s`.
   void hear(double t_s, const std::string& sentence);
@@ -98,9 +100,10 @@ class ContinuousUser {
  private:
   struct Stimulus {
     double t_s;  ///< when it takes effect (after the reaction time)
-    int kind;    ///< 0 motors, 1 sentence
+    int kind;    ///< 0 motors, 1 sentence, 2 the end of a vibration
     uint8_t motors;
     std::string sentence;
+    double stops_s = 0.0;  ///< kind 2: when the vibration stops at the motors
   };
   void step(double dt);
   void apply(const Stimulus& s);
