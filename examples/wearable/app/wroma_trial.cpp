@@ -57,7 +57,8 @@ void usage() {
                "                    (--period 1 --proportional --combined --say-distance --walk-horizontal) or\n"
                "                    reach (better plus --hold --behind-lateral --no-walk-while-walking\n"
                "                    --confirm-window 6) or aim (reach plus --aim) or near (reach plus\n"
-               "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin);\n"
+               "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin) or steer\n"
+               "                    (near plus --steer-by-heading --aim-by-axes --aim-max-pitch 55);\n"
                "                    flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
@@ -74,6 +75,12 @@ void usage() {
                "                    (at least 4 cm); else a short reach or shift\n"
                "  --near-spoken-first closed loop: within reach, before a distance within reach was said, stop the motors\n"
                "                    and say the distance; vibrate once it has been said\n"
+               "  --steer-by-heading closed loop: beyond 1.5 m steer by the horizontal bearing only: forward within\n"
+               "                    10 deg, else left or right (also when the bowl is behind), no up or down\n"
+               "  --heading-beyond M closed loop: with --steer-by-heading, the distance beyond which it steers (1.5)\n"
+               "  --aim-by-axes     closed loop: within 1.5 m, before a distance within reach was said, turn, then tilt\n"
+               "                    the device at the bowl (no distance said within reach), then forward along the\n"
+               "                    axis (a reach within 0.7 m, else a walk); not below --aim-max-pitch\n"
                "  --centre-behind F closed loop: the stored bowl F of its box's width (metres, at most 0.15) behind\n"
                "                    the measured surface, along the ray's horizontal part (default 0: off)\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
@@ -220,21 +227,25 @@ int main(int argc, char** argv) {
         if (v == "paper") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.guidance.confirm_window = 0;
-        } else if (v == "better" || v == "reach" || v == "aim" || v == "near") {
+        } else if (v == "better" || v == "reach" || v == "aim" || v == "near" || v == "steer") {
           cl.policy = wroma::DevicePolicyOptions();
           cl.policy.period_s = 1.0;
           cl.policy.proportional = cl.policy.combined = cl.policy.say_distance = cl.policy.walk_horizontal = true;
-          if (v == "reach" || v == "aim" || v == "near") {
+          if (v == "reach" || v == "aim" || v == "near" || v == "steer") {
             cl.policy.hold = cl.policy.behind_as_lateral = cl.policy.no_walk_while_walking = true;
             cl.guidance.confirm_window = 6;
           }
           if (v == "aim") cl.policy.aim_before_reach = true;
-          if (v == "near") {
+          if (v == "near" || v == "steer") {
             cl.policy.combined_far_only = cl.policy.backward_near_spoken = true;
             cl.policy.lost_pull_back = cl.policy.reached_margin = true;
           }
+          if (v == "steer") {
+            cl.policy.steer_by_heading = cl.policy.aim_by_axes = true;
+            cl.policy.aim_max_pitch_deg = 55.0;
+          }
         } else {
-          throw rgbdvio::ConfigError("--policy: expected paper, better, reach, aim or near, got " + v);
+          throw rgbdvio::ConfigError("--policy: expected paper, better, reach, aim, near or steer, got " + v);
         }
       } else if (a == "--aim") {
         cl.policy.aim_before_reach = true;
@@ -252,6 +263,12 @@ int main(int argc, char** argv) {
         cl.policy.reached_margin = true;
       } else if (a == "--near-spoken-first") {
         cl.policy.near_spoken_first = true;
+      } else if (a == "--steer-by-heading") {
+        cl.policy.steer_by_heading = true;
+      } else if (a == "--aim-by-axes") {
+        cl.policy.aim_by_axes = true;
+      } else if (a == "--heading-beyond") {
+        cl.policy.heading_beyond_m = std::stod(value());
       } else if (a == "--centre-behind") {
         cl.guidance.centre_behind_surface = std::stod(value());
       } else if (a == "--behind-lateral") {
@@ -440,10 +457,14 @@ int main(int argc, char** argv) {
                   cl.policy.no_walk_while_walking ? "on" : "off", cl.policy.aim_before_reach ? "on" : "off",
                   cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
-                  "margin %s, near spoken first %s; stored bowl %.2f of the box width behind the surface\n",
+                  "margin %s, near spoken first %s, steer by heading %s (beyond %.1f m, forward within %.0f deg), aim by "
+                  "axes %s; stored bowl "
+                  "%.2f of the box width behind the surface\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
                   cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
-                  cl.policy.near_spoken_first ? "on" : "off", cl.guidance.centre_behind_surface);
+                  cl.policy.near_spoken_first ? "on" : "off", cl.policy.steer_by_heading ? "on" : "off",
+                  cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "on" : "off",
+                  cl.guidance.centre_behind_surface);
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -486,7 +507,8 @@ int main(int argc, char** argv) {
           "\"walk_horizontal\": %s, \"hold\": %s, \"behind_as_lateral\": %s, \"no_walk_while_walking\": %s, "
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
-          "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"centre_behind_surface\": %.3f},\n",
+          "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
+          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"centre_behind_surface\": %.3f},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -499,7 +521,9 @@ int main(int argc, char** argv) {
           cl.policy.combined_far_only ? "true" : "false", cl.policy.backward_near_spoken ? "true" : "false",
           cl.policy.lost_pull_back ? "true" : "false", cl.policy.reached_margin ? "true" : "false",
           cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
-          cl.policy.near_spoken_first ? "true" : "false", cl.guidance.centre_behind_surface);
+          cl.policy.near_spoken_first ? "true" : "false", cl.policy.steer_by_heading ? "true" : "false",
+          cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
+          cl.guidance.centre_behind_surface);
       extra_json = std::string(buf) + phase_json;
 #endif
     }

@@ -200,6 +200,101 @@ class OnlineImu {
   Eigen::Vector3d bg_, ba_;
 };
 
+/// DevicePolicyOptions::steer_by_heading: the command for a far target from its horizontal
+/// bearing. Returns whether to send it, or nothing when it does not apply (near, unknown range,
+/// not a guided direction, the device pointing nearly straight up or down).
+std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
+                                   const std::string& label, DeviceCommand* c) {
+  GuidanceOutput& g = c->guidance;
+  const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
+  if (!guided || !g.range_known || g.p_h.norm() <= p.heading_beyond_m) return std::nullopt;
+  const Eigen::Vector2d heading = R_w_h.col(2).head<2>();  // the view axis, horizontally
+  const Eigen::Vector2d to_target = (R_w_h * g.p_h).head<2>();
+  if (heading.norm() < 0.3 || to_target.norm() < 1e-6) return std::nullopt;
+  // Counter-clockwise seen from above (gravity along -z): positive is to the left.
+  const double bearing_deg =
+      std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(), heading.dot(to_target)) / kDeg;
+  const double say_m = p.walk_horizontal ? to_target.norm() : g.p_h.norm();
+  // The forward motor keeps the user walking while it runs: as long as the walk to the aiming
+  // distance takes. Each command replaces the running pattern, so the walk goes on without a
+  // break and ends with the last one.
+  const auto walk_ms = [&] {
+    const double s = (g.p_h.norm() - p.heading_beyond_m) / p.heading_walk_m_per_s;
+    return static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * s), p.proportional_min_ms,
+                                                    p.hold ? p.hold_max_ms : p.pattern_ms));
+  };
+  if (std::abs(bearing_deg) <= p.heading_dead_deg) {
+    g.kind = CommandKind::forward;
+    c->text = g.newly_found ? label + " found, walk forward" : "walk forward";
+    c->haptic = HapticCommand{motor::kForward, walk_ms()};
+  } else {
+    g.kind = CommandKind::lateral;
+    g.direction = bearing_deg > 0.0 ? Direction::left : Direction::right;
+    g.newly_found = false;
+    c->text = guidanceSentence(g, label);
+    c->haptic.motors = motorsFor(g.direction);
+    c->haptic.duration_ms = p.pattern_ms;
+    if (p.proportional) {
+      c->haptic.duration_ms = static_cast<uint16_t>(std::clamp<double>(
+          std::round(1000.0 * std::abs(bearing_deg) / p.proportional_deg_per_s), p.proportional_min_ms,
+          p.hold ? p.hold_max_ms : p.pattern_ms));
+    }
+    if (p.combined && std::abs(bearing_deg) <= p.combined_max_deg) {
+      c->haptic.motors = static_cast<uint8_t>(c->haptic.motors | motor::kForward);
+      c->text += ", walk forward";
+    } else if (p.say_distance) {
+      c->text += ", " + metresText(say_m);
+    }
+  }
+  c->has_haptic = !(p.speech_for_approach && g.p_h.norm() > p.haptic_within_m);
+  return true;
+}
+
+/// DevicePolicyOptions::aim_by_axes: within heading_beyond_m and before a near distance was
+/// said, the command that turns, then tilts, then moves along the axis. Returns whether to send
+/// it, or nothing when it does not apply.
+std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx,
+                              const std::string& label, DeviceCommand* c) {
+  GuidanceOutput& g = c->guidance;
+  const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
+  const double range = g.p_h.norm();
+  if (!guided || !g.range_known || ctx.said_near || range > p.heading_beyond_m || range <= 0.0) return std::nullopt;
+  const Eigen::Vector3d axis = R_w_h.col(2), to_target = R_w_h * g.p_h;
+  const Eigen::Vector2d heading = axis.head<2>();
+  if (heading.norm() < 0.3 || to_target.head<2>().norm() < 1e-6) return std::nullopt;
+  const double elevation_deg = std::atan2(to_target.z(), to_target.head<2>().norm()) / kDeg;
+  if (elevation_deg < -p.aim_max_pitch_deg) return std::nullopt;  // straight below: shift instead
+  const double bearing_deg = std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(),
+                                        heading.dot(to_target.head<2>())) /
+                             kDeg;
+  const double pitch_deg = std::atan2(axis.z(), heading.norm()) / kDeg;
+  const double tilt_deg = elevation_deg - pitch_deg;
+  const bool near = range <= p.near_m;
+  const auto pattern = [&](double angle_deg, double rate_deg_s) {
+    return static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * std::abs(angle_deg) / rate_deg_s),
+                                                    p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
+  };
+  g.newly_found = false;
+  if (std::abs(bearing_deg) > p.aim_axes_dead_deg || std::abs(tilt_deg) > p.aim_axes_dead_deg) {
+    const bool turn = std::abs(bearing_deg) > p.aim_axes_dead_deg;
+    g.kind = CommandKind::lateral;
+    g.direction = turn ? (bearing_deg > 0.0 ? Direction::left : Direction::right)
+                       : (tilt_deg > 0.0 ? Direction::up : Direction::down);
+    c->text = guidanceSentence(g, label);
+    if (!near && p.say_distance) c->text += ", " + metresText(range);
+    c->haptic = HapticCommand{motorsFor(g.direction), turn ? pattern(bearing_deg, p.proportional_deg_per_s)
+                                                           : pattern(tilt_deg, p.proportional_tilt_deg_per_s)};
+  } else {
+    // Aimed: a reach along the axis, at most the arm's length.
+    g.kind = CommandKind::forward;
+    g.distance_m = std::min(range, p.near_m);
+    c->text = guidanceSentence(g, label);
+    c->haptic = HapticCommand{motor::kForward, p.pattern_ms};
+  }
+  c->has_haptic = true;
+  return true;
+}
+
 /// The device's policy on top of the scheduler's command (DevicePolicyOptions, PolicyContext).
 /// Returns false when the command is not to be sent at all.
 bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx,
@@ -240,6 +335,13 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
     }
   }
   if (!c->has_haptic || c->haptic.duration_ms == 0) return true;
+  if (p.steer_by_heading) {
+    if (const std::optional<bool> steered = steerByHeading(p, R_w_h, label, c)) return *steered;
+  }
+  if (p.aim_by_axes && ctx.reaching) return false;  // the reach asked for is under way
+  if (p.aim_by_axes) {
+    if (const std::optional<bool> aimed = aimByAxes(p, R_w_h, ctx, label, c)) return *aimed;
+  }
   if (p.behind_as_lateral && c->guidance.kind == CommandKind::backward && c->guidance.range_known &&
       c->guidance.p_h.norm() <= p.behind_lateral_within_m &&
       std::hypot(c->guidance.p_h.x(), c->guidance.p_h.y()) > 0.5 * std::abs(c->guidance.p_h.z())) {
@@ -412,6 +514,11 @@ void DevicePolicyOptions::validate() const {
   require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
           "DevicePolicyOptions.lost_back_*: expected lost_back_within_m > 0 and lost_back_step_m > 0");
   require(reached_min_m > 0.0, "DevicePolicyOptions.reached_min_m: expected > 0");
+  require(reach_settle_s >= 0.0 && reach_settle_max_s >= reach_settle_s,
+          "DevicePolicyOptions.reach_settle_*: expected 0 <= reach_settle_s <= reach_settle_max_s");
+  require(aim_axes_dead_deg > 0.0 && aim_axes_dead_deg < 90.0, "DevicePolicyOptions.aim_axes_dead_deg: expected (0, 90)");
+  require(heading_beyond_m > 0.0 && heading_dead_deg > 0.0 && heading_dead_deg < 90.0 && heading_walk_m_per_s > 0.0,
+          "DevicePolicyOptions.heading_*: expected heading_beyond_m > 0, 0 < heading_dead_deg < 90, walk speed > 0");
 }
 
 void ClosedLoopOptions::validate() const {
@@ -586,6 +693,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   int last_accepted = 0;
   bool said_near = false;        // the last distance the device said was within near_m
   double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
+  double reach_said_at_s = -1e9;  // aim_by_axes: when the sentence of the last aimed reach ends
   double last_range_m = -1.0;    // the device's distance at its last guided command (PolicyContext)
   uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
@@ -613,6 +721,9 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       user = std::make_unique<ContinuousUser>(o.user, prelude.at(0.0, prelude.escortDuration()), seed);
       body_start = user->hand().body_xy;
       scheduler = std::make_unique<CommandScheduler>(sched_o);  // the first search command at once
+      // The user felt nothing of the escort's patterns: none of them holds back the first command.
+      held_motors = 0;
+      held_until_s = -1.0;
       if (log != nullptr) *log << "closed loop, seed " << seed << ": search from t = " << t << " s\n";
     }
     if (log != nullptr && k % 150 == 0) {
@@ -720,21 +831,23 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         ctx.last_range_m = last_range_m;
         ctx.reached_distance_m = go.reached_distance_m;
         ctx.saying_near = t < near_said_at_s;
+        const bool still = !r.has_pose || r.state.v_w_b.norm() < o.policy.walking_speed_m_s;
+        ctx.reaching = t < reach_said_at_s + o.policy.reach_settle_s ||
+                       (!still && t < reach_said_at_s + o.policy.reach_settle_max_s);
         if (!applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c)) c.reset();
       }
       if (c) {
         // One pattern per correction: the running lateral pattern is not repeated.
         const bool lateral_pattern = !c->paused && c->has_haptic && c->guidance.kind == CommandKind::lateral &&
                                      c->haptic.motors != 0 && c->haptic.duration_ms > 0;
-        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) c.reset();
-      }
-      if (c) {
-        if (c->has_haptic) {
-          const bool lateral_pattern = !c->paused && c->guidance.kind == CommandKind::lateral &&
-                                       c->haptic.motors != 0 && c->haptic.duration_ms > 0;
+        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) {
+          c.reset();
+        } else if (c->has_haptic) {
           held_motors = lateral_pattern ? c->haptic.motors : 0;
           held_until_s = t + 1e-3 * c->haptic.duration_ms;
         }
+      }
+      if (c) {
         std::string bytes;
         const uint32_t now_ms = static_cast<uint32_t>(std::llround(t * 1000.0));
         if (c->has_haptic) bytes = hex(haptics.send(c->haptic));
@@ -752,6 +865,10 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
           if (const auto d = ContinuousUser::spokenDistance(c->text)) {
             const bool near_now = *d <= o.policy.near_m;
+            if (o.policy.aim_by_axes && near_now && !said_near && !c->paused &&
+                c->guidance.kind == CommandKind::forward) {
+              reach_said_at_s = t + speakingSeconds(c->text);
+            }
             if (o.policy.near_spoken_first && near_now && !said_near && !c->paused) {
               near_said_at_s = t + speakingSeconds(c->text);
             }

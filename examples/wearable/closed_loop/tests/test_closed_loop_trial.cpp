@@ -288,6 +288,130 @@ TEST(DevicePolicy, NearSpokenFirstSaysTheDistanceBeforeAnyVibrationWithinReach) 
   EXPECT_EQ(c.haptic.motors, motor::kDown);
 }
 
+/// The hand frame's rotation of a device looking along world +x (gravity along −z), pitched by
+/// `pitch_deg` (up positive): camera x to the right, y down, z the view axis.
+Eigen::Matrix3d levelHandLookingAlongX(double pitch_deg) {
+  const double a = pitch_deg * M_PI / 180.0;
+  Eigen::Matrix3d R;
+  R.col(0) = Eigen::Vector3d(0.0, -1.0, 0.0);
+  R.col(1) = Eigen::Vector3d(std::sin(a), 0.0, -std::cos(a));
+  R.col(2) = Eigen::Vector3d(std::cos(a), 0.0, std::sin(a));
+  return R;
+}
+
+TEST(DevicePolicy, SteerByHeadingFarAwayTurnsAndWalksByTheBearingAlone) {
+  DevicePolicyOptions p;
+  p.proportional = p.combined = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;
+  p.steer_by_heading = true;
+  const Eigen::Matrix3d level = levelHandLookingAlongX(0.0);
+  // 4 m ahead and 0.5 m below: the paper's guidance says "down"; here the forward motor for the
+  // walk to heading_beyond_m at 0.7 m/s, also while the user walks (it keeps the walk going),
+  // and no distance.
+  DeviceCommand c = commandFor({0.0, 0.5, 4.0});
+  ASSERT_EQ(c.guidance.kind, CommandKind::lateral);
+  ASSERT_EQ(c.guidance.direction, Direction::down);
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::forward);
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * (std::hypot(0.5, 4.0) - p.heading_beyond_m) / 0.7, 0.5);
+  EXPECT_EQ(c.text, "walk forward");
+  c = commandFor({0.0, 0.5, 4.0});
+  EXPECT_TRUE(applyDevicePolicy(p, level, true, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  // 0.35 m short of heading_beyond_m: the pattern lasts that walk at 0.7 m/s.
+  c = commandFor({0.0, 0.0, p.heading_beyond_m + 0.35});
+  EXPECT_TRUE(applyDevicePolicy(p, level, true, "bowl", &c));
+  EXPECT_EQ(c.haptic.duration_ms, 500);
+  // The device pitched down 30 deg, the target level 3 m ahead: "up" for the paper, a walk here.
+  const double s30 = std::sin(M_PI / 6.0), c30 = std::cos(M_PI / 6.0);
+  c = commandFor({0.0, -3.0 * s30, 3.0 * c30});
+  ASSERT_EQ(c.guidance.direction, Direction::up);
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(-30.0), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  EXPECT_EQ(c.text, "walk forward");
+  // Behind and to the left (146.3 deg): turn left for the angle at 60 deg/s, not "backward".
+  c = commandFor({-2.0, 0.5, -3.0});
+  ASSERT_EQ(c.guidance.kind, CommandKind::backward);
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::lateral);
+  EXPECT_EQ(c.haptic.motors, motor::kLeft);
+  EXPECT_EQ(c.haptic.duration_ms, 2438);
+  EXPECT_EQ(c.text, "move left, 3.6 metres");
+  // 15 deg to the right: turn while walking.
+  c = commandFor({std::tan(M_PI / 12.0) * 3.0, 0.5, 3.0});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kRight | motor::kForward);
+  EXPECT_EQ(c.haptic.duration_ms, 250);
+  EXPECT_EQ(c.text, "move right, walk forward");
+  // Within heading_beyond_m, or with the flag off: the paper's direction.
+  c = commandFor({0.0, 0.5, 1.2});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  p.steer_by_heading = false;
+  c = commandFor({-2.0, 0.5, -3.0});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kBackward);
+}
+
+TEST(DevicePolicy, AimByAxesTurnsThenTiltsThenGoesAlongTheAxis) {
+  DevicePolicyOptions p;
+  p.proportional = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;
+  p.aim_by_axes = true;
+  p.aim_max_pitch_deg = 55.0;
+  const auto command = [](const Eigen::Matrix3d& R_w_h, const Eigen::Vector3d& d_w) {
+    return commandFor(R_w_h.transpose() * d_w);
+  };
+  const Eigen::Matrix3d level = levelHandLookingAlongX(0.0);
+  const double c30 = std::cos(M_PI / 6.0), s30 = std::sin(M_PI / 6.0);
+  // 0.4 m away horizontally, 30 deg to the left, 0.4 m below: turn first, no distance said.
+  DeviceCommand c = command(level, {0.4 * c30, 0.4 * s30, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.text, "move left");
+  EXPECT_EQ(c.haptic.motors, motor::kLeft);
+  EXPECT_EQ(c.haptic.duration_ms, 500);
+  // Heading right, 45 deg below the axis: tilt for 45 deg at 30 deg/s.
+  c = command(level, {0.4, 0.0, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.text, "move down");
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.haptic.duration_ms, 1500);
+  // Aimed: the reach along the axis, with its distance.
+  const Eigen::Matrix3d down45 = levelHandLookingAlongX(-45.0);
+  c = command(down45, {0.4, 0.0, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, down45, false, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 0.6 metres");
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  // Beyond reach and aimed: a reach of the arm's length along the axis.
+  const Eigen::Matrix3d down22 = levelHandLookingAlongX(-std::atan2(0.4, 1.0) * 180.0 / M_PI);
+  c = command(down22, {1.0, 0.0, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, down22, false, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 0.7 metres");
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  // While the reach asked for is under way nothing guided goes out; a pause still does.
+  PolicyContext reaching;
+  reaching.reaching = true;
+  c = command(down45, {0.4, 0.0, -0.4});
+  EXPECT_FALSE(applyDevicePolicy(p, down45, reaching, "bowl", &c));
+  DeviceCommand pause;
+  pause.paused = true;
+  pause.text = "tracking lost, scan slowly";
+  EXPECT_TRUE(applyDevicePolicy(p, down45, reaching, "bowl", &pause));
+  // Once a distance within reach was said, or with the target nearly straight below: the other
+  // options (none here: the paper's command, a shift down).
+  c = command(level, {0.4, 0.0, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c, true));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_EQ(c.text, "move down, 0.6 metres");
+  c = command(level, {0.1, 0.0, -0.5});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.text, "move down, 0.5 metres");
+  // Off: the paper's command.
+  p.aim_by_axes = false;
+  c = command(level, {0.4 * c30, 0.4 * s30, -0.4});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown | motor::kLeft);
+}
+
 TEST(DevicePolicy, TrackingLostNextToTheTargetPullsTheHandBack) {
   DevicePolicyOptions p;
   p.lost_pull_back = true;
@@ -418,6 +542,9 @@ TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   o = ClosedLoopOptions();
   o.policy.reached_min_m = -0.01;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.heading_dead_deg = 90.0;
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   EXPECT_NO_THROW(ClosedLoopOptions().validate());
   EXPECT_TRUE(ClosedLoopOptions().glazed_bowl);

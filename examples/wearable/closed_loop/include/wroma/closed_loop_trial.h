@@ -108,6 +108,39 @@ struct DevicePolicyOptions {
   /// (a short reach or a shift), so that an uncertain memory is not called reached at its edge.
   bool reached_margin = false;
   double reached_min_m = 0.04;
+  /// Beyond heading_beyond_m (the device's distance to a target of known range) the command
+  /// steers by the horizontal bearing alone, the direction a walk takes: the device's pitch
+  /// does not change where the user walks, so no "up" or "down" goes out there, and a target
+  /// behind the hand is turned to ("move left" or "right", the shorter way) instead of "move
+  /// backward", which the user reads as a half turn to either side. Within heading_dead_deg of
+  /// the heading: "walk forward", the forward motor for as long as the walk to heading_beyond_m
+  /// takes at heading_walk_m_per_s (at most pattern_ms, or hold_max_ms with `hold`; each
+  /// command replaces the running pattern, so the user walks on without a break), so that the walk ends where the aim begins instead of a spoken distance short
+  /// of the target, which leaves the hand above it; no distance is said with a forward motor.
+  /// Otherwise left or right, with the forward motor as well within combined_max_deg when
+  /// `combined`, a pattern of the bearing over proportional_deg_per_s when `proportional`, and
+  /// the distance in the sentence when `say_distance`.
+  bool steer_by_heading = false;
+  double heading_beyond_m = 1.5;
+  double heading_dead_deg = 10.0;
+  double heading_walk_m_per_s = 0.7;
+  /// Within heading_beyond_m, until a distance within near_m has been said: aim the device's
+  /// axis at the target one axis at a time, then reach (or walk) along it. First the heading
+  /// (left or right, a pattern of the bearing over proportional_deg_per_s), then the pitch (up
+  /// or down, the elevation error over proportional_tilt_deg_per_s), each only beyond
+  /// aim_axes_dead_deg; the sentences name no distance within near_m, so the user, who last
+  /// heard one beyond reach, turns and tilts the device instead of shifting the hand. Once the
+  /// axis points at the target: "forward, D metres", a reach along it, of the distance within
+  /// near_m and of near_m beyond it (the user steps after the hand; the rest is reached after
+  /// it). A target more than aim_max_pitch_deg below the hand cannot be aimed at: the other
+  /// options decide then. After the reach is asked for, no guided command goes out until its
+  /// sentence has been said, reach_settle_s more have passed and the hand is still (below
+  /// walking_speed_m_s by the estimator), at most reach_settle_max_s after the sentence: a
+  /// command from the pose before the reach would undo it.
+  bool aim_by_axes = false;
+  double aim_axes_dead_deg = 8.0;
+  double reach_settle_s = 0.6;
+  double reach_settle_max_s = 3.0;
   void validate() const;
 };
 
@@ -118,6 +151,7 @@ struct PolicyContext {
   double last_range_m = -1.0;        ///< the device's distance to the target at its last guided command (-1: none)
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
   bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
+  bool reaching = false;             ///< an aimed reach was asked for and the hand has not come to rest (aim_by_axes)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
