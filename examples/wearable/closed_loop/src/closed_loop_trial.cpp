@@ -200,6 +200,23 @@ class OnlineImu {
   Eigen::Vector3d bg_, ba_;
 };
 
+/// A pattern lasting `amount` at `rate` (an angle at degrees per second, a distance at metres
+/// per second), within the policy's bounds (longer with `hold`).
+uint16_t proportionalMs(const DevicePolicyOptions& p, double amount, double rate) {
+  return static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * std::abs(amount) / rate), p.proportional_min_ms,
+                                                  p.hold ? p.hold_max_ms : p.pattern_ms));
+}
+
+/// The angle from the view axis to the target seen from above (gravity along −z), in degrees,
+/// positive to the left; nothing when the device points nearly straight up or down or the
+/// target is straight above or below.
+std::optional<double> horizontalBearingDeg(const Eigen::Matrix3d& R_w_h, const Eigen::Vector3d& p_h) {
+  const Eigen::Vector2d heading = R_w_h.col(2).head<2>();
+  const Eigen::Vector2d to_target = (R_w_h * p_h).head<2>();
+  if (heading.norm() < 0.3 || to_target.norm() < 1e-6) return std::nullopt;
+  return std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(), heading.dot(to_target)) / kDeg;
+}
+
 /// DevicePolicyOptions::steer_by_heading: the command for a far target from its horizontal
 /// bearing. Returns whether to send it, or nothing when it does not apply (near, unknown range,
 /// not a guided direction, the device pointing nearly straight up or down).
@@ -208,25 +225,18 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
   GuidanceOutput& g = c->guidance;
   const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
   if (!guided || !g.range_known || g.p_h.norm() <= p.heading_beyond_m) return std::nullopt;
-  const Eigen::Vector2d heading = R_w_h.col(2).head<2>();  // the view axis, horizontally
-  const Eigen::Vector2d to_target = (R_w_h * g.p_h).head<2>();
-  if (heading.norm() < 0.3 || to_target.norm() < 1e-6) return std::nullopt;
-  // Counter-clockwise seen from above (gravity along -z): positive is to the left.
-  const double bearing_deg =
-      std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(), heading.dot(to_target)) / kDeg;
-  const double say_m = p.walk_horizontal ? to_target.norm() : g.p_h.norm();
-  // The forward motor keeps the user walking while it runs: as long as the walk to the aiming
-  // distance takes. Each command replaces the running pattern, so the walk goes on without a
-  // break and ends with the last one.
-  const auto walk_ms = [&] {
-    const double s = (g.p_h.norm() - p.heading_beyond_m) / p.heading_walk_m_per_s;
-    return static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * s), p.proportional_min_ms,
-                                                    p.hold ? p.hold_max_ms : p.pattern_ms));
-  };
+  const std::optional<double> bearing = horizontalBearingDeg(R_w_h, g.p_h);
+  if (!bearing) return std::nullopt;
+  const double bearing_deg = *bearing;
+  const double say_m = p.walk_horizontal ? (R_w_h * g.p_h).head<2>().norm() : g.p_h.norm();
   if (std::abs(bearing_deg) <= p.heading_dead_deg) {
+    // The forward motor keeps the user walking while it runs: as long as the walk to the aiming
+    // distance takes. Each command replaces the running pattern, so the walk goes on without a
+    // break and ends with the last one.
     g.kind = CommandKind::forward;
     c->text = g.newly_found ? label + " found, walk forward" : "walk forward";
-    c->haptic = HapticCommand{motor::kForward, walk_ms()};
+    c->haptic = HapticCommand{motor::kForward,
+                              proportionalMs(p, g.p_h.norm() - p.heading_beyond_m, p.heading_walk_m_per_s)};
   } else {
     g.kind = CommandKind::lateral;
     g.direction = bearing_deg > 0.0 ? Direction::left : Direction::right;
@@ -234,11 +244,7 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
     c->text = guidanceSentence(g, label);
     c->haptic.motors = motorsFor(g.direction);
     c->haptic.duration_ms = p.pattern_ms;
-    if (p.proportional) {
-      c->haptic.duration_ms = static_cast<uint16_t>(std::clamp<double>(
-          std::round(1000.0 * std::abs(bearing_deg) / p.proportional_deg_per_s), p.proportional_min_ms,
-          p.hold ? p.hold_max_ms : p.pattern_ms));
-    }
+    if (p.proportional) c->haptic.duration_ms = proportionalMs(p, bearing_deg, p.proportional_deg_per_s);
     if (p.combined && std::abs(bearing_deg) <= p.combined_max_deg) {
       c->haptic.motors = static_cast<uint8_t>(c->haptic.motors | motor::kForward);
       c->text += ", walk forward";
@@ -259,21 +265,14 @@ std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3
   const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
   const double range = g.p_h.norm();
   if (!guided || !g.range_known || ctx.said_near || range > p.heading_beyond_m || range <= 0.0) return std::nullopt;
+  const std::optional<double> bearing = horizontalBearingDeg(R_w_h, g.p_h);
+  if (!bearing) return std::nullopt;
+  const double bearing_deg = *bearing;
   const Eigen::Vector3d axis = R_w_h.col(2), to_target = R_w_h * g.p_h;
-  const Eigen::Vector2d heading = axis.head<2>();
-  if (heading.norm() < 0.3 || to_target.head<2>().norm() < 1e-6) return std::nullopt;
   const double elevation_deg = std::atan2(to_target.z(), to_target.head<2>().norm()) / kDeg;
   if (elevation_deg < -p.aim_max_pitch_deg) return std::nullopt;  // straight below: shift instead
-  const double bearing_deg = std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(),
-                                        heading.dot(to_target.head<2>())) /
-                             kDeg;
-  const double pitch_deg = std::atan2(axis.z(), heading.norm()) / kDeg;
-  const double tilt_deg = elevation_deg - pitch_deg;
+  const double tilt_deg = elevation_deg - std::atan2(axis.z(), axis.head<2>().norm()) / kDeg;
   const bool near = range <= p.near_m;
-  const auto pattern = [&](double angle_deg, double rate_deg_s) {
-    return static_cast<uint16_t>(std::clamp<double>(std::round(1000.0 * std::abs(angle_deg) / rate_deg_s),
-                                                    p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
-  };
   g.newly_found = false;
   if (std::abs(bearing_deg) > p.aim_axes_dead_deg || std::abs(tilt_deg) > p.aim_axes_dead_deg) {
     const bool turn = std::abs(bearing_deg) > p.aim_axes_dead_deg;
@@ -282,8 +281,8 @@ std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3
                        : (tilt_deg > 0.0 ? Direction::up : Direction::down);
     c->text = guidanceSentence(g, label);
     if (!near && p.say_distance) c->text += ", " + metresText(range);
-    c->haptic = HapticCommand{motorsFor(g.direction), turn ? pattern(bearing_deg, p.proportional_deg_per_s)
-                                                           : pattern(tilt_deg, p.proportional_tilt_deg_per_s)};
+    c->haptic = HapticCommand{motorsFor(g.direction), turn ? proportionalMs(p, bearing_deg, p.proportional_deg_per_s)
+                                                           : proportionalMs(p, tilt_deg, p.proportional_tilt_deg_per_s)};
   } else {
     // Aimed: a reach along the axis, at most the arm's length.
     g.kind = CommandKind::forward;
