@@ -312,7 +312,8 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   // Nothing new while the first distance within reach is being said: a vibration now would be
   // felt before the sentence is understood.
   if (p.near_spoken_first && ctx.saying_near) return false;
-  if (p.reached_margin && c->guidance.kind == CommandKind::reached) {
+  const bool stalled = p.reached_after_commands > 0 && ctx.commands_within_radius >= p.reached_after_commands;
+  if (p.reached_margin && c->guidance.kind == CommandKind::reached && !stalled) {
     GuidanceOutput& g = c->guidance;
     const double allowed = std::max(p.reached_min_m, ctx.reached_distance_m - g.target_sigma_m);
     if (g.p_h.norm() > allowed) {
@@ -513,6 +514,7 @@ void DevicePolicyOptions::validate() const {
   require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
           "DevicePolicyOptions.lost_back_*: expected lost_back_within_m > 0 and lost_back_step_m > 0");
   require(reached_min_m > 0.0, "DevicePolicyOptions.reached_min_m: expected > 0");
+  require(reached_after_commands >= 0, "DevicePolicyOptions.reached_after_commands: expected >= 0");
   require(reach_settle_s >= 0.0 && reach_settle_max_s >= reach_settle_s,
           "DevicePolicyOptions.reach_settle_*: expected 0 <= reach_settle_s <= reach_settle_max_s");
   require(aim_axes_dead_deg > 0.0 && aim_axes_dead_deg < 90.0, "DevicePolicyOptions.aim_axes_dead_deg: expected (0, 90)");
@@ -694,6 +696,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
   double reach_said_at_s = -1e9;  // aim_by_axes: when the sentence of the last aimed reach ends
   double last_range_m = -1.0;    // the device's distance at its last guided command (PolicyContext)
+  int commands_within_radius = 0;  // guided commands in a row within the reached radius (PolicyContext)
   uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
   const int min_visible_pixels = 150;
@@ -830,21 +833,20 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         ctx.last_range_m = last_range_m;
         ctx.reached_distance_m = go.reached_distance_m;
         ctx.saying_near = t < near_said_at_s;
+        ctx.commands_within_radius = commands_within_radius;
         const bool still = !r.has_pose || r.state.v_w_b.norm() < o.policy.walking_speed_m_s;
         ctx.reaching = t < reach_said_at_s + o.policy.reach_settle_s ||
                        (!still && t < reach_said_at_s + o.policy.reach_settle_max_s);
-        if (!applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c)) c.reset();
-      }
-      if (c) {
+        bool send = applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c);
         // One pattern per correction: the running lateral pattern is not repeated.
         const bool lateral_pattern = !c->paused && c->has_haptic && c->guidance.kind == CommandKind::lateral &&
                                      c->haptic.motors != 0 && c->haptic.duration_ms > 0;
-        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) {
-          c.reset();
-        } else if (c->has_haptic) {
+        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) send = false;
+        if (send && c->has_haptic) {
           held_motors = lateral_pattern ? c->haptic.motors : 0;
           held_until_s = t + 1e-3 * c->haptic.duration_ms;
         }
+        if (!send) c.reset();
       }
       if (c) {
         std::string bytes;
@@ -879,6 +881,10 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
             last_range_m += o.policy.lost_back_step_m;
           } else if (!c->paused && c->guidance.range_known) {
             last_range_m = c->guidance.p_h.norm();
+          }
+          if (!c->paused) {
+            const bool within = c->guidance.range_known && c->guidance.p_h.norm() <= go.reached_distance_m;
+            commands_within_radius = within ? commands_within_radius + 1 : 0;
           }
         }
         last_accepted = unit.framesAccepted();

@@ -478,6 +478,15 @@ TEST(DevicePolicy, ReachedOnlyWithinTheRadiusLessTheMemorysSigma) {
   c.guidance.target_sigma_m = 0.05;
   EXPECT_TRUE(applyDevicePolicy(DevicePolicyOptions(), Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
   EXPECT_EQ(c.guidance.kind, CommandKind::reached);
+  // After reached_after_commands guided commands in a row within the radius: "reached".
+  p.reached_after_commands = 3;
+  for (int n : {2, 3}) {
+    ctx.commands_within_radius = n;
+    c = commandFor({0.0, 0.02, 0.07});
+    c.guidance.target_sigma_m = 0.05;
+    EXPECT_TRUE(applyDevicePolicy(p, Eigen::Matrix3d::Identity(), ctx, "bowl", &c));
+    EXPECT_EQ(c.guidance.kind, n == 3 ? CommandKind::reached : CommandKind::forward) << n;
+  }
 }
 
 TEST(SearchPhaseClock, SplitsTheSearchAtTheMilestonesAndCountsTheStillHand) {

@@ -106,8 +106,12 @@ struct DevicePolicyOptions {
   /// "reached" only when the device's distance is within reached_distance_m − the target's σ
   /// (GuidanceOutput::target_sigma_m), at least reached_min_m; otherwise the command for the point
   /// (a short reach or a shift), so that an uncertain memory is not called reached at its edge.
+  /// With reached_after_commands > 0: once that many guided commands in a row were made within
+  /// reached_distance_m, "reached" is said within that radius whatever the margin. The memory
+  /// cannot guide more finely than its error; the user then feels around the spot.
   bool reached_margin = false;
   double reached_min_m = 0.04;
+  int reached_after_commands = 0;
   /// Beyond heading_beyond_m (the device's distance to a target of known range) the command
   /// steers by the horizontal bearing alone, the direction a walk takes: the device's pitch
   /// does not change where the user walks, so no "up" or "down" goes out there, and a target
@@ -152,6 +156,7 @@ struct PolicyContext {
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
   bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
   bool reaching = false;             ///< an aimed reach was asked for and the hand has not come to rest (aim_by_axes)
+  int commands_within_radius = 0;    ///< guided commands in a row made within reached_distance_m (reached_after_commands)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
