@@ -119,8 +119,9 @@ struct DevicePolicyOptions {
   /// backward", which the user reads as a half turn to either side. Within heading_dead_deg of
   /// the heading: "walk forward", the forward motor for as long as the walk to heading_beyond_m
   /// takes at heading_walk_m_per_s (at most pattern_ms, or hold_max_ms with `hold`; each
-  /// command replaces the running pattern, so the user walks on without a break), so that the walk ends where the aim begins instead of a spoken distance short
-  /// of the target, which leaves the hand above it; no distance is said with a forward motor.
+  /// command replaces the running pattern, so the user walks on without a break). The walk
+  /// then ends where the aim begins, not a spoken distance short of the target, which leaves
+  /// the hand above it; no distance is said with a forward motor.
   /// Otherwise left or right, with the forward motor as well within combined_max_deg when
   /// `combined`, a pattern of the bearing over proportional_deg_per_s when `proportional`, and
   /// the distance in the sentence when `say_distance`.
@@ -129,7 +130,7 @@ struct DevicePolicyOptions {
   double heading_dead_deg = 10.0;
   double heading_walk_m_per_s = 0.7;
   /// Within heading_beyond_m, until a distance within near_m has been said: aim the device's
-  /// axis at the target one axis at a time, then reach (or walk) along it. First the heading
+  /// axis at the target one axis at a time, then reach along it. First the heading
   /// (left or right, a pattern of the bearing over proportional_deg_per_s), then the pitch (up
   /// or down, the elevation error over proportional_tilt_deg_per_s), each only beyond
   /// aim_axes_dead_deg; the sentences name no distance within near_m, so the user, who last
