@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Estimator settings over converted real recordings: every setting runs on every conversion
 (`rgbdvio_run DIR --json` with the setting's options), and the table gives per cell the ATE,
-the fraction of frames with a pose and the resets, with the median ATE of each setting.
+the fraction of frames with a pose, the time to initialize (--time-to-init) and the resets, with the median ATE of each setting.
 
     /usr/bin/python3 benchmarks/real_camera_sweep.py --conversion ours1=/tmp/fr1_s1 \\
         --conversion ind1=/tmp/fr1_ind_s1 --setting base= \\
@@ -58,27 +58,32 @@ def run_one(run, conv_name, conv_dir, set_name, options, out_dir):
     return r
 
 
-def cell(r):
+def cell(r, time_to_init=False):
+    if r is not None and r.get("exit_code") == 3:
+        return "never initialized"
     if r is None or "ate_rmse_m" not in r:
         return "failed" if r is not None else "–"
     posed = 100.0 * r["poses"] / max(r["frames"], 1)
     text = f"{r['ate_rmse_m']:.4f} / {posed:.1f} %"
+    if time_to_init and r.get("time_to_init_s") is not None:
+        text += f" / init {r['time_to_init_s']:.2f} s"
     if r.get("resets"):
         text += f" / {r['resets']} reset" + ("s" if r["resets"] > 1 else "")
     return text
 
 
-def markdown(results, conversions, settings, command):
+def markdown(results, conversions, settings, command, time_to_init=False):
     by = {(r["conversion"], r["setting"]): r for r in results}
     lines = [f"`{command}`", "",
-             "ATE RMSE [m] / frames with a pose / resets (none: no reset)", "",
+             "ATE RMSE [m] / frames with a pose" + (" / time to initialize" if time_to_init else "") +
+             " / resets (none: no reset)", "",
              "| setting | " + " | ".join(c for c, _ in conversions) + " | median ATE |",
              "|---|" + "---:|" * (len(conversions) + 1)]
     for s, opts in settings:
         values = [by[(c, s)]["ate_rmse_m"] for c, _ in conversions if "ate_rmse_m" in by.get((c, s), {})]
         med = f"{statistics.median(values):.4f}" if values else ""
         label = f"{s} (`{opts}`)" if opts else f"{s} (defaults)"
-        lines.append(f"| {label} | " + " | ".join(cell(by.get((c, s))) for c, _ in conversions) + f" | {med} |")
+        lines.append(f"| {label} | " + " | ".join(cell(by.get((c, s)), time_to_init) for c, _ in conversions) + f" | {med} |")
     return "\n".join(lines) + "\n"
 
 
@@ -92,6 +97,7 @@ def main():
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--out-dir", default=os.path.join(ROOT, "build", "real_camera_sweep"))
     ap.add_argument("--markdown", default="", help="also write the table to this file")
+    ap.add_argument("--time-to-init", action="store_true", help="each cell also gives the time to initialize")
     args = ap.parse_args()
     if args.jobs not in (1, 2):
         ap.error("--jobs must be 1 or 2")
@@ -107,12 +113,13 @@ def main():
     os.makedirs(args.out_dir, exist_ok=True)
     command = "/usr/bin/python3 benchmarks/real_camera_sweep.py " + " ".join(
         [f"--conversion {shlex.quote(c + '=' + d)}" for c, d in args.conversion] +
-        [f"--setting {shlex.quote(s + '=' + o)}" for s, o in args.setting] + [f"--jobs {args.jobs}"])
+        [f"--setting {shlex.quote(s + '=' + o)}" for s, o in args.setting] + [f"--jobs {args.jobs}"] +
+        (["--time-to-init"] if args.time_to_init else []))
     jobs = [(c, d, s, o) for s, o in args.setting for c, d in args.conversion]
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         results = list(pool.map(lambda j: run_one(run, j[0], j[1], j[2], j[3], args.out_dir), jobs))
     json.dump({"command": command, "results": results}, open(os.path.join(args.out_dir, "sweep.json"), "w"), indent=1)
-    text = markdown(results, args.conversion, args.setting, command)
+    text = markdown(results, args.conversion, args.setting, command, args.time_to_init)
     print(text)
     if args.markdown:
         open(args.markdown, "w").write(text)

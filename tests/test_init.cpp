@@ -260,6 +260,87 @@ TEST(VisualInertialAlignment, ScaleCheckPassesWhenTheWindowCannotObserveTheScale
       << "forced, the check sees a scale of noise: " << f.free_scale << " ± " << f.free_scale_std;
 }
 
+// The scale check's allowance for the calibration (scale_check_rotation_std_deg,
+// scale_check_time_offset_std_s): its first-order effect on the free scale must be what a real
+// error of that size does. Exact poses and IMU over keyframes 0.4 s apart; the camera's poses
+// belong to t + td. With the rotation right, the free scale's change from td = 0 to 10 ms must
+// match the reported calibration share for σ_td = 10 ms; the share is linear in the σ's and 0
+// without them; and a structure scaled by 1.3 is still refused with the allowance.
+TEST(VisualInertialAlignment, ScaleCheckAllowsForTheCalibrationsRotationAndTimeOffset) {
+  Motion m;
+  m.amplitude = 0.4;
+  const Transform T_b_c = cameraExtrinsic();
+  const int64_t step_ns = 400'000'000;
+  const int keyframes = 6;
+  const ImuNoise noise;
+  const double t0 = 0.5;
+  std::vector<Preintegration> pre;
+  for (int k = 0; k + 1 < keyframes; ++k) {
+    const int64_t ta = static_cast<int64_t>(t0 * 1e9) + k * step_ns;
+    Preintegration p(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), noise);
+    for (int64_t t = ta; t <= ta + step_ns; t += kImuDtNs) {
+      ImuSample s;
+      s.t_ns = t;
+      s.gyro = m.omegaBody(1e-9 * static_cast<double>(t));
+      s.accel = m.accelBody(1e-9 * static_cast<double>(t));
+      EXPECT_EQ(p.add(s), ImuSampleStatus::ok);
+    }
+    pre.push_back(p);
+  }
+  const auto posesWithOffset = [&](double td) {
+    const auto cameraAt = [&](double t) { return Transform(m.R(t + td), m.p(t + td)) * T_b_c; };
+    const Transform T_c0_w = cameraAt(t0).inverse();
+    std::vector<Transform> poses;
+    for (int k = 0; k < keyframes; ++k) poses.push_back(T_c0_w * cameraAt(t0 + 1e-9 * static_cast<double>(k * step_ns)));
+    return poses;
+  };
+  const auto align = [&](const std::vector<Transform>& T_c0_c, const Transform& told, double sigma_deg,
+                         double sigma_s) {
+    VisualInertialAlignmentOptions o = initOptions().alignment;
+    o.scale_check_rotation_std_deg = sigma_deg;
+    o.scale_check_time_offset_std_s = sigma_s;
+    std::vector<Preintegration> p = pre;
+    return alignVisualInertial(T_c0_c, p, told, {}, o);
+  };
+  const std::vector<Transform> exact = posesWithOffset(0.0);
+  const std::vector<Transform> late = posesWithOffset(0.010);
+  const VisualInertialAlignmentResult r0 = align(exact, T_b_c, 0.0, 0.0);
+  const VisualInertialAlignmentResult r1 = align(late, T_b_c, 0.0, 0.0);
+  ASSERT_TRUE(r0.ok) << r0.message;
+  ASSERT_TRUE(r1.ok) << r1.message;
+  EXPECT_NEAR(r0.free_scale, 1.0, 1e-3);
+  EXPECT_EQ(r0.free_scale_calibration_std, 0.0);
+  // The 10 ms moves the free scale (measured 0.0278); the first-order share (0.0269) agrees
+  // within 15 %.
+  const double moved = std::abs(r1.free_scale - r0.free_scale);
+  EXPECT_GT(moved, 0.01);
+  const VisualInertialAlignmentResult td_only = align(exact, T_b_c, 0.0, 0.010);
+  EXPECT_NEAR(td_only.free_scale_calibration_std, moved, 0.15 * moved);
+  // A rotation error of 1° about the camera's x axis: the same comparison.
+  const Transform told(T_b_c.rotationMatrix() * expSO3(Eigen::Vector3d(1.0 * kDeg, 0.0, 0.0)), T_b_c.translation());
+  const VisualInertialAlignmentResult turned = align(exact, told, 0.0, 0.0);
+  ASSERT_TRUE(turned.ok) << turned.message;
+  const VisualInertialAlignmentResult rot_only = align(exact, T_b_c, 1.0, 0.0);
+  // Measured: 0.0700 against 0.0810 (1° about each of the three axes, in quadrature).
+  EXPECT_GT(std::abs(turned.free_scale - r0.free_scale), 0.01);
+  EXPECT_LE(std::abs(turned.free_scale - r0.free_scale), rot_only.free_scale_calibration_std)
+      << "1° about one axis moves s by at most the share of 1° about each of three";
+  // Linear in the σ's.
+  const VisualInertialAlignmentResult both = align(late, told, 1.0, 0.010);
+  const VisualInertialAlignmentResult twice = align(late, told, 2.0, 0.020);
+  EXPECT_NEAR(twice.free_scale_calibration_std, 2.0 * both.free_scale_calibration_std,
+              1e-9 + 1e-6 * both.free_scale_calibration_std);
+  // The defaults accept the rig 1° and 10 ms off, and still refuse a structure scaled by 1.3
+  // on a rig whose calibration is right.
+  const VisualInertialAlignmentResult r = align(late, told, 1.0, 0.010);
+  ASSERT_TRUE(r.ok) << r.message;
+  std::vector<Transform> scaled = exact;
+  for (Transform& T : scaled) T.translation() *= 1.3;
+  const VisualInertialAlignmentResult rs = align(scaled, T_b_c, 1.0, 0.010);
+  EXPECT_FALSE(rs.ok);
+  EXPECT_EQ(rs.failure, InitFailure::scale_check_failed) << rs.message;
+}
+
 // Structure positions a few millimetres off, as a real camera's SfM gives them: over a long
 // window gravity is observed to a fraction of a degree; the same noise over a window a tenth
 // as long (positions and velocities of 20 ms intervals) leaves it uncertain by degrees, and

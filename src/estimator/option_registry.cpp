@@ -409,6 +409,10 @@ const std::vector<Option>& table() {
       number(RGBDVIO_OPTION(init_min_parallax_px), positive(), "px", "mean parallax needed between the SfM pair"),
       number(RGBDVIO_OPTION(init_max_gravity_tilt_std_deg), positive(), "deg",
              "initialization fails while the alignment's gravity direction is uncertain by more (1 sigma)"),
+      number(RGBDVIO_OPTION(init_scale_check_rotation_std_deg), atLeast(0.0), "deg",
+             "the camera-IMU rotation's uncertainty (1 sigma) that the alignment's scale check allows for"),
+      number(RGBDVIO_OPTION(init_scale_check_time_offset_std_s), atLeast(0.0), "s",
+             "the camera-IMU time offset's uncertainty (1 sigma) that the alignment's scale check allows for"),
       // ---- tracking quality and failure detection ----
       number(RGBDVIO_OPTION(min_tracked_landmarks), atLeast(1), "", "fewer usable landmarks in a frame: IMU only"),
       number(RGBDVIO_OPTION(max_imu_only_s), positive(), "s", "longer without vision: reset and re-initialize"),

@@ -107,6 +107,39 @@ double gravityTiltStdDeg(const LinearSystem& s, const Eigen::VectorXd& x, int ig
   return std::sqrt(std::max(0.0, largest)) / g_norm * 180.0 / M_PI;
 }
 
+// ∂r/∂c of the free-scale system's residual r = A x − b at its solution x, for the calibration
+// errors c = (φ, δ): φ the rotation of the extrinsic, R_c_b,true = R_c_b Exp(φ) (body frame), δ
+// the camera–IMU time offset (the camera poses belong to t + δ). Columns 0–2 are φ, column 3 is δ.
+//   φ: R_k Δp_k becomes R_k Exp(φ) Δp_k ≈ R_k Δp_k − R_k [Δp_k]× φ, so ∂r/∂φ = R_k [Δp_k]×
+//      (and R_k [Δv_k]× in the velocity rows).
+//   δ: the pose at the IMU's t_k is the visual one moved back by δ: pc_k − ċ_k δ and
+//      Rc_k Exp(−ω_c,k δ). ċ_k is the solution's velocity v_k (the lever arm's ω × p_c_b, a few
+//      cm/s, is left out), ω_c,k = R_c_b ω_k with ω_k the mean of the body rates of the
+//      intervals beside keyframe k (Log ΔR̃ / T); the lever arm's own term is left out as well.
+Eigen::Matrix<double, Eigen::Dynamic, 4> calibrationJacobian(const std::vector<Transform>& T_c0_c,
+                                                             const std::vector<Preintegration>& pre,
+                                                             const Transform& T_b_c, const Eigen::VectorXd& x,
+                                                             int scale_index) {
+  const int N = static_cast<int>(T_c0_c.size());
+  const Eigen::Matrix3d R_c_b = T_b_c.rotationMatrix().transpose();
+  std::vector<Eigen::Vector3d> rate(N - 1);
+  for (int k = 0; k + 1 < N; ++k) rate[k] = logSO3(pre[k].deltaQ().toRotationMatrix()) / pre[k].deltaTime();
+  const double s = x(scale_index);
+  Eigen::Matrix<double, Eigen::Dynamic, 4> J = Eigen::Matrix<double, Eigen::Dynamic, 4>::Zero(6 * (N - 1), 4);
+  for (int k = 0; k + 1 < N; ++k) {
+    const Eigen::Matrix3d Rc0 = T_c0_c[k].rotationMatrix();
+    const Eigen::Matrix3d Rk = Rc0 * R_c_b;
+    const Eigen::Vector3d w_b = k == 0 ? rate[0] : Eigen::Vector3d(0.5 * (rate[k - 1] + rate[k]));
+    const Eigen::Matrix3d W_c = skew(R_c_b * w_b);
+    const int r = 6 * k;
+    J.block<3, 3>(r, 0) = Rk * skew(pre[k].deltaP());
+    J.block<3, 3>(r + 3, 0) = Rk * skew(pre[k].deltaV());
+    J.block<3, 1>(r, 3) = -s * (x.segment<3>(3 * (k + 1)) - x.segment<3>(3 * k)) + Rc0 * W_c * R_c_b * pre[k].deltaP();
+    J.block<3, 1>(r + 3, 3) = Rc0 * W_c * R_c_b * pre[k].deltaV();
+  }
+  return J;
+}
+
 Eigen::Matrix<double, 3, 2> tangentBasis(const Eigen::Vector3d& g) {
   const Eigen::Vector3d n = g.normalized();
   Eigen::Vector3d a = std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
@@ -202,9 +235,19 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
   res.rotation_residual_deg = rot_rms_deg;
   {
     const LinearSystem s = buildSystem(T_c0_c, pre, T_b_c, GravityModel{}, true, o.free_lever_arm_in_check);
-    const Eigen::VectorXd x = s.A.colPivHouseholderQr().solve(s.b);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr = s.A.colPivHouseholderQr();
+    const Eigen::VectorXd x = qr.solve(s.b);
     res.free_gravity_norm = x.segment<3>(3 * N).norm();
     res.free_scale = x(3 * N + 3);
+    // The calibration's share: δx = −A⁺ (∂r/∂c) δc, its scale row scaled by the stated σ.
+    if (o.scale_check_rotation_std_deg > 0.0 || o.scale_check_time_offset_std_s > 0.0) {
+      const Eigen::Matrix<double, Eigen::Dynamic, 4> J = calibrationJacobian(T_c0_c, pre, T_b_c, x, 3 * N + 3);
+      const Eigen::MatrixXd dx = qr.solve(Eigen::MatrixXd(J));
+      const double sr = o.scale_check_rotation_std_deg * M_PI / 180.0;
+      const double st = o.scale_check_time_offset_std_s;
+      const double var = sr * sr * dx.block(3 * N + 3, 0, 1, 3).squaredNorm() + st * st * dx(3 * N + 3, 3) * dx(3 * N + 3, 3);
+      res.free_scale_calibration_std = std::sqrt(var);
+    }
     // σ_s from (AᵀA)⁻¹ scaled by the residual's variance per degree of freedom.
     const Eigen::Index dof = s.A.rows() - s.A.cols();
     if (dof > 0) {
@@ -219,6 +262,7 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
     r.free_scale = res.free_scale;
     r.free_gravity_norm = res.free_gravity_norm;
     r.free_scale_std = res.free_scale_std;
+    r.free_scale_calibration_std = res.free_scale_calibration_std;
     r.rotation_residual_deg = res.rotation_residual_deg;
     r.gyro_bias = bg;
     return r;
@@ -228,11 +272,13 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
   for (int k = 0; k + 1 < N; ++k) mean_translation += (T_c0_c[k + 1].translation() - T_c0_c[k].translation()).norm();
   mean_translation /= static_cast<double>(N - 1);
   const bool scale_testable = mean_translation >= o.min_scale_check_translation_m;
+  const double scale_std = std::hypot(res.free_scale_std, res.free_scale_calibration_std);
   if (scale_testable && (!std::isfinite(res.free_scale) ||
-                         (scale_error > o.max_scale_error && !(scale_error <= 3.0 * res.free_scale_std)))) {
+                         (scale_error > o.max_scale_error && !(scale_error <= 3.0 * scale_std)))) {
     return healthFail(InitFailure::scale_check_failed,
-                      "free scale estimate " + std::to_string(res.free_scale) + " ± " +
-                          std::to_string(res.free_scale_std) + " differs from 1 by more than " +
+                      "free scale estimate " + std::to_string(res.free_scale) + " ± " + std::to_string(scale_std) +
+                          " (noise " + std::to_string(res.free_scale_std) + ", calibration " +
+                          std::to_string(res.free_scale_calibration_std) + ") differs from 1 by more than " +
                           std::to_string(o.max_scale_error) + " and three standard deviations");
   }
   if (!std::isfinite(res.free_gravity_norm) || std::abs(res.free_gravity_norm - o.g_norm) > o.max_gravity_norm_error) {

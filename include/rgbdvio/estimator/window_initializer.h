@@ -128,6 +128,8 @@ class WindowInitializer {
     io.sfm.depth_noise = o_.depth_noise;
     io.alignment.g_norm = o_.g_norm;
     io.alignment.max_gravity_tilt_std_deg = o_.init_max_gravity_tilt_std_deg;
+    io.alignment.scale_check_rotation_std_deg = o_.init_scale_check_rotation_std_deg;
+    io.alignment.scale_check_time_offset_std_s = o_.init_scale_check_time_offset_std_s;
     HybridPnPOptions hopt;
     hopt.focal_length_px = camera_.focalLength();
     hopt.pixel_sigma_px = o_.pixel_sigma_px;

@@ -41,6 +41,16 @@ struct VisualInertialAlignmentOptions {
   /// of noisy regressors is pulled towards 0 however right the depth's scale is (a camera
   /// turning in place). The check is then skipped.
   double min_scale_check_translation_m = 0.02;
+  /// The calibration's uncertainty the scale check allows for, 1σ: the camera–IMU rotation
+  /// (degrees, about each axis) and the camera–IMU time offset (s). Over keyframes a few tenths
+  /// of a second apart the preintegrated Δp holds ½ g T² (0.2–1.2 m), so a rotation error ε of
+  /// the extrinsic turns it by ε·½ g T² (4–20 mm at 1°), the size of the camera's motion between
+  /// keyframes; a time offset δ moves each camera pose along its velocity and turns it by ω δ.
+  /// Both bias the free scale (a simulated 1° and 10 ms, each alone on exact data: 0.936 and
+  /// 0.928). Their effect on s, first order through the check's own least squares, is added in
+  /// quadrature to its noise standard deviation; 0 and 0 test the scale against the noise alone.
+  double scale_check_rotation_std_deg = 1.0;
+  double scale_check_time_offset_std_s = 0.01;
   int gravity_refine_iterations = 4;  ///< tangent-space iterations on the sphere
   /// Largest standard deviation of the refined gravity's direction (the larger axis of its
   /// two-dimensional covariance, least squares scaled by the residual's variance per degree of
@@ -70,6 +80,9 @@ struct VisualInertialAlignmentResult {
   double free_scale = 0.0;                               ///< scale estimated freely (health check; the state uses 1)
   double free_gravity_norm = 0.0;                        ///< |g| estimated freely
   double free_scale_std = 0.0;  ///< standard deviation of free_scale (least squares, residual-scaled)
+  /// Standard deviation of free_scale that the calibration's uncertainty adds
+  /// (scale_check_rotation_std_deg, scale_check_time_offset_std_s), first order.
+  double free_scale_calibration_std = 0.0;
   double residual_rms = 0.0;
   double rotation_residual_deg = 0.0;  ///< RMS after the gyro bias
   /// Standard deviation of the refined gravity's direction (see max_gravity_tilt_std_deg), deg.
@@ -106,6 +119,14 @@ inline void VisualInertialAlignmentOptions::validate() const {
   positive(max_gyro_bias, "max_gyro_bias");
   positive(max_gravity_norm_error, "max_gravity_norm_error");
   positive(max_scale_error, "max_scale_error");
+  if (!(scale_check_rotation_std_deg >= 0.0) || !std::isfinite(scale_check_rotation_std_deg)) {
+    throw ConfigError("VisualInertialAlignmentOptions: scale_check_rotation_std_deg must be finite and >= 0, got " +
+                      std::to_string(scale_check_rotation_std_deg));
+  }
+  if (!(scale_check_time_offset_std_s >= 0.0) || !std::isfinite(scale_check_time_offset_std_s)) {
+    throw ConfigError("VisualInertialAlignmentOptions: scale_check_time_offset_std_s must be finite and >= 0, got " +
+                      std::to_string(scale_check_time_offset_std_s));
+  }
   if (!(min_scale_check_translation_m >= 0.0) || !std::isfinite(min_scale_check_translation_m)) {
     throw ConfigError("VisualInertialAlignmentOptions: min_scale_check_translation_m must be finite and >= 0, got " +
                       std::to_string(min_scale_check_translation_m));
