@@ -5,6 +5,8 @@
 # from the projection the ground truth, the depth and the calibration predict) and the ATE of
 # rgbdvio_run with its defaults, over the path length (docs/simulator.md).
 # Usage: benchmarks/real_camera_ablation.sh OUT_DIR [DURATION_S (20)] [SEED (1)] [EFFECTS...]
+# RUN_OPTS (environment, default empty): further rgbdvio_run options of both runs, e.g.
+# RUN_OPTS="--set init_scale_check_rotation_std_deg=0".
 set -euo pipefail
 out=${1:?usage: real_camera_ablation.sh OUT_DIR [DURATION_S] [SEED] [EFFECTS...]}
 duration=${2:-20}
@@ -28,7 +30,8 @@ declare -A off=(
 )
 names=("$@")
 [ ${#names[@]} -eq 0 ] && names=(none rolling_shutter depth_time stamp_jitter exposure_steps intrinsics extrinsic_rotation time_offset flying_pixels movers all)
-printf '%-20s %10s %12s %10s\n' "effect off" "track px" "ATE m" "ATE/path %"
+read -r -a run_opts <<< "${RUN_OPTS:-}"
+printf '%-20s %10s %12s %10s %16s\n' "effect off" "track px" "ATE m" "ATE/path %" "time to init"
 for name in "${names[@]}"; do
   d="$out/$name"
   mkdir -p "$d"
@@ -37,9 +40,10 @@ for name in "${names[@]}"; do
   if [ -n "${off[$name]}" ] && [ "$name" != all ]; then cfg=(--config "$d/off.yaml"); else cfg=(); fi
   "$bin/rgbdvio_sim" --out "$d/seq" --profile "$profile" "${cfg[@]}" --duration "$duration" --seed "$seed" --quiet \
     > "$d/sim.log" 2>&1
-  "$bin/rgbdvio_run" "$d/seq" --out "$d/oracle.tum" --oracle-tracks > "$d/oracle.log" 2>&1 || true
-  "$bin/rgbdvio_run" "$d/seq" --out "$d/est.tum" > "$d/run.log" 2>&1 || true
+  "$bin/rgbdvio_run" "$d/seq" --out "$d/oracle.tum" --oracle-tracks "${run_opts[@]}" > "$d/oracle.log" 2>&1 || true
+  "$bin/rgbdvio_run" "$d/seq" --out "$d/est.tum" "${run_opts[@]}" > "$d/run.log" 2>&1 || true
   px=$(sed -n 's/.*tracks 2-2 frames long: [0-9]*, median error \([0-9.]*\) px.*/\1/p' "$d/oracle.log")
   ate=$(sed -n 's/^ATE rmse *\([0-9.]*\) m (\([0-9.]*\) % of length)/\1 \2/p' "$d/run.log")
-  printf '%-20s %10s %12s %10s\n' "$name" "${px:-?}" ${ate:-? ?}
+  init=$(sed -n 's/^time to initialize \(.*\)/\1/p' "$d/run.log" | tr ' ' '_')
+  printf '%-20s %10s %12s %10s %16s\n' "$name" "${px:-?}" ${ate:-? ?} "${init:-?}"
 done

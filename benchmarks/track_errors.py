@@ -5,6 +5,7 @@ tracks the ground truth predicts, and the tracks lost at exposure changes.
 
     /usr/bin/python3 benchmarks/track_errors.py SEQ_DIR TRACKS.csv [--frontend FRONTEND.csv]
         [--timing TIMING.csv] [--rotvec-deg RX,RY,RZ] [--step 0.05] [--interval T0,T1]
+        [--frame-fit MS]
 
 Each track's point is placed where it was first seen with depth (its normalized ray times
 that depth, in the world of SEQ_DIR/groundtruth.tum through the calibration's T_b_c, as
@@ -27,6 +28,15 @@ forward-backward check rejected, at the step frames and at the others.
 --rotvec-deg turns the calibration's camera-body rotation by that rotation vector (degrees,
 camera frame: R_b_c <- R_b_c Exp(r)) before predicting, to see what a calibration error
 contributes.
+--frame-fit MS fits, for each frame on its own, the time shift dt_k (a 1-D search over
++-MS ms in 0.25 ms steps) that minimizes the median prediction error of that frame's
+observations (the pose at stamp + dt_k), and separately a small rotation of the frame's camera
+(3 DoF, iteratively reweighted Gauss-Newton with Cauchy weights), every point placed at its
+first sight's stamp (so each fit is a lower bound of the floor a per-frame correction leaves:
+it absorbs that frame's share of the first sights' errors too). It prints the
+distribution of dt_k (median, MAD, lag-1 and lag-2 autocorrelation of dt_k minus its median:
+a constant offset against jitter), the rotations' sizes, and the error by track length before
+and after each fit: if the stamps jitter, the time fit removes what the jitter put there.
 """
 import argparse
 import csv
@@ -58,6 +68,185 @@ def stats(e):
             f"p99 {np.percentile(e, 99):.2f}, {100 * np.mean(e > 3):.1f} % > 3 px")
 
 
+def skew(v):
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def autocorr(x, lag):
+    x = np.asarray(x) - np.median(x)
+    if len(x) <= lag:
+        return float("nan")
+    return float(np.dot(x[:-lag], x[lag:]) / np.dot(x, x))
+
+
+def frame_fits(tracks, T_w_c, fx, fy, max_ms):
+    """Per-frame time shift and per-frame rotation (see --frame-fit); returns the text."""
+    ids = tracks[:, 1].astype(np.int64)
+    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    ends = np.r_[starts[1:], len(ids)]
+    frame_t = np.unique(tracks[:, 0].astype(np.int64))
+    shifts = np.arange(-max_ms, max_ms + 1e-9, 0.25) * 1e6  # ns
+    pose_cache = {}
+
+    def pose(t):
+        t = int(t)
+        if t not in pose_cache:
+            pose_cache[t] = T_w_c(t)
+        return pose_cache[t]
+
+    def observations(dt, dR):
+        """(frame t, length, observed xy, point) of every later observation, points placed at the
+        first sight with depth through the corrected pose of its frame."""
+        out = []
+        for s, e in zip(starts, ends):
+            obs = tracks[s:e]
+            first = np.flatnonzero(obs[:, 7] > 0)
+            if len(first) == 0:
+                continue
+            k0 = first[0]
+            t0 = int(obs[k0, 0])
+            P = pose(t0 + dt.get(t0, 0))
+            if P is None:
+                continue
+            R0 = P[0] @ dR.get(t0, np.eye(3))
+            P_w = R0 @ (np.array([obs[k0, 5], obs[k0, 6], 1.0]) * obs[k0, 7]) + P[1]
+            for k in range(k0 + 1, len(obs)):
+                out.append((int(obs[k, 0]), obs[k, 2], obs[k, 5], obs[k, 6], P_w))
+        return out
+
+    def errors(obs_list, t, dt_ns, dR):
+        P = pose(t + dt_ns)
+        if P is None:
+            return None
+        R, c = P[0] @ dR, P[1]
+        pts = np.array([o[4] for o in obs_list])
+        xy = np.array([[o[2], o[3]] for o in obs_list])
+        p = (pts - c) @ R  # R^T (P - c), row-wise
+        ok = p[:, 2] > 1e-3
+        e = np.full(len(obs_list), np.nan)
+        d = xy[ok] - p[ok, :2] / p[ok, 2:3]
+        e[ok] = np.hypot(fx * d[:, 0], fy * d[:, 1])
+        return e
+
+    def by_frame(obs_list):
+        g = {}
+        for o in obs_list:
+            g.setdefault(o[0], []).append(o)
+        return g
+
+    def fit_rotation(obs_list, t, dt_ns):
+        P = pose(t + dt_ns)
+        if P is None:
+            return np.eye(3)
+        R, c = P
+        pts = np.array([o[4] for o in obs_list])
+        xy = np.array([[o[2], o[3]] for o in obs_list])
+        dR = np.eye(3)
+        for _ in range(6):
+            p = (pts - c) @ (R @ dR)
+            ok = p[:, 2] > 1e-3
+            if ok.sum() < 6:
+                return np.eye(3)
+            q, z = p[ok], p[ok, 2]
+            r = (xy[ok] - q[:, :2] / z[:, None]) * np.array([fx, fy])
+            # p' = Exp(-w) p for dR <- dR Exp(w): dp/dw = [p]x, and r = xy - pi(p) falls by
+            # Jp [p]x w; Gauss-Newton: w = (J^T W J)^-1 J^T W r with J = Jp [p]x
+            H = np.zeros((3, 3))
+            b = np.zeros(3)
+            scale = max(1.4826 * np.median(np.hypot(r[:, 0], r[:, 1])) / 1.18, 0.5)
+            for qi, zi, ri in zip(q, z, r):
+                Jp = np.array([[fx / zi, 0, -fx * qi[0] / zi ** 2], [0, fy / zi, -fy * qi[1] / zi ** 2]])
+                J = Jp @ skew(qi)
+                wgt = 1.0 / (1.0 + (ri @ ri) / (scale * scale))
+                H += wgt * J.T @ J
+                b += wgt * J.T @ ri
+            w = np.linalg.solve(H + 1e-9 * np.eye(3), b)
+            dR = dR @ exp_so3(w)
+            if np.linalg.norm(w) < 1e-7:
+                break
+        return dR
+
+    def floors(obs_list, dt, dR, frames=None):
+        g = by_frame(obs_list)
+        rows = []
+        for t, lst in g.items():
+            if frames is not None and t not in frames:
+                continue
+            e = errors(lst, t, dt.get(t, 0), dR.get(t, np.eye(3)))
+            if e is None:
+                continue
+            for o, ei in zip(lst, e):
+                if np.isfinite(ei):
+                    rows.append((o[1], ei))
+        r = np.array(rows)
+        out = [f"all {np.median(r[:, 1]):.2f}"]
+        for lo, hi in ((2, 2), (3, 4), (5, 9), (10, 19), (20, 39), (40, 79)):
+            m = (r[:, 0] >= lo) & (r[:, 0] <= hi)
+            if m.any():
+                out.append(f"{lo}-{hi} {np.median(r[m, 1]):.2f}")
+        return "median [px] by track length: " + ", ".join(out)
+
+    lines = []
+    none_dt, none_R = {}, {}
+    obs0 = observations(none_dt, none_R)
+    lines.append("frame fits: no fit, " + floors(obs0, none_dt, none_R))
+    # Time shift per frame: each frame's best shift with the points placed at their first
+    # sights' stamps (a lower bound of what a per-frame shift explains: the points keep the
+    # first sight's own error).
+    g0 = by_frame(obs0)
+    dt = {}
+    for t, lst in g0.items():
+        if len(lst) < 10:
+            continue
+        best, best_m = 0, np.inf
+        for sh in shifts:
+            e = errors(lst, t, int(sh), np.eye(3))
+            if e is None or not np.isfinite(e).any():
+                continue
+            m = np.nanmedian(e)
+            if m < best_m:
+                best, best_m = int(sh), m
+        dt[t] = best
+    v = np.array([dt[t] for t in sorted(dt)]) * 1e-6  # ms
+    mad = 1.4826 * np.median(np.abs(v - np.median(v)))
+    at_edge = np.mean(np.abs(v) >= max_ms - 1e-6)
+    lines.append(f"frame fits: time shift dt_k over {len(v)} frames: median {np.median(v):+.2f} ms, "
+                 f"1.4826 MAD {mad:.2f} ms, p10 {np.percentile(v, 10):+.2f}, p90 {np.percentile(v, 90):+.2f} ms, "
+                 f"{100 * at_edge:.1f} % at the +-{max_ms:g} ms bound; autocorrelation of dt_k - median: "
+                 f"lag 1 {autocorr(v, 1):.2f}, lag 2 {autocorr(v, 2):.2f}, lag 5 {autocorr(v, 5):.2f}")
+    # Where the camera turns fast a shift is well determined (at 1 rad/s and fx = 517 px, 1 ms is
+    # 0.5 px): the same statistics over the third of the frames that turn fastest.
+    rates = []
+    for t in sorted(dt):
+        a, b = pose(t - 5_000_000), pose(t + 5_000_000)
+        rates.append(np.nan if a is None or b is None else
+                     np.arccos(np.clip((np.trace(a[0].T @ b[0]) - 1) / 2, -1, 1)) / 0.01)
+    rates = np.array(rates)
+    fast = rates >= np.nanpercentile(rates, 66.7)
+    vf = v[fast]
+    lines.append(f"frame fits: the fastest third (>= {np.degrees(np.nanpercentile(rates, 66.7)):.0f} deg/s, "
+                 f"{int(fast.sum())} frames): dt_k median {np.median(vf):+.2f} ms, 1.4826 MAD "
+                 f"{1.4826 * np.median(np.abs(vf - np.median(vf))):.2f} ms")
+    dv = np.diff(v)
+    lines.append(f"frame fits: dt_k - dt_k-1: 1.4826 MAD {1.4826 * np.median(np.abs(dv - np.median(dv))):.2f} ms "
+                 f"(white jitter of sigma s gives sqrt(2) s)")
+    const = {t: int(np.median(v) * 1e6) for t in frame_t}
+    lines.append("frame fits: constant shift (the median), points placed with it, " +
+                 floors(observations(const, none_R), const, none_R))
+    lines.append("frame fits: time shift per frame, " + floors(obs0, dt, none_R))
+    fast_t = {t for t, f in zip(sorted(dt), fast) if f}
+    lines.append("frame fits: the fastest third, no fit, " + floors(obs0, none_dt, none_R, fast_t))
+    lines.append("frame fits: the fastest third, time shift per frame, " + floors(obs0, dt, none_R, fast_t))
+    # Rotation per frame, the same way.
+    dR = {t: fit_rotation(lst, t, 0) for t, lst in g0.items() if len(lst) >= 10}
+    ang = np.degrees([np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)) for R in dR.values()])
+    lines.append(f"frame fits: rotation per frame over {len(ang)} frames: angle median {np.median(ang):.3f} deg, "
+                 f"p90 {np.percentile(ang, 90):.3f} deg")
+    lines.append("frame fits: rotation per frame, " + floors(obs0, none_dt, dR))
+    lines.append("frame fits: the fastest third, rotation per frame, " + floors(obs0, none_dt, dR, fast_t))
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sequence")
@@ -69,6 +258,8 @@ def main():
     ap.add_argument("--interval", help="T0,T1 in seconds of the sequence's stamps (e.g. a mover's span in the "
                     "simulator's metadata.yaml): the observations inside against those outside")
     ap.add_argument("--step", type=float, default=0.05, help="|d log mean grey| of an exposure step")
+    ap.add_argument("--frame-fit", type=float, default=0.0, metavar="MS",
+                    help="fit each frame's time shift within +-MS ms, and its rotation (see above)")
     args = ap.parse_args()
     d = args.sequence
     cal = open(os.path.join(d, "calibration.yaml")).read()
@@ -113,6 +304,8 @@ def main():
     tracks = np.loadtxt(args.tracks, delimiter=",", skiprows=1)
     order = np.lexsort((tracks[:, 0], tracks[:, 1]))  # by id, then time
     tracks = tracks[order]
+    if args.frame_fit > 0:
+        print(frame_fits(tracks, T_w_c, fx, fy, args.frame_fit))
     depth_cache = {}
 
     def edge_at(t_ns, u, v):

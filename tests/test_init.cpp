@@ -291,7 +291,9 @@ TEST(VisualInertialAlignment, ScaleCheckAllowsForTheCalibrationsRotationAndTimeO
     const auto cameraAt = [&](double t) { return Transform(m.R(t + td), m.p(t + td)) * T_b_c; };
     const Transform T_c0_w = cameraAt(t0).inverse();
     std::vector<Transform> poses;
-    for (int k = 0; k < keyframes; ++k) poses.push_back(T_c0_w * cameraAt(t0 + 1e-9 * static_cast<double>(k * step_ns)));
+    for (int k = 0; k < keyframes; ++k) {
+      poses.push_back(T_c0_w * cameraAt(t0 + 1e-9 * static_cast<double>(k * step_ns)));
+    }
     return poses;
   };
   const auto align = [&](const std::vector<Transform>& T_c0_c, const Transform& told, double sigma_deg,
@@ -339,6 +341,12 @@ TEST(VisualInertialAlignment, ScaleCheckAllowsForTheCalibrationsRotationAndTimeO
   const VisualInertialAlignmentResult rs = align(scaled, T_b_c, 1.0, 0.010);
   EXPECT_FALSE(rs.ok);
   EXPECT_EQ(rs.failure, InitFailure::scale_check_failed) << rs.message;
+  // The price of the allowance: on the rig 1° and 10 ms off the same 1.3 passes, the calibration
+  // errors pulling the free scale the other way (refused with both σ's 0).
+  std::vector<Transform> scaled_late = late;
+  for (Transform& T : scaled_late) T.translation() *= 1.3;
+  EXPECT_TRUE(align(scaled_late, told, 1.0, 0.010).ok);
+  EXPECT_EQ(align(scaled_late, told, 0.0, 0.0).failure, InitFailure::scale_check_failed);
 }
 
 // Structure positions a few millimetres off, as a real camera's SfM gives them: over a long

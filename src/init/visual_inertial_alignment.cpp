@@ -245,7 +245,8 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
       const Eigen::MatrixXd dx = qr.solve(Eigen::MatrixXd(J));
       const double sr = o.scale_check_rotation_std_deg * M_PI / 180.0;
       const double st = o.scale_check_time_offset_std_s;
-      const double var = sr * sr * dx.block(3 * N + 3, 0, 1, 3).squaredNorm() + st * st * dx(3 * N + 3, 3) * dx(3 * N + 3, 3);
+      const double var =
+          sr * sr * dx.block(3 * N + 3, 0, 1, 3).squaredNorm() + st * st * dx(3 * N + 3, 3) * dx(3 * N + 3, 3);
       res.free_scale_calibration_std = std::sqrt(var);
     }
     // σ_s from (AᵀA)⁻¹ scaled by the residual's variance per degree of freedom.
@@ -273,8 +274,8 @@ VisualInertialAlignmentResult alignVisualInertial(const std::vector<Transform>& 
   mean_translation /= static_cast<double>(N - 1);
   const bool scale_testable = mean_translation >= o.min_scale_check_translation_m;
   const double scale_std = std::hypot(res.free_scale_std, res.free_scale_calibration_std);
-  if (scale_testable && (!std::isfinite(res.free_scale) ||
-                         (scale_error > o.max_scale_error && !(scale_error <= 3.0 * scale_std)))) {
+  if (scale_testable &&
+      (!std::isfinite(res.free_scale) || (scale_error > o.max_scale_error && !(scale_error <= 3.0 * scale_std)))) {
     return healthFail(InitFailure::scale_check_failed,
                       "free scale estimate " + std::to_string(res.free_scale) + " ± " + std::to_string(scale_std) +
                           " (noise " + std::to_string(res.free_scale_std) + ", calibration " +

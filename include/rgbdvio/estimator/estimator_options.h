@@ -224,10 +224,10 @@ struct EstimatorOptions {
   double init_max_gravity_tilt_std_deg = 2.0;
   /// The calibration's uncertainty (1σ) that the alignment's scale check allows for: the
   /// camera–IMU rotation, degrees, and the time offset, seconds
-  /// (VisualInertialAlignmentOptions::scale_check_rotation_std_deg, _time_offset_std_s). An
-  /// untold 1° and 10 ms, a real rig's hand-eye calibration and a Kinect's accelerometer stamps,
-  /// bias the free scale of keyframes 0.3–0.5 s apart by 20–25 %, and with 0 and 0 the real-camera
-  /// profile's seed 23 never initializes (docs/experiments/real_camera.md).
+  /// (VisualInertialAlignmentOptions::scale_check_rotation_std_deg, _time_offset_std_s). With an
+  /// untold 1° and 10 ms (a real rig's hand-eye calibration, a Kinect's accelerometer stamps) the
+  /// real-camera profile's failed attempts had free scales of 0.70–0.84, and with 0 and 0 its
+  /// seed 23 never initializes (docs/experiments/real_camera.md).
   double init_scale_check_rotation_std_deg = 1.0;
   double init_scale_check_time_offset_std_s = 0.01;
 

@@ -46,9 +46,10 @@ struct VisualInertialAlignmentOptions {
   /// of a second apart the preintegrated Δp holds ½ g T² (0.2–1.2 m), so a rotation error ε of
   /// the extrinsic turns it by ε·½ g T² (4–20 mm at 1°), the size of the camera's motion between
   /// keyframes; a time offset δ moves each camera pose along its velocity and turns it by ω δ.
-  /// Both bias the free scale (a simulated 1° and 10 ms, each alone on exact data: 0.936 and
-  /// 0.928). Their effect on s, first order through the check's own least squares, is added in
-  /// quadrature to its noise standard deviation; 0 and 0 test the scale against the noise alone.
+  /// Both bias the free scale, not its noise (exact data, keyframes 0.4 s apart: 10 ms moves s
+  /// by 0.028, 1° by 0.070; VisualInertialAlignment.ScaleCheckAllowsForTheCalibrationsRotation-
+  /// AndTimeOffset). Their effect on s, first order through the check's own least squares, is
+  /// added in quadrature to its noise standard deviation; 0 and 0 test against the noise alone.
   double scale_check_rotation_std_deg = 1.0;
   double scale_check_time_offset_std_s = 0.01;
   int gravity_refine_iterations = 4;  ///< tangent-space iterations on the sphere
