@@ -96,14 +96,16 @@ if(TARGET rgbdvio_run)
   # The real-camera profile's seed 23 (an untold 1° extrinsic rotation and 10 ms time offset):
   # the alignment's scale check allows for the calibration's uncertainty and the first attempt
   # initializes; without the allowance every attempt fails the scale check (docs/initialization.md).
+  # The solver's wall-clock cap is lifted so that a loaded machine cannot change the attempts.
   add_test(NAME rgbdvio_run_initializes_the_real_camera_profile_despite_its_calibration_errors
            COMMAND rgbdvio_run sim:${PROJECT_SOURCE_DIR}/benchmarks/sim_configs/real_camera.yaml --sim-duration 20
-                   --sim-seed 23 --max-frames 75 --quiet --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/rc23.tum)
+                   --sim-seed 23 --max-frames 75 --quiet --set max_solver_time_s=1000
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/rc23.tum)
   set_tests_properties(rgbdvio_run_initializes_the_real_camera_profile_despite_its_calibration_errors PROPERTIES
                        PASS_REGULAR_EXPRESSION "time to initialize 2\\.00 s \\(1 attempts\\)" TIMEOUT 300)
   add_test(NAME rgbdvio_run_real_camera_profile_fails_the_scale_check_without_the_calibration_allowance
            COMMAND rgbdvio_run sim:${PROJECT_SOURCE_DIR}/benchmarks/sim_configs/real_camera.yaml --sim-duration 20
-                   --sim-seed 23 --max-frames 75 --verbose --set init_scale_check_rotation_std_deg=0
+                   --sim-seed 23 --max-frames 75 --verbose --set max_solver_time_s=1000 --set init_scale_check_rotation_std_deg=0
                    --set init_scale_check_time_offset_std_s=0 --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/rc23_strict.tum)
   set_tests_properties(rgbdvio_run_real_camera_profile_fails_the_scale_check_without_the_calibration_allowance
                        PROPERTIES PASS_REGULAR_EXPRESSION "free scale estimate 0\\.7[0-9]*.*time to initialize never"
