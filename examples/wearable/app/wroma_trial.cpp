@@ -59,7 +59,7 @@ void usage() {
                "                    --confirm-window 6) or aim (reach plus --aim) or near (reach plus\n"
                "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin) or steer\n"
                "                    (near plus --steer-by-heading --aim-by-axes --aim-max-pitch 55\n"
-               "                    --reached-after 3);\n"
+               "                    --reached-after 3 --hold-settle 0.5);\n"
                "                    flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
@@ -79,6 +79,8 @@ void usage() {
                "  --steer-by-heading closed loop: beyond 1.5 m steer by the horizontal bearing only: forward within\n"
                "                    10 deg, else left or right (also when the bowl is behind), no up or down\n"
                "  --heading-beyond M closed loop: with --steer-by-heading, the distance beyond which it steers (1.5)\n"
+               "  --hold-settle S   closed loop: with --hold, the same lateral pattern is not repeated until S seconds\n"
+               "                    after the running one ends (default 0)\n"
                "  --reached-after N closed loop: with --reached-margin, \"reached\" within the reached radius once N\n"
                "                    commands in a row were made within it (default 0: never)\n"
                "  --aim-by-axes     closed loop: within 1.5 m, before a distance within reach was said, turn, then tilt\n"
@@ -247,6 +249,7 @@ int main(int argc, char** argv) {
             cl.policy.steer_by_heading = cl.policy.aim_by_axes = true;
             cl.policy.aim_max_pitch_deg = 55.0;
             cl.policy.reached_after_commands = 3;
+            cl.policy.hold_settle_s = 0.5;
           }
         } else {
           throw rgbdvio::ConfigError("--policy: expected paper, better, reach, aim, near or steer, got " + v);
@@ -269,6 +272,8 @@ int main(int argc, char** argv) {
         cl.policy.near_spoken_first = true;
       } else if (a == "--steer-by-heading") {
         cl.policy.steer_by_heading = true;
+      } else if (a == "--hold-settle") {
+        cl.policy.hold_settle_s = std::stod(value());
       } else if (a == "--reached-after") {
         cl.policy.reached_after_commands = std::stoi(value());
       } else if (a == "--aim-by-axes") {

@@ -494,6 +494,18 @@ bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d&
   return applyPolicyImpl(policy, R_w_h, context, label, command);
 }
 
+uint8_t lateralPatternOf(const DeviceCommand& c) {
+  const bool lateral = !c.paused && c.has_haptic && c.guidance.kind == CommandKind::lateral && c.haptic.motors != 0 &&
+                       c.haptic.duration_ms > 0;
+  return lateral ? c.haptic.motors : 0;
+}
+
+bool repeatsHeldPattern(const DevicePolicyOptions& p, const DeviceCommand& c, uint8_t held_motors, double held_until_s,
+                        double t_s) {
+  const uint8_t motors = lateralPatternOf(c);
+  return p.hold && motors != 0 && motors == held_motors && t_s < held_until_s + p.hold_settle_s;
+}
+
 void DevicePolicyOptions::validate() const {
   require(period_s > 0.0 && std::isfinite(period_s), "DevicePolicyOptions.period_s: expected > 0 seconds");
   require(pattern_ms > 0, "DevicePolicyOptions.pattern_ms: expected > 0");
@@ -509,6 +521,7 @@ void DevicePolicyOptions::validate() const {
           "DevicePolicyOptions.aim_*: expected aim_within_m > 0, 0 < aim_min_deg < 180, tilt rate > 0");
   require(hold_max_ms >= proportional_min_ms && hold_max_ms <= 10000,
           "DevicePolicyOptions.hold_max_ms: expected proportional_min_ms..10000");
+  require(hold_settle_s >= 0.0 && hold_settle_s <= 5.0, "DevicePolicyOptions.hold_settle_s: expected 0..5 s");
   require(aim_max_pitch_deg > 0.0 && aim_max_pitch_deg <= 90.0,
           "DevicePolicyOptions.aim_max_pitch_deg: expected (0, 90]");
   require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
@@ -837,13 +850,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         const bool still = !r.has_pose || r.state.v_w_b.norm() < o.policy.walking_speed_m_s;
         ctx.reaching = t < reach_said_at_s + o.policy.reach_settle_s ||
                        (!still && t < reach_said_at_s + o.policy.reach_settle_max_s);
-        bool send = applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c);
         // One pattern per correction: the running lateral pattern is not repeated.
-        const bool lateral_pattern = !c->paused && c->has_haptic && c->guidance.kind == CommandKind::lateral &&
-                                     c->haptic.motors != 0 && c->haptic.duration_ms > 0;
-        if (o.policy.hold && lateral_pattern && c->haptic.motors == held_motors && t < held_until_s) send = false;
+        const bool send = applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c) &&
+                          !repeatsHeldPattern(o.policy, *c, held_motors, held_until_s, t);
         if (send && c->has_haptic) {
-          held_motors = lateral_pattern ? c->haptic.motors : 0;
+          held_motors = lateralPatternOf(*c);
           held_until_s = t + 1e-3 * c->haptic.duration_ms;
         }
         if (!send) c.reset();

@@ -148,6 +148,28 @@ TEST(DevicePolicy, HoldLetsAProportionalPatternLastTheWholeCorrection) {
   EXPECT_EQ(c.haptic.duration_ms, p.hold_max_ms);
 }
 
+TEST(DevicePolicy, HoldKeepsTheSamePatternBackUntilItHasEndedAndSettled) {
+  DevicePolicyOptions p;
+  p.hold = true;
+  const DeviceCommand right = commandFor({0.5, 0.0, 3.0});  // "move right", 1 s
+  const DeviceCommand left = commandFor({-0.5, 0.0, 3.0});
+  ASSERT_EQ(lateralPatternOf(right), motor::kRight);
+  // A right pattern sent at 0 s runs until 1 s.
+  EXPECT_TRUE(repeatsHeldPattern(p, right, motor::kRight, 1.0, 0.5));
+  EXPECT_FALSE(repeatsHeldPattern(p, right, motor::kRight, 1.0, 1.2));
+  EXPECT_FALSE(repeatsHeldPattern(p, left, motor::kRight, 1.0, 0.5)) << "a different correction replaces it";
+  p.hold_settle_s = 0.5;
+  EXPECT_TRUE(repeatsHeldPattern(p, right, motor::kRight, 1.0, 1.2));
+  EXPECT_FALSE(repeatsHeldPattern(p, right, motor::kRight, 1.0, 1.6));
+  p.hold = false;
+  EXPECT_FALSE(repeatsHeldPattern(p, right, motor::kRight, 1.0, 0.5));
+  // Only lateral patterns are held: a forward one, a stop and a pause start none.
+  EXPECT_EQ(lateralPatternOf(commandFor({0.0, 0.0, 3.0})), 0);
+  DeviceCommand pause = right;
+  pause.paused = true;
+  EXPECT_EQ(lateralPatternOf(pause), 0);
+}
+
 TEST(DevicePolicy, AimBeforeTheReachTiltsInsteadOfShifting) {
   DevicePolicyOptions p;
   p.proportional = p.say_distance = p.combined = p.hold = true;
@@ -536,6 +558,9 @@ TEST(ClosedLoopOptions, ValidateRejectsBadFields) {
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   o = ClosedLoopOptions();
   o.policy.hold_max_ms = 20000;
+  EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
+  o = ClosedLoopOptions();
+  o.policy.hold_settle_s = -0.1;
   EXPECT_THROW(o.validate(), rgbdvio::ConfigError);
   o = ClosedLoopOptions();
   o.policy.walking_speed_m_s = 0.0;

@@ -51,9 +51,12 @@ struct DevicePolicyOptions {
   /// One pattern per correction: with `proportional`, a lateral pattern lasts the whole
   /// correction (up to hold_max_ms instead of pattern_ms), and a command that would repeat the
   /// running lateral pattern (same motors) is not sent, neither vibration nor sentence; a
-  /// different command replaces it at once.
+  /// different command replaces it at once. hold_settle_s extends the hold past the pattern's
+  /// end: the user stops a reaction time after it, so a pose read at its end still moves, and
+  /// the same correction again would overshoot.
   bool hold = false;
   uint16_t hold_max_ms = 4000;
+  double hold_settle_s = 0.0;
   /// A target within behind_lateral_within_m behind the device's image plane (Z_h <= 0) but
   /// mostly to the side or below (the hand has passed over it) gets the lateral direction
   /// towards it instead of "backward" (which far away means "turn round").
@@ -170,6 +173,13 @@ bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d&
 /// The same with the whole dialogue state (lost_pull_back needs the last distance).
 bool applyDevicePolicy(const DevicePolicyOptions& policy, const Eigen::Matrix3d& R_w_h, const PolicyContext& context,
                        const std::string& label, DeviceCommand* command);
+
+/// DevicePolicyOptions::hold: whether `command` repeats the lateral pattern `held_motors` that
+/// runs until held_until_s (and settles hold_settle_s more) at time t_s, and is not to be sent.
+bool repeatsHeldPattern(const DevicePolicyOptions& policy, const DeviceCommand& command, uint8_t held_motors,
+                        double held_until_s, double t_s);
+/// The lateral pattern a sent command starts (its motors), 0 when it starts none.
+uint8_t lateralPatternOf(const DeviceCommand& command);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
