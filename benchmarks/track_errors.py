@@ -79,11 +79,21 @@ def autocorr(x, lag):
     return float(np.dot(x[:-lag], x[lag:]) / np.dot(x, x))
 
 
-def frame_fits(tracks, T_w_c, fx, fy, max_ms):
-    """Per-frame time shift and per-frame rotation (see --frame-fit); returns the text."""
+def first_sights(tracks):
+    """(observations of one track, index of its first sight with depth, that frame's stamp) for
+    every track with a depth reading (tracks sorted by track id, then time)."""
     ids = tracks[:, 1].astype(np.int64)
     starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
     ends = np.r_[starts[1:], len(ids)]
+    for s, e in zip(starts, ends):
+        obs = tracks[s:e]
+        first = np.flatnonzero(obs[:, 7] > 0)
+        if len(first):
+            yield obs, first[0], int(obs[first[0], 0])
+
+
+def frame_fits(tracks, T_w_c, fx, fy, max_ms):
+    """Per-frame time shift and per-frame rotation (see --frame-fit); returns the text."""
     frame_t = np.unique(tracks[:, 0].astype(np.int64))
     shifts = np.arange(-max_ms, max_ms + 1e-9, 0.25) * 1e6  # ns
     pose_cache = {}
@@ -98,13 +108,7 @@ def frame_fits(tracks, T_w_c, fx, fy, max_ms):
         """(frame t, length, observed xy, point) of every later observation, points placed at the
         first sight with depth through the corrected pose of its frame."""
         out = []
-        for s, e in zip(starts, ends):
-            obs = tracks[s:e]
-            first = np.flatnonzero(obs[:, 7] > 0)
-            if len(first) == 0:
-                continue
-            k0 = first[0]
-            t0 = int(obs[k0, 0])
+        for obs, k0, t0 in first_sights(tracks):
             P = pose(t0 + dt.get(t0, 0))
             if P is None:
                 continue
@@ -322,9 +326,6 @@ def main():
         return len(w) > 0 and (w.max() - w.min()) > 0.1 * np.median(w)
 
     rec = []  # t_ns, length, err_px, inc_px, radius, row third, edge, keyframe, step
-    ids = tracks[:, 1].astype(np.int64)
-    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
-    ends = np.r_[starts[1:], len(ids)]
     pose_cache = {}
 
     def pose(t):
@@ -333,13 +334,7 @@ def main():
         return pose_cache[t]
 
     half_diag = 0.5 * np.hypot(W, H)
-    for s, e in zip(starts, ends):
-        obs = tracks[s:e]
-        first = np.flatnonzero(obs[:, 7] > 0)
-        if len(first) == 0:
-            continue
-        k0 = first[0]
-        t0 = int(obs[k0, 0])
+    for obs, k0, t0 in first_sights(tracks):
         P = pose(t0)
         if P is None:
             continue
