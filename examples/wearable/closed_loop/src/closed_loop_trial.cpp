@@ -217,14 +217,18 @@ std::optional<double> horizontalBearingDeg(const Eigen::Matrix3d& R_w_h, const E
   return std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(), heading.dot(to_target)) / kDeg;
 }
 
+/// A guided direction (lateral, forward or backward): what the steer and aim policies rewrite.
+bool isGuidedDirection(CommandKind kind) {
+  return kind == CommandKind::lateral || kind == CommandKind::forward || kind == CommandKind::backward;
+}
+
 /// DevicePolicyOptions::steer_by_heading: the command for a far target from its horizontal
 /// bearing. Returns whether to send it, or nothing when it does not apply (near, unknown range,
 /// not a guided direction, the device pointing nearly straight up or down).
 std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
                                    const std::string& label, DeviceCommand* c) {
   GuidanceOutput& g = c->guidance;
-  const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
-  if (!guided || !g.range_known || g.p_h.norm() <= p.heading_beyond_m) return std::nullopt;
+  if (!isGuidedDirection(g.kind) || !g.range_known || g.p_h.norm() <= p.heading_beyond_m) return std::nullopt;
   const std::optional<double> bearing = horizontalBearingDeg(R_w_h, g.p_h);
   if (!bearing) return std::nullopt;
   const double bearing_deg = *bearing;
@@ -262,9 +266,8 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
 std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx,
                               const std::string& label, DeviceCommand* c) {
   GuidanceOutput& g = c->guidance;
-  const bool guided = g.kind == CommandKind::lateral || g.kind == CommandKind::forward || g.kind == CommandKind::backward;
   const double range = g.p_h.norm();
-  if (!guided || !g.range_known || ctx.said_near || range > p.heading_beyond_m || range <= 0.0) return std::nullopt;
+  if (!isGuidedDirection(g.kind) || !g.range_known || ctx.said_near || range > p.heading_beyond_m || range <= 0.0) return std::nullopt;
   const std::optional<double> bearing = horizontalBearingDeg(R_w_h, g.p_h);
   if (!bearing) return std::nullopt;
   const double bearing_deg = *bearing;
@@ -398,8 +401,7 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   if (aim) {
     const Eigen::Vector2d v = lateralDirection(c->haptic.motors);
     const double rate = std::hypot(v.x() * p.proportional_deg_per_s, v.y() * p.proportional_tilt_deg_per_s);
-    c->haptic.duration_ms = static_cast<uint16_t>(std::clamp<double>(
-        std::round(1000.0 * off_any_deg / rate), p.proportional_min_ms, p.hold ? p.hold_max_ms : p.pattern_ms));
+    c->haptic.duration_ms = proportionalMs(p, off_any_deg, rate);
     if (p.speech_for_approach && g.p_h.norm() > p.haptic_within_m) c->has_haptic = false;
     return true;
   }
