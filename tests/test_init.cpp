@@ -334,8 +334,7 @@ TEST(VisualInertialAlignment, ScaleCheckAllowsForTheCalibrationsRotationAndTimeO
               1e-9 + 1e-6 * both.free_scale_calibration_std);
   // The defaults accept the rig 1° and 10 ms off, and still refuse a structure scaled by 1.3
   // on a rig whose calibration is right.
-  const VisualInertialAlignmentResult r = align(late, told, 1.0, 0.010);
-  ASSERT_TRUE(r.ok) << r.message;
+  ASSERT_TRUE(both.ok) << both.message;
   std::vector<Transform> scaled = exact;
   for (Transform& T : scaled) T.translation() *= 1.3;
   const VisualInertialAlignmentResult rs = align(scaled, T_b_c, 1.0, 0.010);
