@@ -16,6 +16,10 @@ profiles: [default]
 profile_files:
   default: ""
   depth_noise_free: benchmarks/sim_configs/depth_noise_free.yaml
+  real_camera: benchmarks/sim_configs/real_camera.yaml
+# Profiles shown beside the report's own: every mode on the same sequences and seed, one more
+# accuracy table in section 1 of each report (no faults, no report of their own).
+side_profiles: [real_camera]
 
 # In the report's order; the first sequence also runs the full mode with --threads 2.
 # vcu_rvi: a name or "all" (every ground-truth trajectory of data/vcu-rvi/groundtruth, sorted,

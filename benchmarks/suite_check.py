@@ -7,7 +7,8 @@ of benchmarks/Snakefile, and so of the CI-sized run in ctest):
   latter "never initialized"), and the full mode has an ATE on every sequence;
 - results.md has its title, the six sections and the sequence list in order, one accuracy row
   per sequence and one fault row per fault, each with a number or a stated failure, and every
-  figure it links is a PNG next to it.
+  figure it links is a PNG next to it;
+- each side profile has its accuracy table of every sequence, and its runs of every mode.
 
     suite_check.py RESULTS_MD RESULTS_JSON --expected JSON
 """
@@ -41,7 +42,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results_md")
     ap.add_argument("results_json")
-    ap.add_argument("--expected", required=True, help="JSON: sequences, modes, faults, fault_sequences, threads2, hpnp")
+    ap.add_argument("--expected", required=True, help="JSON: sequences, modes, faults, fault_sequences, threads2, hpnp, side_profiles")
     a = ap.parse_args()
     want = json.loads(a.expected)
     problems = []
@@ -83,6 +84,16 @@ def main():
         for cell in r[2:]:
             if not (re.fullmatch(NUMBER + r" \(" + NUMBER + r"\)", cell) or cell.startswith(("failed", "never"))):
                 problems.append(f"results.md: accuracy cell '{cell}' of {r[0]}")
+    for side in want.get("side_profiles", []):
+        heading = f"### The same sequences on the `{side}` profile"
+        at_side = next((i for i, line in enumerate(lines) if line == heading), None)
+        rows = table_rows(lines[at_side:], "| sequence | length [m] |") if at_side is not None else None
+        if not rows or [r[0] for r in rows[:-1]] != want["sequences"] or not rows[-1][0].startswith("**mean**"):
+            problems.append(f"results.md: no accuracy table of every sequence under '{heading}'")
+        side_runs = {tuple(r["key"]) for p in data.get("side_profiles", []) if p["name"] == side for r in p["runs"]}
+        missing = [k for k in keys[:len(want["sequences"]) * len(want["modes"])] if k not in side_runs]
+        if missing:
+            problems.append(f"results.json: profile {side} lacks the runs {missing}")
     faults = table_rows(lines, "| fault |") or []
     if [r[0] for r in faults] != want["faults"]:
         problems.append(f"results.md: fault rows {[r[0] for r in faults]}, not {want['faults']}")

@@ -68,11 +68,12 @@ def fmt(v, digits=3):
 
 
 class Report:
-    def __init__(self, plan, seqs, faults, fault_seqs, results, hpnp, peers, figures, run_info):
+    def __init__(self, plan, seqs, faults, fault_seqs, results, hpnp, peers, figures, run_info, sides=()):
         self.plan, self.seqs, self.faults, self.fault_seqs = plan, seqs, faults, fault_seqs
         self.r, self.hpnp, self.peers, self.figs = results, hpnp, peers, figures
         self.run_info = run_info
         self.headline = {}
+        self.sides = [dict(side, headline={}) for side in sides]  # {name, sim_config, seqs, results}
 
     def noise_phrase(self):
         if not self.plan["sim_config"]:
@@ -82,16 +83,21 @@ class Report:
     def rel(self, path):
         return os.path.relpath(path, self.plan["out"])
 
-    def accuracy(self):
+    def accuracy(self, seqs=None, results=None, headline=None):
+        """The accuracy table of every mode on every sequence (by default the report's own
+        profile), its mean, the gains of the full mode and where it loses; figures into headline."""
+        seqs = self.seqs if seqs is None else seqs
+        results = self.r if results is None else results
+        headline = self.headline if headline is None else headline
         lines = ["| sequence | length [m] | " + " | ".join(f"`{m}` ATE [m] (%)" for m in MODES) + " |",
                  "|---|---:|" + "---:|" * len(MODES)]
         per_mode = {m: [] for m in MODES}
         complete = []
-        for s in self.seqs:
+        for s in seqs:
             length = None
             cells = []
             for m in MODES:
-                r = self.r[(s["name"], m)]
+                r = results[(s["name"], m)]
                 ate = r.get("ate_rmse_m")
                 ev = r.get("evaluation") or {}
                 length = length or ev.get("length_m")
@@ -101,10 +107,10 @@ class Report:
                     pc = 100.0 * ate / ev["length_m"] if ev.get("length_m") else float("nan")
                     cells.append(f"{fmt(ate, 4)} ({fmt(pc, 2)})")
             lines.append(f"| {s['name']} | {fmt(length, 1)} | " + " | ".join(cells) + " |")
-            if all(self.r[(s["name"], m)].get("ate_rmse_m") is not None for m in MODES):
+            if all(results[(s["name"], m)].get("ate_rmse_m") is not None for m in MODES):
                 complete.append(s["name"])
                 for m in MODES:
-                    per_mode[m].append(self.r[(s["name"], m)]["ate_rmse_m"])
+                    per_mode[m].append(results[(s["name"], m)]["ate_rmse_m"])
         means = {m: mean(per_mode[m]) for m in MODES}
         lines.append(f"| **mean** ({len(complete)} sequences where every mode ran) | | " +
                      " | ".join(f"**{fmt(means[m], 4)}**" for m in MODES) + " |")
@@ -113,31 +119,49 @@ class Report:
             if means[m] == means[m] and means[m] > 0:
                 gain = 100.0 * (1.0 - means["rgbdvio"] / means[m])
                 imp.append(f"`rgbdvio` vs `{m}`: {gain:+.1f} %")
-                self.headline[f"improvement_over_{m}_percent"] = gain
-        self.headline["mean_ate_m"] = means
+                headline[f"improvement_over_{m}_percent"] = gain
+        headline["mean_ate_m"] = means
         return "\n".join(lines) + "\n\nImprovement of the full mode in mean ATE (positive = full mode better): " + \
-            "; ".join(imp) + ".\n\n" + self.accuracy_losses() + "\n"
+            "; ".join(imp) + ".\n\n" + self.accuracy_losses(seqs, results, headline) + "\n"
 
-    def accuracy_losses(self):
-        """Where the full mode is not the best, and the 0.010 m yardstick (ATE <= 0.010 m)."""
-        losses, within, ran = [], [], 0
-        for s in self.seqs:
-            full = self.r[(s["name"], "rgbdvio")].get("ate_rmse_m")
+    def accuracy_losses(self, seqs, results, headline):
+        """Where the full mode is not the best, the 0.010 m yardstick (ATE <= 0.010 m) and the
+        share of sequences within 0.1 % of their path."""
+        losses, within, within_path, ran = [], [], [], 0
+        for s in seqs:
+            r = results[(s["name"], "rgbdvio")]
+            full = r.get("ate_rmse_m")
             if full is None:
                 losses.append(f"{s['name']} (the full mode has no result)")
                 continue
             ran += 1
             if full <= 0.010:
                 within.append(s["name"])
+            length = (r.get("evaluation") or {}).get("length_m")
+            if length and full <= 0.001 * length:
+                within_path.append(s["name"])
             for m in MODES[1:]:
-                other = self.r[(s["name"], m)].get("ate_rmse_m")
+                other = results[(s["name"], m)].get("ate_rmse_m")
                 if other is not None and other < full - 1e-4:  # 0.1 mm: a tie is no loss
                     losses.append(f"{s['name']} to `{m}` ({fmt(full, 4)} vs {fmt(other, 4)} m)")
-        self.headline["sequences_within_10mm"] = f"{len(within)}/{ran}"
+        headline["sequences_within_10mm"] = f"{len(within)}/{ran}"
+        headline["sequences_within_0.1_percent"] = f"{len(within_path)}/{ran}"
         out = (f"The full mode is within the 0.010 m yardstick on {len(within)} of {ran} sequences"
-               + (f" ({', '.join(within)})" if within else "") + ". ")
+               + (f" ({', '.join(within)})" if within else "") + f", and within 0.1 % of the path on "
+               f"{len(within_path)} of {ran}. ")
         out += ("Where it loses: " + "; ".join(losses) + "." if losses else "It is the best mode on every sequence.")
         return out
+
+    def side_accuracy(self):
+        """One accuracy table per side profile: the same sequences, seed and modes."""
+        out = []
+        for side in self.sides:
+            config = f"`--config {side['sim_config']}`" if side["sim_config"] else "the simulator's defaults"
+            out += [f"\n### The same sequences on the `{side['name']}` profile\n",
+                    f"The same trajectories and seed rendered with {config} (docs/simulator.md): every mode, "
+                    "the same evaluation.\n",
+                    self.accuracy(side["seqs"], side["results"], side["headline"])]
+        return "\n".join(out)
 
     def init_table(self):
         lines = ["| sequence | `rgbdvio` (HPnP) time to init [s] | attempts | `epnp_init` (EPnP) time to init [s] |",
@@ -271,7 +295,7 @@ class Report:
                "`evo_ape tum GT EST -a`) of every mode on every sequence. `fixed_depth` is VINS-RGBD's use of "
                "depth, `no_depth` monocular VIO after an RGB-D initialization, `epnp_init` the full method "
                "initialized by EPnP. Where a mode loses, the row says so; one seed per sequence. The same "
-               "modes on real camera images are in section 6.\n"]
+               "modes on real camera images are in section 6.\n", self.side_accuracy()]
         if "ate_bars" in self.figs:
             out.append(f"\n![ATE per sequence and mode]({self.rel(self.figs['ate_bars'])})\n")
         traj = [k for k in self.figs if k.startswith("trajectory_")]
@@ -368,6 +392,15 @@ def run_info(plan, seqs, results):
             "generation_s": generation_s, "generated": len(made)}
 
 
+def read_runs(run_dirs):
+    """{(sequence, mode or fault): record} from the runs' records.json files."""
+    results = {}
+    for run_dir in run_dirs:
+        for r in json.load(open(os.path.join(run_dir, "records.json"))):
+            results[tuple(r.pop("key"))] = r
+    return results
+
+
 def main():
     global MODES
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -375,22 +408,26 @@ def main():
     plan = json.loads(ap.parse_args().plan)
     MODES = plan["modes"]
     seqs = [json.load(open(path)) for path in plan["sequences"]]
-    results = {}
-    for run_dir in plan["runs"]:
-        for r in json.load(open(os.path.join(run_dir, "records.json"))):
-            results[tuple(r.pop("key"))] = r
+    results = read_runs(plan["runs"])
+    sides = [{"name": side["name"], "sim_config": side["sim_config"],
+              "seqs": [json.load(open(path)) for path in side["sequences"]], "results": read_runs(side["runs"])}
+             for side in plan.get("side_profiles", [])]
     faults = [tuple(f) for f in plan["faults"]]
     fault_seqs = [s for s in seqs if s["name"] in plan["fault_sequences"]]
     hpnp = open(plan["hpnp"]).read() if plan.get("hpnp") else None
     peers = open(plan["peers"]).read() if plan.get("peers") else None
     info = run_info(plan, seqs, results)
     figs = figures(plan, seqs, results)
-    report = Report(plan, seqs, faults, fault_seqs, results, hpnp, peers, figs, info)
+    report = Report(plan, seqs, faults, fault_seqs, results, hpnp, peers, figs, info, sides)
     with open(plan["results_md"], "w") as f:
         f.write(report.markdown())
     with open(plan["results_json"], "w") as f:
         json.dump({"run": info, "sequences": seqs, "runs": [dict(v, key=list(k)) for k, v in results.items()],
-                   "hpnp_table": hpnp, "peers_table": peers, "headline": report.headline}, f, indent=1)
+                   "hpnp_table": hpnp, "peers_table": peers, "headline": report.headline,
+                   "side_profiles": [{"name": side["name"], "sim_config": side["sim_config"],
+                                      "sequences": side["seqs"], "headline": side["headline"],
+                                      "runs": [dict(v, key=list(k)) for k, v in side["results"].items()]}
+                                     for side in report.sides]}, f, indent=1)
     print(f"suite_report: wrote {plan['results_md']} ({info['seconds']:.0f} s of suite)", file=sys.stderr)
     return 0
 

@@ -2,7 +2,7 @@
 # The benchmark workflow's dry run (snakemake -n) plans a 3-seed x 2-profile sweep over the
 # suite's sequences into an empty cache: every sequence simulated once per seed and profile,
 # every mode and fault run on each, one report and one check per seed and profile, the gravity
-# of each real trajectory once; the CI subset run one job per run (batch=0) has the expected
+# of each real trajectory once, the side profile's sequences and modes once per seed; the CI subset run one job per run (batch=0) has the expected
 # runs; and a profile that is not in profile_files is refused.
 #   benchmark_workflow_dry_run_test.sh SNAKEMAKE SOURCE_DIR BUILD_DIR
 set -euo pipefail
@@ -41,9 +41,10 @@ counts=$(plan --config build="$build" cache="$tmp/cache" out="$tmp/out" 'seeds=[
                'profiles=[default,depth_noise_free]')
 echo "$counts"
 runs=$((6 * n))
-expect simulate $runs
-expect estimate $((runs + 6))   # the full mode on each, --threads 2 on the first sequence
-expect estimate_ablations $runs  # the three other modes of each as one batch
+side=$((3 * n))  # the side profile (real_camera): every sequence of each seed, modes only
+expect simulate $((runs + side))
+expect estimate $((runs + 6 + side))   # the full mode on each, --threads 2 on the first sequence
+expect estimate_ablations $((runs + side))  # the three other modes of each as one batch
 expect estimate_faults $((6 * fault_seqs))
 expect plot_trajectory $runs
 expect report 6
@@ -57,14 +58,21 @@ for p in default depth_noise_free; do
 done
 grep -q -- "--config $src/benchmarks/sim_configs/depth_noise_free.yaml" "$tmp/plan.txt" ||
   { echo "the depth_noise_free profile does not reach rgbdvio_sim"; exit 1; }
+grep -q -- "--config $src/benchmarks/sim_configs/real_camera.yaml" "$tmp/plan.txt" ||
+  { echo "the real_camera side profile does not reach rgbdvio_sim"; exit 1; }
+grep -q "$tmp/cache/real_camera/seed3/handheld_loop" "$tmp/plan.txt" || { echo "no side sequence real_camera/seed3"; exit 1; }
 
 # The CI subset, one job per run: handheld_loop has 4 modes, 3 faults and --threads 2,
-# lab_simple1 4 modes.
+# lab_simple1 4 modes; on the side profile each has its 4 modes.
 counts=$(plan --config build="$build" cache="$tmp/cache" out="$tmp/out" quick=1 batch=0)
-expect simulate $((1 + lab_simple1))
-expect estimate $((8 + 4 * lab_simple1))
+expect simulate $((2 * (1 + lab_simple1)))
+expect estimate $((8 + 4 * lab_simple1 + 4 * (1 + lab_simple1)))
 expect estimate_ablations 0
 expect report 1
+# Without side profiles, only the report's own.
+counts=$(plan --config build="$build" cache="$tmp/cache" out="$tmp/out" quick=1 batch=0 'side_profiles=[]')
+expect simulate $((1 + lab_simple1))
+expect estimate $((8 + 4 * lab_simple1))
 
 if "$snakemake" -s "$src/benchmarks/Snakefile" --cores 2 -n --config build="$build" cache="$tmp/cache" \
      'profiles=[nonesuch]' > "$tmp/bad.txt" 2>&1; then
