@@ -88,6 +88,8 @@ void usage() {
                "                    axis (a reach within 0.7 m, else a walk); not below --aim-max-pitch\n"
                "  --centre-behind F closed loop: the stored bowl F of its box's width (metres, at most 0.15) behind\n"
                "                    the measured surface, along the ray's horizontal part (default 0: off)\n"
+               "  --centre-from-extent closed loop: the stored bowl at the centre of its depth readings' extent\n"
+               "                    (round objects; replaces --centre-behind)\n"
                "  --behind-lateral  closed loop: a near target behind the image plane gets the lateral direction\n"
                "                    towards it, not \"backward\"\n"
                "  --no-walk-while-walking closed loop: no new walking distance while the estimator says the user walks\n"
@@ -282,6 +284,8 @@ int main(int argc, char** argv) {
         cl.policy.heading_beyond_m = std::stod(value());
       } else if (a == "--centre-behind") {
         cl.guidance.centre_behind_surface = std::stod(value());
+      } else if (a == "--centre-from-extent") {
+        cl.guidance.centre_from_extent = true;
       } else if (a == "--behind-lateral") {
         cl.policy.behind_as_lateral = true;
       } else if (a == "--no-walk-while-walking") {
@@ -470,12 +474,12 @@ int main(int argc, char** argv) {
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
                   "margin %s, near spoken first %s, steer by heading %s (beyond %.1f m, forward within %.0f deg), aim by "
                   "axes %s; stored bowl "
-                  "%.2f of the box width behind the surface\n",
+                  "%.2f of the box width behind the surface, from the extent %s\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
                   cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
                   cl.policy.near_spoken_first ? "on" : "off", cl.policy.steer_by_heading ? "on" : "off",
                   cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "on" : "off",
-                  cl.guidance.centre_behind_surface);
+                  cl.guidance.centre_behind_surface, cl.guidance.centre_from_extent ? "on" : "off");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -519,7 +523,8 @@ int main(int argc, char** argv) {
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
           "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
-          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"centre_behind_surface\": %.3f},\n",
+          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"centre_behind_surface\": %.3f, "
+          "\"centre_from_extent\": %s},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -534,7 +539,7 @@ int main(int argc, char** argv) {
           cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
           cl.policy.near_spoken_first ? "true" : "false", cl.policy.steer_by_heading ? "true" : "false",
           cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
-          cl.guidance.centre_behind_surface);
+          cl.guidance.centre_behind_surface, cl.guidance.centre_from_extent ? "true" : "false");
       extra_json = std::string(buf) + phase_json;
 #endif
     }

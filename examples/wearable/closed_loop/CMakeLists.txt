@@ -17,9 +17,10 @@ if(WROMA_BUILD_TESTS)
   include(GoogleTest)
   # One program, one unity translation unit: each file alone parsed the same headers again.
   add_executable(wroma_closed_loop_tests ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_user_model.cpp
-                                         ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_closed_loop_trial.cpp)
+                                         ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_closed_loop_trial.cpp
+                                         ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_object_centre.cpp)
   set_target_properties(wroma_closed_loop_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
-  target_link_libraries(wroma_closed_loop_tests PRIVATE wroma_closed_loop GTest::gtest_main)
+  target_link_libraries(wroma_closed_loop_tests PRIVATE wroma_closed_loop rgbdvio::sim GTest::gtest_main)
   target_compile_options(wroma_closed_loop_tests PRIVATE -Wall -Wextra -Wpedantic)
   target_compile_definitions(wroma_closed_loop_tests PRIVATE WROMA_TEST_MODEL_DIR="${WROMA_MODEL_DIR}"
                                                              WROMA_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../..")

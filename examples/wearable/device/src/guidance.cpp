@@ -127,6 +127,75 @@ void GuidanceOptions::validate() const {
   require(uncertain_sigma_m > 0.0, "uncertain_sigma_m", "> 0");
   require(centre_behind_surface >= 0.0 && centre_behind_surface <= 1.0, "centre_behind_surface", "[0, 1]");
   require(centre_behind_max_m >= 0.0, "centre_behind_max_m", ">= 0");
+  require(extent_depth_band_m > 0.0 && extent_support_m >= 0.0, "extent_depth_band_m/extent_support_m",
+          "band > 0, support >= 0");
+}
+
+namespace {
+
+/// The q-quantile (0..1) of `v` (reordered).
+double quantile(std::vector<double>& v, double q) {
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+std::optional<Eigen::Vector3d> objectCentreFromExtent(const cv::Mat& depth, const cv::Rect2f& box,
+                                                      double reference_depth_m, const rgbdvio::PinholeCamera& camera,
+                                                      const Eigen::Matrix3d& R_w_c, const GuidanceOptions& o) {
+  if (depth.empty()) return std::nullopt;
+  if (depth.type() != CV_32FC1) throw rgbdvio::InputError("objectCentreFromExtent: depth must be CV_32FC1 metres");
+  constexpr float kBorderPx = 2.0f;  // a box this close to the border may be cut off
+  if (box.x < kBorderPx || box.y < kBorderPx || box.x + box.width > depth.cols - kBorderPx ||
+      box.y + box.height > depth.rows - kBorderPx) {
+    return std::nullopt;
+  }
+  const int u0 = static_cast<int>(std::ceil(box.x)), v0 = static_cast<int>(std::ceil(box.y));
+  const int u1 = static_cast<int>(box.x + box.width), v1 = static_cast<int>(box.y + box.height);
+  const int step = std::max(1, static_cast<int>(std::max(box.width, box.height) / 48.0f));  // at most ~2300 readings
+  std::vector<Eigen::Vector3d> points;  // camera-centred, world-aligned
+  for (int v = v0; v < v1; v += step) {
+    const float* row = depth.ptr<float>(v);
+    for (int u = u0; u < u1; u += step) {
+      const double d = row[u];
+      if (!(d >= o.min_depth_m && d <= o.max_depth_m) || std::abs(d - reference_depth_m) > o.extent_depth_band_m) {
+        continue;
+      }
+      points.push_back(R_w_c * (d * camera.unproject(Eigen::Vector2d(u, v))));
+    }
+  }
+  if (static_cast<int>(points.size()) < o.min_valid_depth_points) return std::nullopt;
+  std::vector<double> z;
+  z.reserve(points.size());
+  for (const auto& p : points) z.push_back(p.z());
+  const double support_z = quantile(z, 0.05) + o.extent_support_m;
+  std::vector<Eigen::Vector3d> object;
+  for (const auto& p : points) {
+    if (p.z() > support_z) object.push_back(p);
+  }
+  if (static_cast<int>(object.size()) < o.min_valid_depth_points) object = points;
+
+  Eigen::Vector2d along = R_w_c.col(2).head<2>();
+  const bool from_above = along.norm() < 0.3;  // within ~17° of straight down
+  along = from_above ? Eigen::Vector2d::UnitX() : Eigen::Vector2d(along.normalized());
+  const Eigen::Vector2d across(-along.y(), along.x());
+  std::vector<double> a, b;
+  a.reserve(object.size());
+  b.reserve(object.size());
+  z.clear();
+  for (const auto& p : object) {
+    a.push_back(p.head<2>().dot(along));
+    b.push_back(p.head<2>().dot(across));
+    z.push_back(p.z());
+  }
+  const double b_lo = quantile(b, 0.02), b_hi = quantile(b, 0.98);
+  const double a_lo = quantile(a, 0.02);
+  const double a_mid = from_above ? 0.5 * (a_lo + quantile(a, 0.98)) : a_lo + 0.5 * (b_hi - b_lo);
+  const double z_mid = 0.5 * (quantile(z, 0.02) + quantile(z, 0.98));
+  const Eigen::Vector2d horizontal = a_mid * along + 0.5 * (b_lo + b_hi) * across;
+  return R_w_c.transpose() * Eigen::Vector3d(horizontal.x(), horizontal.y(), z_mid);
 }
 
 DepthPatchResult depthPatchMedian(const cv::Mat& depth, const Eigen::Vector2d& centre, const GuidanceOptions& o) {
@@ -218,20 +287,26 @@ GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, c
                                 const cv::Mat& depth) {
   const std::optional<Detection> target = pickTarget(detections);
   DepthPatchResult patch;
+  std::optional<Eigen::Vector3d> centre_c;
   if (target) {
     const cv::Point2f c = (target->box.tl() + target->box.br()) * 0.5f;
     patch = depthPatchMedian(depth, Eigen::Vector2d(c.x, c.y), options_);
+    if (patch.valid && options_.centre_from_extent) {
+      const Eigen::Matrix3d R_w_c = (T_w_b.rotation() * T_b_c_.rotation()).toRotationMatrix();
+      centre_c = objectCentreFromExtent(depth, target->box, patch.depth_m, camera_, R_w_c, options_);
+    }
   }
-  return updateImpl(t_ns, T_w_b, target, patch);
+  return updateImpl(t_ns, T_w_b, target, patch, centre_c);
 }
 
 GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, const std::vector<Detection>& detections,
                                 const DepthPatchResult& depth) {
-  return updateImpl(t_ns, T_w_b, pickTarget(detections), depth);
+  return updateImpl(t_ns, T_w_b, pickTarget(detections), depth, std::nullopt);
 }
 
 GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_b,
-                                    const std::optional<Detection>& raw_target, const DepthPatchResult& depth) {
+                                    const std::optional<Detection>& raw_target, const DepthPatchResult& depth,
+                                    const std::optional<Eigen::Vector3d>& centre_c) {
   consecutive_detections_ = raw_target ? consecutive_detections_ + 1 : 0;
   bool confirmed = consecutive_detections_ >= options_.confirm_frames;
   if (options_.confirm_window > options_.confirm_frames) {
@@ -259,8 +334,8 @@ GuidanceOutput Guidance::updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_
     const Eigen::Vector3d ray_c = camera_.unproject(Eigen::Vector2d(c.x, c.y));  // (x, y, 1)
     if (depth.valid) {
       // Case I: the patch's median depth is the centre point's z in the camera frame.
-      Eigen::Vector3d p_c = depth.depth_m * ray_c;
-      if (options_.centre_behind_surface > 0.0) {
+      Eigen::Vector3d p_c = centre_c ? *centre_c : Eigen::Vector3d(depth.depth_m * ray_c);
+      if (options_.centre_behind_surface > 0.0 && !centre_c) {
         const double width_m = target->box.width * depth.depth_m / camera_.fx();
         const double push = std::min(options_.centre_behind_max_m, options_.centre_behind_surface * width_m);
         Eigen::Vector3d along_w = T_w_c.rotation() * ray_c.normalized();

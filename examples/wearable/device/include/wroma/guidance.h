@@ -101,6 +101,15 @@ struct GuidanceOptions {
   /// into the object. 0.5 puts a round object's centre half its width behind its near wall.
   double centre_behind_surface = 0.0;
   double centre_behind_max_m = 0.15;
+  /// Case I: the centre from the object's extent instead (objectCentreFromExtent), which holds
+  /// from the side, where the patch sees the near wall, and from above, where it sees into the
+  /// object. Readings within extent_depth_band_m of the patch's depth are the object's; those
+  /// within extent_support_m of their lowest fifth percentile are its support (the table); a box
+  /// touching the image border, or fewer than min_valid_depth_points readings, falls back to
+  /// the patch. Replaces centre_behind_surface when it applies.
+  bool centre_from_extent = false;
+  double extent_depth_band_m = 0.30;
+  double extent_support_m = 0.01;
 
   /// Case III uncertainty: σ = sigma_seen_m + growth_per_s·(time since seen)
   ///                         + growth_per_m·(distance travelled since seen); uncertain above
@@ -123,6 +132,18 @@ struct DepthPatchResult {
 };
 DepthPatchResult depthPatchMedian(const cv::Mat& depth_m, const Eigen::Vector2d& centre_px,
                                   const GuidanceOptions& options);
+
+/// The centre of a round object (a bowl, a cup) in the camera frame, from the depth readings in
+/// its box: across the horizontal view direction, the middle of the readings' extent; along it,
+/// the nearest reading plus half that width (a round object is as deep as it is wide); upright,
+/// the middle of their height above the support. Gravity is along −z of the world frame that
+/// R_w_c maps to. Looking nearly straight down, the middle of the extent on both horizontal
+/// axes. Nothing when the box touches the image border or too few readings are the object's
+/// (GuidanceOptions::centre_from_extent).
+std::optional<Eigen::Vector3d> objectCentreFromExtent(const cv::Mat& depth_m, const cv::Rect2f& box,
+                                                      double reference_depth_m,
+                                                      const rgbdvio::PinholeCamera& camera,
+                                                      const Eigen::Matrix3d& R_w_c, const GuidanceOptions& options);
 
 /// What the guidance concluded for one frame.
 struct GuidanceOutput {
@@ -176,7 +197,7 @@ class Guidance {
 
  private:
   GuidanceOutput updateImpl(int64_t t_ns, const rgbdvio::Transform& T_w_b, const std::optional<Detection>& target,
-                            const DepthPatchResult& depth);
+                            const DepthPatchResult& depth, const std::optional<Eigen::Vector3d>& centre_c);
   double sigmaNow(int64_t t_ns) const;
 
   rgbdvio::PinholeCamera camera_;
