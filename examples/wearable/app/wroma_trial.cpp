@@ -274,6 +274,8 @@ int main(int argc, char** argv) {
         cl.policy.near_spoken_first = true;
       } else if (a == "--steer-by-heading") {
         cl.policy.steer_by_heading = true;
+      } else if (a == "--pre-tilt") {
+        cl.policy.pre_tilt = true;
       } else if (a == "--hold-settle") {
         cl.policy.hold_settle_s = std::stod(value());
       } else if (a == "--reached-after") {

@@ -375,6 +375,45 @@ TEST(DevicePolicy, SteerByHeadingFarAwayTurnsAndWalksByTheBearingAlone) {
   EXPECT_EQ(c.haptic.motors, motor::kBackward);
 }
 
+TEST(DevicePolicy, PreTiltTiltsWhileWalkingOnceTheWalkIsNoLongerThanTheTilt) {
+  DevicePolicyOptions p;
+  p.proportional = p.combined = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;
+  p.steer_by_heading = p.pre_tilt = true;
+  // 1.9 m ahead and 0.6 m below a level device: 0.70 s of walk to 1.5 m, and from there the bowl
+  // is 23.6 deg below the horizon (0.786 s of tilt at 30 deg/s): walk and tilt down together,
+  // for as long as the tilt takes.
+  const double end_deg = std::atan2(0.6, std::sqrt(1.5 * 1.5 - 0.36)) * 180.0 / M_PI;
+  DeviceCommand c = commandFor({0.0, 0.6, 1.9});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.guidance.kind, CommandKind::forward);
+  EXPECT_EQ(c.haptic.motors, motor::kForward | motor::kDown);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * end_deg / p.proportional_tilt_deg_per_s, 0.5);
+  EXPECT_EQ(c.text, "walk forward");
+  // Farther, the walk is longer than the tilt: the forward motor alone.
+  c = commandFor({0.0, 0.6, 3.0});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  // Tilted already (within aim_axes_dead_deg of it), or up where the bowl is above: the same
+  // rule with the other motor.
+  const auto seenFrom = [](const Eigen::Matrix3d& R_w_h, const Eigen::Vector3d& target_w) {
+    return commandFor(R_w_h.transpose() * target_w);
+  };
+  const Eigen::Matrix3d tilted = levelHandLookingAlongX(-end_deg + 5.0);
+  c = seenFrom(tilted, {1.9, 0.0, -0.6});
+  EXPECT_TRUE(applyDevicePolicy(p, tilted, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  const Eigen::Matrix3d down20 = levelHandLookingAlongX(-20.0);
+  c = seenFrom(down20, {1.9, 0.0, 0.0});
+  EXPECT_TRUE(applyDevicePolicy(p, down20, false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward | motor::kUp);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * 20.0 / p.proportional_tilt_deg_per_s, 0.5);
+  // Off: the walk alone.
+  p.pre_tilt = false;
+  c = commandFor({0.0, 0.6, 1.9});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+}
+
 TEST(DevicePolicy, AimByAxesTurnsThenTiltsThenGoesAlongTheAxis) {
   DevicePolicyOptions p;
   p.proportional = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;

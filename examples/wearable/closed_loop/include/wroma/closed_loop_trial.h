@@ -132,6 +132,13 @@ struct DevicePolicyOptions {
   double heading_beyond_m = 1.5;
   double heading_dead_deg = 10.0;
   double heading_walk_m_per_s = 0.7;
+  /// With steer_by_heading: tilt while walking. Once the rest of the walk to heading_beyond_m
+  /// takes no longer than the tilt that the aim would ask for there (the elevation of the target
+  /// from heading_beyond_m away, less the device's pitch, over proportional_tilt_deg_per_s, when
+  /// beyond aim_axes_dead_deg), "walk forward" goes out with the up or down motor as well, for
+  /// as long as that tilt takes: the walk and the tilt end together, and the aim finds the
+  /// device tilted.
+  bool pre_tilt = false;
   /// Within heading_beyond_m, until a distance within near_m has been said: aim the device's
   /// axis at the target one axis at a time, then reach along it. First the heading
   /// (left or right, a pattern of the bearing over proportional_deg_per_s), then the pitch (up
