@@ -79,6 +79,8 @@ void usage() {
                "  --steer-by-heading closed loop: beyond 1.5 m steer by the horizontal bearing only: forward within\n"
                "                    10 deg, else left or right (also when the bowl is behind), no up or down\n"
                "  --heading-beyond M closed loop: with --steer-by-heading, the distance beyond which it steers (1.5)\n"
+               "  --pre-tilt        closed loop: with --steer-by-heading, the last walking pattern also tilts the device\n"
+               "                    towards the bowl, for the tilt the aim at 1.5 m would ask for\n"
                "  --hold-settle S   closed loop: with --hold, the same lateral pattern is not repeated until S seconds\n"
                "                    after the running one ends (default 0)\n"
                "  --reached-after N closed loop: with --reached-margin, \"reached\" within the reached radius once N\n"
@@ -475,13 +477,14 @@ int main(int argc, char** argv) {
                   cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
                   "margin %s, near spoken first %s, steer by heading %s (beyond %.1f m, forward within %.0f deg), aim by "
-                  "axes %s; stored bowl "
+                  "axes %s, pre-tilt %s; stored bowl "
                   "%.2f of the box width behind the surface, from the extent %s\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
                   cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
                   cl.policy.near_spoken_first ? "on" : "off", cl.policy.steer_by_heading ? "on" : "off",
                   cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "on" : "off",
-                  cl.guidance.centre_behind_surface, cl.guidance.centre_from_extent ? "on" : "off");
+                  cl.policy.pre_tilt ? "on" : "off", cl.guidance.centre_behind_surface,
+                  cl.guidance.centre_from_extent ? "on" : "off");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -525,8 +528,8 @@ int main(int argc, char** argv) {
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
           "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
-          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"centre_behind_surface\": %.3f, "
-          "\"centre_from_extent\": %s},\n",
+          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"pre_tilt\": %s, "
+          "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -541,7 +544,8 @@ int main(int argc, char** argv) {
           cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
           cl.policy.near_spoken_first ? "true" : "false", cl.policy.steer_by_heading ? "true" : "false",
           cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
-          cl.guidance.centre_behind_surface, cl.guidance.centre_from_extent ? "true" : "false");
+          cl.policy.pre_tilt ? "true" : "false", cl.guidance.centre_behind_surface,
+          cl.guidance.centre_from_extent ? "true" : "false");
       extra_json = std::string(buf) + phase_json;
 #endif
     }

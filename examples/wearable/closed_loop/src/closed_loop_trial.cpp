@@ -217,6 +217,11 @@ std::optional<double> horizontalBearingDeg(const Eigen::Matrix3d& R_w_h, const E
   return std::atan2(heading.x() * to_target.y() - heading.y() * to_target.x(), heading.dot(to_target)) / kDeg;
 }
 
+/// The elevation of a world direction above the horizontal (gravity along −z), in degrees.
+double elevationDeg(const Eigen::Vector3d& d_w) {
+  return std::atan2(d_w.z(), d_w.head<2>().norm()) / kDeg;
+}
+
 /// A guided direction (lateral, forward or backward): what the steer and aim policies rewrite.
 bool isGuidedDirection(CommandKind kind) {
   return kind == CommandKind::lateral || kind == CommandKind::forward || kind == CommandKind::backward;
@@ -243,11 +248,10 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
                               proportionalMs(p, g.p_h.norm() - p.heading_beyond_m, p.heading_walk_m_per_s)};
     if (p.pre_tilt) {
       // The tilt the aim would ask for where the walk ends (the height to the target stays).
-      const Eigen::Vector3d to_target = R_w_h * g.p_h, axis = R_w_h.col(2);
+      const Eigen::Vector3d to_target = R_w_h * g.p_h;
       const double end_horizontal =
           std::sqrt(std::max(1e-6, p.heading_beyond_m * p.heading_beyond_m - to_target.z() * to_target.z()));
-      const double tilt_deg = std::atan2(to_target.z(), end_horizontal) / kDeg -
-                              std::atan2(axis.z(), axis.head<2>().norm()) / kDeg;
+      const double tilt_deg = std::atan2(to_target.z(), end_horizontal) / kDeg - elevationDeg(R_w_h.col(2));
       const double walk_s = (g.p_h.norm() - p.heading_beyond_m) / p.heading_walk_m_per_s;
       const double tilt_s = std::abs(tilt_deg) / p.proportional_tilt_deg_per_s;
       if (std::abs(tilt_deg) > p.aim_axes_dead_deg && walk_s <= tilt_s) {
@@ -286,9 +290,9 @@ std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3
   if (!bearing) return std::nullopt;
   const double bearing_deg = *bearing;
   const Eigen::Vector3d axis = R_w_h.col(2), to_target = R_w_h * g.p_h;
-  const double elevation_deg = std::atan2(to_target.z(), to_target.head<2>().norm()) / kDeg;
+  const double elevation_deg = elevationDeg(to_target);
   if (elevation_deg < -p.aim_max_pitch_deg) return std::nullopt;  // straight below: shift instead
-  const double tilt_deg = elevation_deg - std::atan2(axis.z(), axis.head<2>().norm()) / kDeg;
+  const double tilt_deg = elevation_deg - elevationDeg(axis);
   const bool near = range <= p.near_m;
   g.newly_found = false;
   if (std::abs(bearing_deg) > p.aim_axes_dead_deg || std::abs(tilt_deg) > p.aim_axes_dead_deg) {
@@ -408,7 +412,7 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   // target lies steeper below the hand than aim_max_pitch_deg.
   const double off_any_deg = std::atan2(std::hypot(g.p_h.x(), g.p_h.y()), g.p_h.z()) / kDeg;
   const Eigen::Vector3d d_w = R_w_h * g.p_h;
-  const double elevation_deg = std::atan2(d_w.z(), d_w.head<2>().norm()) / kDeg;
+  const double elevation_deg = elevationDeg(d_w);
   const bool aim = p.aim_before_reach && !ctx.said_near && g.kind == CommandKind::lateral && g.range_known &&
                    g.p_h.norm() <= p.aim_within_m && off_any_deg > p.aim_min_deg &&
                    elevation_deg >= -p.aim_max_pitch_deg;
