@@ -21,6 +21,7 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace rgbdvio::python {
@@ -414,14 +415,19 @@ void bindEstimation(py::module_& m) {
   m.def(
       "run",
       [](const py::object& dataset, const py::object& config, const std::string& mode, const py::object& calibration,
-         bool estimate_td, bool estimate_extrinsic, bool estimate_depth_scale, int threads, const py::object& faults,
+         const py::object& estimate_td, const py::object& estimate_extrinsic, const py::object& estimate_depth_scale,
+         int threads, const py::object& faults,
          const py::object& max_frames, const py::object& gt, bool prefetch, const py::object& sim_duration,
          const py::object& sim_seed) {
         EstimatorRunSettings settings;
         settings.mode = parseEstimatorMode(mode);
-        settings.estimate_td = estimate_td;
-        settings.estimate_extrinsic = estimate_extrinsic;
-        settings.estimate_depth_scale = estimate_depth_scale;
+        // None: the estimator's default; True or False: on or off.
+        const auto optionalFlag = [](const py::object& o) {
+          return o.is_none() ? std::optional<bool>() : std::optional<bool>(py::cast<bool>(o));
+        };
+        settings.estimate_td = optionalFlag(estimate_td);
+        settings.estimate_extrinsic = optionalFlag(estimate_extrinsic);
+        settings.estimate_depth_scale = optionalFlag(estimate_depth_scale);
         if (threads < 1) throw ConfigError("threads must be at least 1");
         settings.num_threads = threads;
         applyConfig(config, &settings);
@@ -513,13 +519,13 @@ void bindEstimation(py::module_& m) {
         return result;
       },
       py::arg("dataset"), py::arg("config") = py::none(), py::arg("mode") = "rgbdvio", py::kw_only(),
-      py::arg("calibration") = py::none(), py::arg("estimate_td") = false, py::arg("estimate_extrinsic") = false,
-      py::arg("estimate_depth_scale") = false, py::arg("threads") = 1, py::arg("faults") = py::none(),
+      py::arg("calibration") = py::none(), py::arg("estimate_td") = py::none(), py::arg("estimate_extrinsic") = py::none(),
+      py::arg("estimate_depth_scale") = py::none(), py::arg("threads") = 1, py::arg("faults") = py::none(),
       py::arg("max_frames") = py::none(), py::arg("gt") = py::none(), py::arg("prefetch") = true,
       py::arg("sim_duration") = py::none(), py::arg("sim_seed") = py::none(),
       "A whole run, as rgbdvio_run does it: dataset is a path (or 'sim:NAME') or a Dataset; mode rgbdvio, "
       "fixed_depth, no_depth or epnp_init; config as for Estimator (applied after mode); faults as "
-      "rgbdvio_run --faults. Evaluated against gt (a file or a Trajectory; default the dataset's ground truth; "
+      "rgbdvio_run --faults; estimate_td, estimate_extrinsic, estimate_depth_scale None for the estimator's default. Evaluated against gt (a file or a Trajectory; default the dataset's ground truth; "
       "False: none).");
 
   m.def(

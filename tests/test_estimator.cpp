@@ -104,6 +104,13 @@ Transform turnedExtrinsic(const Transform& T_b_c, double deg) {
   return Transform(T_b_c.rotation() * Eigen::Quaterniond(err), T_b_c.translation());
 }
 
+// The shared sequences' calibration is exact: tests of something other than online calibration
+// (on by default, for real rigs) hold it, so that they measure what they are about.
+void holdCalibration(EstimatorOptions* o) {
+  o->estimate_td = false;
+  o->estimate_extrinsic_rotation = false;
+}
+
 // Runs the estimator over the shared sequence; `edit` may change (or drop) each event,
 // `configure` the options, `setup` the estimator; the estimator believes an extrinsic
 // `extrinsic_error_deg` off.
@@ -236,6 +243,7 @@ TEST(Estimator, RefiningTheKeyframesTracksOnlyKeepsTheirAccuracy) {
     return runSequence(
         EstimatorMode::rgbdvio, [](SensorEvent*) { return true; },
         [&](EstimatorOptions* o) {
+          holdCalibration(o);
           o->tracker.refine_against_template = refine;
           o->tracker.defer_template_refinement = defer;
         });
@@ -374,7 +382,15 @@ TEST(Estimator, ResetsWhenAWrongGravityMakesTheWindowRejectItsTracks) {
     tracking_after += seconds(t_ns, run.first_t_ns) > reset_s + 2.0 && st == EstimatorStatus::ok;
   }
   EXPECT_GE(tracking_after, 30 * (kDuration - reset_s - 3.0)) << "re-initialized and tracking after the reset";
-  EXPECT_GE(run.trajectory.size(), static_cast<size_t>(0.8 * 30 * kDuration)) << "the output goes on";
+  // The output goes on: a pose for the frames before the reset and for those it tracks after.
+  const double first_pose_s = seconds(run.stats.first_pose_t_ns, run.first_t_ns);
+  int poses_before = 0, poses_after = 0;
+  for (const StampedPose& p : run.trajectory) {
+    poses_before += seconds(p.t_ns, run.first_t_ns) < reset_s;
+    poses_after += seconds(p.t_ns, run.first_t_ns) > reset_s + 2.0;
+  }
+  EXPECT_GE(poses_before, 0.9 * 30 * (reset_s - first_pose_s)) << "the output before the reset";
+  EXPECT_GE(poses_after, tracking_after) << "the output goes on";
 }
 
 TEST(Estimator, ResetsOnAnImuGapLongerThanTheBridge) {
@@ -467,10 +483,18 @@ TEST(Estimator, MeasuresTheImageNoiseOfItsTracks) {
 // only returns.
 TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
   const std::string dir = revisitingSequenceDir();
-  const auto withMap = [](EstimatorOptions* o) { o->reuse_map = true; };
+  const auto withMap = [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->reuse_map = true;
+  };
   const auto keep = [](SensorEvent*) { return true; };
-  const EstimatorRun mono =
-      runSequence(EstimatorMode::no_depth, keep, [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
+  const EstimatorRun mono = runSequence(
+      EstimatorMode::no_depth, keep,
+      [](EstimatorOptions* o) {
+        holdCalibration(o);
+        o->reuse_map = false;
+      },
+      dir);
   const EstimatorRun mono_map = runSequence(EstimatorMode::no_depth, keep, withMap, dir);
   const EstimatorRun full_map = runSequence(EstimatorMode::rgbdvio, keep, withMap, dir);
   const EstimatorStats& st = full_map.stats;
@@ -494,10 +518,18 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
 // session is tied back to it (0.0083 m against 0.0176 m without the map when this was written).
 TEST(Estimator, MapReuseTiesTheSessionAfterAResetBackToTheMap) {
   const std::string dir = revisitingSequenceDir();
-  const auto withMap = [](EstimatorOptions* o) { o->reuse_map = true; };
+  const auto withMap = [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->reuse_map = true;
+  };
   int64_t t0 = -1;
   const EstimatorRun lost = runSequence(
-      EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), [](EstimatorOptions* o) { o->reuse_map = false; }, dir);
+      EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0),
+      [](EstimatorOptions* o) {
+        holdCalibration(o);
+        o->reuse_map = false;
+      },
+      dir);
   t0 = -1;
   const EstimatorRun relocalized = runSequence(EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), withMap, dir);
   std::cout << "blind 12-15 s: ATE " << ate(lost, dir) << " m without the map, " << ate(relocalized, dir)
@@ -549,9 +581,11 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
     if (ev->kind == SensorEvent::Kind::frame) ev->frame.t_ns -= kOffsetNs;
     return true;
   };
-  const EstimatorRun fixed = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions*) {});
-  const EstimatorRun estimated =
-      runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) { o->estimate_td = true; });
+  const EstimatorRun fixed = runSequence(EstimatorMode::rgbdvio, shift, holdCalibration);
+  const EstimatorRun estimated = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->estimate_td = true;
+  });
   ASSERT_FALSE(estimated.td_s.empty());
   // The ground truth is on the IMU clock, the output is too (stamp + t_d): both comparable.
   const double ate_fixed = ate(fixed);
@@ -570,8 +604,11 @@ TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {
   constexpr double kErrorDeg = 2.0;
   const Transform truth = openDataset(sequenceDir())->calibration()->T_b_c;
   const auto keep = [](SensorEvent*) { return true; };
-  const auto estimate = [](EstimatorOptions* o) { o->estimate_extrinsic = true; };
-  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, [](EstimatorOptions*) {}, sequenceDir(), kErrorDeg);
+  const auto estimate = [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->estimate_extrinsic = true;
+  };
+  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, holdCalibration, sequenceDir(), kErrorDeg);
   const EstimatorRun calibrated = runSequence(EstimatorMode::rgbdvio, keep, estimate, sequenceDir(), kErrorDeg);
   // On the right extrinsic, calibrating must not walk away from it.
   const EstimatorRun right = runSequence(EstimatorMode::rgbdvio, keep, estimate);
@@ -600,14 +637,18 @@ TEST(Estimator, CalibratesOnlyTheExtrinsicRotationOnlineWithTheTranslationExact)
   constexpr double kErrorDeg = 2.0;
   const Transform truth = openDataset(sequenceDir())->calibration()->T_b_c;
   const auto keep = [](SensorEvent*) { return true; };
-  const auto rotation = [](EstimatorOptions* o) { o->estimate_extrinsic_rotation = true; };
-  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, [](EstimatorOptions*) {}, sequenceDir(), kErrorDeg);
+  const auto rotation = [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->estimate_extrinsic_rotation = true;
+  };
+  const EstimatorRun wrong = runSequence(EstimatorMode::rgbdvio, keep, holdCalibration, sequenceDir(), kErrorDeg);
   const EstimatorRun calibrated = runSequence(EstimatorMode::rgbdvio, keep, rotation, sequenceDir(), kErrorDeg);
   const EstimatorRun right = runSequence(EstimatorMode::rgbdvio, keep, rotation);
   // Held for longer than the walk has keyframes: the rotation never leaves the calibration.
   const EstimatorRun held = runSequence(
       EstimatorMode::rgbdvio, keep,
       [](EstimatorOptions* o) {
+        holdCalibration(o);
         o->estimate_extrinsic_rotation = true;
         o->extrinsic_rotation_hold_keyframes = 100000;
       },
@@ -629,13 +670,14 @@ TEST(Estimator, CalibratesOnlyTheExtrinsicRotationOnlineWithTheTranslationExact)
   EXPECT_EQ(held.T_b_c.rotation().coeffs(), turnedExtrinsic(truth, kErrorDeg).rotation().coeffs());
 }
 
-TEST(Estimator, RefusesBothExtrinsicCalibrations) {
+TEST(Estimator, TheWholeExtrinsicTakesThePlaceOfItsRotationAlone) {
+  // The rotation is estimated by default; asking for the whole extrinsic is then no conflict
+  // (the window puts the whole of it on the pose manifold: WindowResiduals tests).
   EstimatorOptions o;
+  ASSERT_TRUE(o.estimate_extrinsic_rotation);
   o.estimate_extrinsic = true;
-  o.estimate_extrinsic_rotation = true;
-  EXPECT_THROW(o.validate(), ConfigError);
-  o.estimate_extrinsic = false;
   EXPECT_NO_THROW(o.validate());
+  EXPECT_TRUE(o.extrinsicEstimated());
 }
 
 TEST(Estimator, EstimatesTheDepthCamerasScaleOnline) {

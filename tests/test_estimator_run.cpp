@@ -25,7 +25,7 @@ TEST(EstimatorRun, SettingsApplyOnTopOfTheCalibrationFileThenAssignments) {
   EstimatorRunSettings s;
   s.mode = EstimatorMode::no_depth;
   s.num_threads = 2;
-  s.estimate_td = true;
+  s.estimate_td = false;
   s.options_file = yaml;
   s.option_assignments = {"window_size=12"};
   const EstimatorOptions o = estimatorOptionsForRun(cal, s);
@@ -33,10 +33,32 @@ TEST(EstimatorRun, SettingsApplyOnTopOfTheCalibrationFileThenAssignments) {
   EXPECT_EQ(o.mode, EstimatorMode::fixed_depth);  // the file after the mode
   EXPECT_EQ(o.window_size, 12);                   // the assignments after the file
   EXPECT_EQ(o.num_threads, 2);
-  EXPECT_TRUE(o.estimate_td);
+  EXPECT_FALSE(o.estimate_td);  // the setting over the option's default
 
   s.option_assignments = {"window_size=1"};
   EXPECT_THROW(estimatorOptionsForRun(cal, s), ConfigError);  // validated
+}
+
+TEST(EstimatorRun, UnsetEstimatesKeepTheOptionsDefaultsAndSetOnesOverrideThem) {
+  const SensorCalibration cal;
+  const EstimatorOptions defaults;
+  EstimatorRunSettings s;
+  EstimatorOptions o = estimatorOptionsForRun(cal, s);
+  EXPECT_EQ(o.estimate_td, defaults.estimate_td);
+  EXPECT_EQ(o.estimate_extrinsic, defaults.estimate_extrinsic);
+  EXPECT_EQ(o.estimate_depth_scale, defaults.estimate_depth_scale);
+
+  s.estimate_td = !defaults.estimate_td;
+  s.estimate_extrinsic = !defaults.estimate_extrinsic;
+  s.estimate_depth_scale = !defaults.estimate_depth_scale;
+  o = estimatorOptionsForRun(cal, s);
+  EXPECT_EQ(o.estimate_td, !defaults.estimate_td);
+  EXPECT_EQ(o.estimate_extrinsic, !defaults.estimate_extrinsic);
+  EXPECT_EQ(o.estimate_depth_scale, !defaults.estimate_depth_scale);
+
+  // An assignment comes after the settings.
+  s.option_assignments = {std::string("estimate_td=") + (defaults.estimate_td ? "true" : "false")};
+  EXPECT_EQ(estimatorOptionsForRun(cal, s).estimate_td, defaults.estimate_td);
 }
 
 TEST(EstimatorRun, TrajectoryTakesPosesWithLaterStampsOnly) {

@@ -223,8 +223,15 @@ TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
   EXPECT_TRUE(all.td && all.extrinsic && all.depth_scale);
   e.mode = EstimatorMode::fixed_depth;
   EXPECT_FALSE(CalibrationEstimates::ofWindow(e).depth_scale);
-  const CalibrationEstimates none = CalibrationEstimates::ofWindow(EstimatorOptions{});
+  EstimatorOptions held;
+  held.estimate_td = false;
+  held.estimate_extrinsic_rotation = false;
+  const CalibrationEstimates none = CalibrationEstimates::ofWindow(held);
   EXPECT_FALSE(none.td || none.extrinsic || none.depth_scale || none.extrinsic_rotation);
+  // The defaults: the time offset and the extrinsic's rotation.
+  const CalibrationEstimates defaults = CalibrationEstimates::ofWindow(EstimatorOptions{});
+  EXPECT_TRUE(defaults.td && defaults.extrinsic_rotation);
+  EXPECT_FALSE(defaults.extrinsic || defaults.depth_scale);
 }
 
 TEST(WindowResiduals, TheExtrinsicsRotationAloneIsEstimatedOnARotationOnlyManifold) {
@@ -598,7 +605,10 @@ struct MargCase {
 }  // namespace
 
 TEST(MarginalizeOldestKeyframe, PriorIsOnTheKeptBlocksOnly) {
-  MargCase c{EstimatorOptions{}};
+  EstimatorOptions held;  // the calibration constant
+  held.estimate_td = false;
+  held.estimate_extrinsic_rotation = false;
+  MargCase c{held};
   bool on_map = false;
   const std::shared_ptr<LinearizedPrior> prior =
       marginalizeOldestKeyframe(c.w, nullptr, *c.residuals, c.cal, c.o, &on_map);
@@ -916,6 +926,8 @@ TEST(HealthMonitor, EachFailureTriggersAboveItsThresholdOnly) {
 
 TEST(HealthMonitor, OnlineCalibrationRunsAwayBeyondFiveSigmas) {
   EstimatorOptions o;
+  o.estimate_extrinsic_rotation = false;
+  o.extrinsic_sigma_deg = 3.0;
   const NavState s;
   // The extrinsic: 5 × 0.02 m and 5 × 3°, checked only while it is estimated.
   const Transform moved_099(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.099, 0, 0));

@@ -164,9 +164,9 @@ class RgbdvioNode {
     // The options rgbdvio_run takes with the same flags, so both give the same trajectory.
     rgbdvio::EstimatorOptions options = rgbdvio::EstimatorOptions::fromCalibration(cal);
     options.mode = rgbdvio::parseEstimatorMode(param<std::string>(pnh, "mode", "rgbdvio"));
-    options.estimate_td = param<bool>(pnh, "estimate_td", false);
-    options.estimate_extrinsic = param<bool>(pnh, "estimate_extrinsic", false);
-    options.estimate_depth_scale = param<bool>(pnh, "estimate_depth_scale", false);
+    options.estimate_td = param<bool>(pnh, "estimate_td", options.estimate_td);
+    options.estimate_extrinsic = param<bool>(pnh, "estimate_extrinsic", options.estimate_extrinsic);
+    options.estimate_depth_scale = param<bool>(pnh, "estimate_depth_scale", options.estimate_depth_scale);
     options.num_threads = param<int>(pnh, "threads", 1);
     const std::string options_file = param<std::string>(pnh, "estimator_options", "");
     if (!options_file.empty()) rgbdvio::loadEstimatorOptions(options_file, &options);

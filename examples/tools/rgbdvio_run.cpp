@@ -72,12 +72,15 @@ const char* kUsage =
     "                   by its error against the ground truth when there is one), the map points,\n"
     "                   a time slider with the pose, status and tracks of each frame, and the\n"
     "                   ATE/RPE summary, in one page that opens offline (docs/evaluation.md)\n"
-    "  --estimate-td    estimate the camera-IMU time offset online\n"
+    "  --estimate-td    estimate the camera-IMU time offset online (the default; --no-estimate-td\n"
+    "                   holds it at the calibration's td)\n"
     "  --oracle-tracks  a diagnostic: replace the front end's tracks by the exact projections of\n"
     "                   the points they follow, from the ground truth (the dataset's, or --gt);\n"
     "                   what is left of the error is the back end's. The summary gives the front\n"
     "                   end's pixel and depth errors by track length (docs/estimator.md)\n"
-    "  --estimate-extrinsic  calibrate the camera-IMU extrinsic online (near the given one)\n"
+    "  --estimate-extrinsic  calibrate the whole camera-IMU extrinsic online (near the given one);\n"
+    "                   its rotation alone is calibrated by default (--set\n"
+    "                   estimate_extrinsic_rotation=false holds it at the calibration)\n"
     "  --estimate-depth-scale  estimate the depth camera's scale online (for a sensor whose depth\n"
     "                   is off by a percent or more; costs accuracy on a right one: docs/estimator.md)\n"
     "  --threads N      solver threads (default 1)\n"
@@ -107,7 +110,8 @@ const char* kUsage =
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
     "                   all): every line of FILE that is not empty or a # comment holds one run's\n"
     "                   options, from --out, --csv, --json, --timing-csv, --states, --mode,\n"
-    "                   --estimate-td, --estimate-extrinsic, --estimate-depth-scale, --threads, --options,\n"
+    "                   --estimate-td, --no-estimate-td, --estimate-extrinsic, --estimate-depth-scale,\n"
+    "                   --threads, --options,\n"
     "                   --set, --faults, --oracle-tracks, --html;\n"
     "                   --out is then needed per line, not on the command line. The runs take\n"
     "                   turns on one thread (timings are each estimator's own; peak memory is the\n"
@@ -132,9 +136,9 @@ struct Arguments {
   bool oracle_tracks = false;
   bool quiet = false;
   bool verbose = false;  ///< every new message of the estimator (initialization failures, skips)
-  bool estimate_td = false;
-  bool estimate_extrinsic = false;
-  bool estimate_depth_scale = false;
+  std::optional<bool> estimate_td;  ///< unset: the estimator's default
+  std::optional<bool> estimate_extrinsic;
+  std::optional<bool> estimate_depth_scale;
   bool print_options = false;
   std::string options_file;
   std::string faults;
@@ -191,6 +195,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->html = value();
     } else if (s == "--estimate-td") {
       a->estimate_td = true;
+    } else if (s == "--no-estimate-td") {
+      a->estimate_td = false;
     } else if (s == "--estimate-extrinsic") {
       a->estimate_extrinsic = true;
     } else if (s == "--estimate-depth-scale") {
@@ -320,6 +326,7 @@ bool isPerRunOption(const std::string& flag) {
                                         "--states",
                                         "--mode",
                                         "--estimate-td",
+                                        "--no-estimate-td",
                                         "--estimate-extrinsic",
                                         "--estimate-depth-scale",
                                         "--threads",

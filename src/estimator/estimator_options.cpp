@@ -57,9 +57,6 @@ void EstimatorOptions::validate() const {
   if (estimate_depth_scale && !split_depth_edges) {
     fail("split_depth_edges", "true with estimate_depth_scale (the paper's 3-d depth edge has no scale)");
   }
-  if (estimate_extrinsic && estimate_extrinsic_rotation) {
-    fail("estimate_extrinsic_rotation", "false with estimate_extrinsic (which estimates the rotation already)");
-  }
   if (init_min_keyframes > window_size + 1) fail("init_min_keyframes", "at most window_size + 1");
   // The option structs' own rules (tracker.detect_min_missing at most tracker.max_features,
   // the depth noise's quadratic positive over the depths it is used for, ...).

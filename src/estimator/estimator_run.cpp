@@ -7,9 +7,9 @@ namespace rgbdvio {
 EstimatorOptions estimatorOptionsForRun(const SensorCalibration& calibration, const EstimatorRunSettings& settings) {
   EstimatorOptions options = EstimatorOptions::fromCalibration(calibration);
   options.mode = settings.mode;
-  options.estimate_td = settings.estimate_td;
-  options.estimate_extrinsic = settings.estimate_extrinsic;
-  options.estimate_depth_scale = settings.estimate_depth_scale;
+  if (settings.estimate_td) options.estimate_td = *settings.estimate_td;
+  if (settings.estimate_extrinsic) options.estimate_extrinsic = *settings.estimate_extrinsic;
+  if (settings.estimate_depth_scale) options.estimate_depth_scale = *settings.estimate_depth_scale;
   options.num_threads = settings.num_threads;
   if (!settings.options_file.empty()) loadEstimatorOptions(settings.options_file, &options);
   for (const std::string& a : settings.option_assignments) setEstimatorOptionAssignment(&options, a);

@@ -113,8 +113,11 @@ struct EstimatorOptions {
   double repropagate_gyro_bias = 0.01;
 
   // ---- time offset camera − IMU ----
-  double td_s = 0.0;         ///< initial (or fixed) t_d
-  bool estimate_td = false;  ///< estimate t_d online
+  double td_s = 0.0;  ///< initial (or fixed) t_d
+  /// Estimate t_d online. On by default: a real rig's camera and IMU clocks are rarely
+  /// matched to a millisecond, and an untold 10 ms costs far more than estimating an exact
+  /// offset (docs/estimator.md, "Online calibration, when to turn it on").
+  bool estimate_td = true;
 
   // ---- camera-IMU extrinsic T_b_c ----
   /// Calibrate T_b_c online: it becomes a parameter block of every visual factor, held near
@@ -123,12 +126,16 @@ struct EstimatorOptions {
   /// the calibration again; one whose estimate leaves five sigmas of it resets.
   bool estimate_extrinsic = false;
   double extrinsic_sigma_m = 0.02;
-  double extrinsic_sigma_deg = 3.0;
+  /// The prior's σ on the rotation: what a careful calibration of a real rig is good to. At
+  /// 3° the online rotation could trade attitude against drift on an exact calibration.
+  double extrinsic_sigma_deg = 1.0;
   /// Calibrate only the rotation R_b_c online: the translation stays exactly the
   /// calibration's (the extrinsic block moves on a rotation-only manifold), the rotation is
   /// held near the calibration by the prior's extrinsic_sigma_deg. A hand-held motion observes
-  /// the rotation within seconds but the lever arm hardly at all. Not with estimate_extrinsic.
-  bool estimate_extrinsic_rotation = false;
+  /// the rotation within seconds but the lever arm hardly at all. On by default, for the
+  /// degree or so by which real calibrations are off; estimate_extrinsic, which estimates
+  /// the whole T_b_c, takes its place when both are set.
+  bool estimate_extrinsic_rotation = true;
   /// With estimate_extrinsic_rotation, the rotation stays the calibration's for this many
   /// keyframes after each initialization, while the window's gravity, velocities and biases
   /// settle; 0: estimated from the first solve.

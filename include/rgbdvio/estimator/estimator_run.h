@@ -8,6 +8,7 @@
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/trajectory_io.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,9 +17,10 @@ namespace rgbdvio {
 /// The settings of one run, in the order they are applied on top of the calibration's options.
 struct EstimatorRunSettings {
   EstimatorMode mode = EstimatorMode::rgbdvio;
-  bool estimate_td = false;
-  bool estimate_extrinsic = false;
-  bool estimate_depth_scale = false;
+  /// Set: turns the estimate on or off; unset: the option's default (EstimatorOptions).
+  std::optional<bool> estimate_td;
+  std::optional<bool> estimate_extrinsic;
+  std::optional<bool> estimate_depth_scale;
   int num_threads = 1;
   /// YAML of `name: value` options (loadEstimatorOptions); empty: none.
   std::string options_file;
