@@ -145,7 +145,8 @@ def spread_markdown(report):
             r = c["runs"][k]
             if r.get("exit_code") == 0 and "ate_rmse_m" in r:
                 values.append(r["ate_rmse_m"])
-                cells.append(f"{r['ate_rmse_m']:.4f}" + (f" ({r['resets']} resets)" if r.get("resets") else ""))
+                resets = r.get("resets", 0)
+                cells.append(f"{r['ate_rmse_m']:.4f}" + (f" ({resets} reset{'s' if resets > 1 else ''})" if resets else ""))
             else:
                 cells.append("failed")
         median = f"{statistics.median(values):.4f}" if values else ""
