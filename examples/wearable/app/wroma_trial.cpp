@@ -81,6 +81,10 @@ void usage() {
                "  --heading-beyond M closed loop: with --steer-by-heading, the distance beyond which it steers (1.5)\n"
                "  --pre-tilt        closed loop: with --steer-by-heading, the last walking pattern also tilts the device\n"
                "                    towards the bowl, for the tilt the aim at 1.5 m would ask for\n"
+               "  --walk-spoken     closed loop: with --steer-by-heading, a walk that starts says its length (\"walk\n"
+               "                    forward, 2.8 metres\"): it goes on through the yaw corrections\n"
+               "  --keep-target     closed loop: an estimator reset keeps the stored bowl, 0.1 m less certain,\n"
+               "                    instead of forgetting it\n"
                "  --hold-settle S   closed loop: with --hold, the same lateral pattern is not repeated until S seconds\n"
                "                    after the running one ends (default 0)\n"
                "  --reached-after N closed loop: with --reached-margin, \"reached\" within the reached radius once N\n"
@@ -278,6 +282,10 @@ int main(int argc, char** argv) {
         cl.policy.steer_by_heading = true;
       } else if (a == "--pre-tilt") {
         cl.policy.pre_tilt = true;
+      } else if (a == "--walk-spoken") {
+        cl.policy.walk_spoken = true;
+      } else if (a == "--keep-target") {
+        cl.policy.keep_target_across_reset = true;
       } else if (a == "--hold-settle") {
         cl.policy.hold_settle_s = std::stod(value());
       } else if (a == "--reached-after") {
@@ -477,13 +485,14 @@ int main(int argc, char** argv) {
                   cl.policy.aim_min_deg, cl.policy.aim_max_pitch_deg, cl.guidance.confirm_window, cl.glazed_bowl ? "glazed" : "photograph");
       std::printf("policy: no combined near %s, backward spoken near %s, pull back when lost near %s, reached "
                   "margin %s, near spoken first %s, steer by heading %s (beyond %.1f m, forward within %.0f deg), aim by "
-                  "axes %s, pre-tilt %s; stored bowl "
+                  "axes %s, pre-tilt %s, walk spoken %s, keep target across resets %s; stored bowl "
                   "%.2f of the box width behind the surface, from the extent %s\n",
                   cl.policy.combined_far_only ? "on" : "off", cl.policy.backward_near_spoken ? "on" : "off",
                   cl.policy.lost_pull_back ? "on" : "off", cl.policy.reached_margin ? "on" : "off",
                   cl.policy.near_spoken_first ? "on" : "off", cl.policy.steer_by_heading ? "on" : "off",
                   cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "on" : "off",
-                  cl.policy.pre_tilt ? "on" : "off", cl.guidance.centre_behind_surface,
+                  cl.policy.pre_tilt ? "on" : "off", cl.policy.walk_spoken ? "on" : "off",
+                  cl.policy.keep_target_across_reset ? "on" : "off", cl.guidance.centre_behind_surface,
                   cl.guidance.centre_from_extent ? "on" : "off");
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
@@ -528,7 +537,8 @@ int main(int argc, char** argv) {
           "\"aim_before_reach\": %s, \"aim_min_deg\": %.1f, \"aim_max_pitch_deg\": %.1f, \"combined_far_only\": %s, "
           "\"backward_near_spoken\": %s, \"lost_pull_back\": %s, \"reached_margin\": %s, \"confirm_window\": %d, "
           "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
-          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"pre_tilt\": %s, "
+          "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"pre_tilt\": %s, \"walk_spoken\": %s, "
+          "\"keep_target_across_reset\": %s, "
           "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
@@ -544,7 +554,8 @@ int main(int argc, char** argv) {
           cl.guidance.confirm_window, cl.glazed_bowl ? "true" : "false", cl.detect_every,
           cl.policy.near_spoken_first ? "true" : "false", cl.policy.steer_by_heading ? "true" : "false",
           cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
-          cl.policy.pre_tilt ? "true" : "false", cl.guidance.centre_behind_surface,
+          cl.policy.pre_tilt ? "true" : "false", cl.policy.walk_spoken ? "true" : "false",
+          cl.policy.keep_target_across_reset ? "true" : "false", cl.guidance.centre_behind_surface,
           cl.guidance.centre_from_extent ? "true" : "false");
       extra_json = std::string(buf) + phase_json;
 #endif

@@ -230,7 +230,7 @@ bool isGuidedDirection(CommandKind kind) {
 /// DevicePolicyOptions::steer_by_heading: the command for a far target from its horizontal
 /// bearing. Returns whether to send it, or nothing when it does not apply (near, unknown range,
 /// not a guided direction, the device pointing nearly straight up or down).
-std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
+std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h, bool walking,
                                    const std::string& label, DeviceCommand* c) {
   GuidanceOutput& g = c->guidance;
   if (!isGuidedDirection(g.kind) || !g.range_known || g.p_h.norm() <= p.heading_beyond_m) return std::nullopt;
@@ -244,8 +244,9 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
     // break and ends with the last one.
     g.kind = CommandKind::forward;
     c->text = g.newly_found ? label + " found, walk forward" : "walk forward";
-    c->haptic = HapticCommand{motor::kForward,
-                              proportionalMs(p, g.p_h.norm() - p.heading_beyond_m, p.heading_walk_m_per_s)};
+    const double walk_m = g.p_h.norm() - p.heading_beyond_m;
+    if (p.walk_spoken && !walking && walk_m >= p.walk_spoken_min_m) c->text += ", " + metresText(walk_m);
+    c->haptic = HapticCommand{motor::kForward, proportionalMs(p, walk_m, p.heading_walk_m_per_s)};
     if (p.pre_tilt) {
       // The tilt the aim would ask for where the walk ends (the height to the target stays).
       const Eigen::Vector3d to_target = R_w_h * g.p_h;
@@ -357,7 +358,7 @@ bool applyPolicyImpl(const DevicePolicyOptions& p, const Eigen::Matrix3d& R_w_h,
   }
   if (!c->has_haptic || c->haptic.duration_ms == 0) return true;
   if (p.steer_by_heading) {
-    if (const std::optional<bool> steered = steerByHeading(p, R_w_h, label, c)) return *steered;
+    if (const std::optional<bool> steered = steerByHeading(p, R_w_h, ctx.walking, label, c)) return *steered;
   }
   if (p.aim_by_axes && ctx.reaching) return false;  // the reach asked for is under way
   if (p.aim_by_axes) {
@@ -547,6 +548,8 @@ void DevicePolicyOptions::validate() const {
   require(lost_back_within_m > 0.0 && lost_back_step_m > 0.0,
           "DevicePolicyOptions.lost_back_*: expected lost_back_within_m > 0 and lost_back_step_m > 0");
   require(reached_min_m > 0.0, "DevicePolicyOptions.reached_min_m: expected > 0");
+  require(reset_sigma_m >= 0.0, "DevicePolicyOptions.reset_sigma_m: expected >= 0");
+  require(walk_spoken_min_m > 0.0, "DevicePolicyOptions.walk_spoken_min_m: expected > 0");
   require(reached_after_commands >= 0, "DevicePolicyOptions.reached_after_commands: expected >= 0");
   require(reach_settle_s >= 0.0 && reach_settle_max_s >= reach_settle_s,
           "DevicePolicyOptions.reach_settle_*: expected 0 <= reach_settle_s <= reach_settle_max_s");
@@ -808,7 +811,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     result.cost.window_ms += (1.0 - front_share) * est_ms;
     ++result.cost.frames;
     if (had_pose && !r.has_pose) {
-      guidance.forget();
+      if (o.policy.keep_target_across_reset) {
+        guidance.widenMemory(o.policy.reset_sigma_m);
+      } else {
+        guidance.forget();
+      }
       ++result.estimator_resets;
     }
     had_pose = r.has_pose;

@@ -414,6 +414,30 @@ TEST(DevicePolicy, PreTiltTiltsWhileWalkingOnceTheWalkIsNoLongerThanTheTilt) {
   EXPECT_EQ(c.haptic.motors, motor::kForward);
 }
 
+TEST(DevicePolicy, WalkSpokenSaysTheWalksLengthWhenAWalkStarts) {
+  DevicePolicyOptions p;
+  p.proportional = p.combined = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;
+  p.steer_by_heading = p.walk_spoken = true;
+  // 4.3 m straight ahead, standing: walk 2.8 m to the aiming distance, said.
+  DeviceCommand c = commandFor({0.0, 0.0, 4.3});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kForward);
+  EXPECT_EQ(c.text, "walk forward, 2.8 metres");
+  // Already walking: the forward motor, no new distance.
+  c = commandFor({0.0, 0.0, 4.3});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), true, "bowl", &c));
+  EXPECT_EQ(c.text, "walk forward");
+  // A walk shorter than walk_spoken_min_m would be heard as a reach: not said.
+  c = commandFor({0.0, 0.0, 2.3});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.text, "walk forward");
+  // Off: never said.
+  p.walk_spoken = false;
+  c = commandFor({0.0, 0.0, 4.3});
+  EXPECT_TRUE(applyDevicePolicy(p, levelHandLookingAlongX(0.0), false, "bowl", &c));
+  EXPECT_EQ(c.text, "walk forward");
+}
+
 TEST(DevicePolicy, AimByAxesTurnsThenTiltsThenGoesAlongTheAxis) {
   DevicePolicyOptions p;
   p.proportional = p.say_distance = p.walk_horizontal = p.hold = p.no_walk_while_walking = true;

@@ -175,6 +175,37 @@ TEST(ContinuousUser, FarForwardWalksTheSpokenDistanceAtWalkingSpeed) {
   EXPECT_NEAR(peak, o.walk_speed_m_s, 0.02);
 }
 
+TEST(ContinuousUser, AWalkToASpokenDistanceGoesOnThroughATurnAndAWalkByTheMotorStops) {
+  ContinuousUserOptions o;
+  o.walk_heading_sd_deg = 0.0;
+  o.misread_probability = 0.0;
+  // A 0.3 s "left" at 3 s, while walking: the user turns and, walking a spoken distance, walks
+  // on to its end (the path bends with the turn).
+  const auto pathLength = [](ContinuousUser& user, double until_s) {
+    double length = 0.0;
+    Eigen::Vector2d last = user.hand().body_xy;
+    for (double t = 0.05; t <= until_s + 1e-9; t += 0.05) {
+      user.advanceTo(t);
+      length += (user.hand().body_xy - last).norm();
+      last = user.hand().body_xy;
+    }
+    return length;
+  };
+  ContinuousUser spoken(o, standing(), 19);
+  spoken.hear(0.0, "walk forward, 3.0 metres");
+  spoken.feel(3.0, motor::kLeft, 0.3);
+  EXPECT_NEAR(pathLength(spoken, 12.0), 3.0 - o.stop_short_m, 0.03);
+  EXPECT_GT(spoken.hand().yaw, 5.0 * kDeg) << "the correction turned the walk";
+  // The same correction while the forward motor alone (4 s) carries the walk: the correction's
+  // pattern replaces the forward one, and the walk stops when it ends.
+  ContinuousUser felt(o, standing(), 19);
+  felt.feel(0.0, motor::kForward, 4.0);
+  felt.feel(1.5, motor::kLeft, 0.3);
+  const double walked = pathLength(felt, 12.0);
+  EXPECT_LT(walked, 1.5);
+  EXPECT_GT(walked, 0.3);
+}
+
 TEST(ContinuousUser, APatternReplacedByTheSameMotorsIsFeltAsOne) {
   ContinuousUserOptions o;
   o.walk_heading_sd_deg = 0.0;

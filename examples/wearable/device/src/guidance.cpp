@@ -280,7 +280,7 @@ double Guidance::sigmaNow(int64_t t_ns) const {
   if (!memory_) return 0.0;
   const double dt_s = std::max<int64_t>(0, t_ns - memory_->t_seen_ns) * 1e-9;
   return options_.sigma_seen_m + options_.sigma_growth_per_s * dt_s +
-         options_.sigma_growth_per_m * memory_->travelled_m;
+         options_.sigma_growth_per_m * memory_->travelled_m + memory_->widened_m;
 }
 
 GuidanceOutput Guidance::update(int64_t t_ns, const rgbdvio::Transform& T_w_b, const std::vector<Detection>& detections,

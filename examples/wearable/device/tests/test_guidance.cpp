@@ -234,6 +234,33 @@ TEST(Guidance, RememberedTargetBecomesUncertainWithTimeAndTravel) {
   EXPECT_NEAR(out.target_sigma_m, 0.02, 1e-9);
 }
 
+TEST(Guidance, AWidenedMemoryKeepsItsPointWithMoreUncertaintyUntilSeenAgain) {
+  GuidanceOptions o = singleFrame();
+  o.sigma_seen_m = 0.02;
+  o.sigma_growth_per_s = 0.0;
+  o.sigma_growth_per_m = 0.0;
+  o.uncertain_sigma_m = 0.3;
+  Guidance g(camera(), Transform::identity(), o);
+  g.update(0, Transform::identity(), {bowlAt(320, 240)}, flatDepth(2.0f));
+  const Eigen::Vector3d stored = g.memory()->p_w;
+  g.widenMemory(0.15);
+  GuidanceOutput out = g.update(1'000'000'000, Transform::identity(), {}, cv::Mat());
+  EXPECT_EQ(out.target_case, TargetCase::remembered);
+  EXPECT_NEAR(out.target_sigma_m, 0.17, 1e-9);
+  EXPECT_FALSE(out.target_uncertain);
+  EXPECT_EQ(g.memory()->p_w, stored);
+  g.widenMemory(0.15);  // a second reset: beyond uncertain_sigma_m
+  out = g.update(2'000'000'000, Transform::identity(), {}, cv::Mat());
+  EXPECT_TRUE(out.target_uncertain);
+  // Seen again: the new sight's σ.
+  out = g.update(3'000'000'000, Transform::identity(), {bowlAt(320, 240)}, flatDepth(2.0f));
+  EXPECT_NEAR(out.target_sigma_m, 0.02, 1e-9);
+  // Without a memory it does nothing.
+  Guidance empty(camera(), Transform::identity(), o);
+  empty.widenMemory(0.1);
+  EXPECT_FALSE(empty.memory().has_value());
+}
+
 TEST(Guidance, UsesTheExtrinsicAndIgnoresOtherClasses) {
   // Camera 10 cm to the right of the body: the stored world point must include it.
   const Transform T_b_c(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1, 0.0, 0.0));

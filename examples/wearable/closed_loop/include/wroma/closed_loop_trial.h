@@ -139,6 +139,19 @@ struct DevicePolicyOptions {
   /// as long as that tilt takes: the walk and the tilt end together, and the aim finds the
   /// device tilted.
   bool pre_tilt = false;
+  /// With steer_by_heading: "walk forward" says the walk's length ("walk forward, 2.8 metres",
+  /// the device's distance less heading_beyond_m) when the user is not walking yet and that
+  /// length is at least walk_spoken_min_m (shorter ones would be heard as a reach). A walk to a
+  /// spoken distance goes on through the turns the yaw corrections ask for; a walk that only
+  /// follows the forward motor stops when a correction's pattern replaces it and ends.
+  bool walk_spoken = false;
+  double walk_spoken_min_m = 1.0;
+  /// On an estimator reset, keep the stored target with reset_sigma_m more uncertainty
+  /// (Guidance::widenMemory) instead of forgetting it: the estimator's new session continues
+  /// the output frame from the IMU's dead reckoning, so the target stays where it was, up to
+  /// that error. Off: forgotten, to be found again.
+  bool keep_target_across_reset = false;
+  double reset_sigma_m = 0.10;
   /// Within heading_beyond_m, until a distance within near_m has been said: aim the device's
   /// axis at the target one axis at a time, then reach along it. First the heading
   /// (left or right, a pattern of the bearing over proportional_deg_per_s), then the pitch (up

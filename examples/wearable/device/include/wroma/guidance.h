@@ -170,6 +170,7 @@ struct TargetMemory {
   bool range_known = false;
   int64_t t_seen_ns = 0;
   double travelled_m = 0.0;  ///< camera path length since t_seen_ns
+  double widened_m = 0.0;    ///< added to σ since t_seen_ns (widenMemory: estimator resets)
 };
 
 class Guidance {
@@ -192,6 +193,12 @@ class Guidance {
   GuidanceOutput commandForPoint(const Eigen::Vector3d& p_h) const;
   /// Forgets the target (a new task, or an estimator reset changed the world frame).
   void forget() { memory_.reset(); }
+  /// Keeps the target but adds `sigma_m` to its uncertainty: an estimator reset whose new
+  /// session continues the output frame (placed where the IMU dead-reckoned it) keeps the
+  /// target's place up to the dead-reckoning error.
+  void widenMemory(double sigma_m) {
+    if (memory_) memory_->widened_m += sigma_m;
+  }
   const std::optional<TargetMemory>& memory() const { return memory_; }
   const GuidanceOptions& options() const { return options_; }
 
