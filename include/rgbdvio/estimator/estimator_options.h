@@ -116,7 +116,7 @@ struct EstimatorOptions {
   double td_s = 0.0;  ///< initial (or fixed) t_d
   /// Estimate t_d online. On by default: a real rig's camera and IMU clocks are rarely
   /// matched to a millisecond, and an untold 10 ms costs far more than estimating an exact
-  /// offset (docs/estimator.md, "Online calibration, when to turn it on").
+  /// offset (docs/estimator.md, "Online calibration, on by default").
   bool estimate_td = true;
 
   // ---- camera-IMU extrinsic T_b_c ----
