@@ -597,6 +597,14 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
   EXPECT_LT(ate_estimated, 0.8 * ate_fixed) << "estimated " << ate_estimated << " m, ignored " << ate_fixed << " m";
   EXPECT_LT(ate_estimated, 0.05);
   EXPECT_DOUBLE_EQ(fixed.td_s.back(), 0.0);
+  // Held for longer than the walk has keyframes: t_d never leaves its initial value.
+  const EstimatorRun held = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->estimate_td = true;
+    o->td_hold_keyframes = 100000;
+  });
+  ASSERT_FALSE(held.td_s.empty());
+  EXPECT_DOUBLE_EQ(held.td_s.back(), 0.0);
 }
 
 TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {

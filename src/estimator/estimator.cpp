@@ -527,8 +527,9 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   ceres::CauchyLoss loss(options_.robust_loss_scale);
   addKeyframeBlocks(problem, window_, &pose_manifold_);
   CalibrationEstimates estimates = CalibrationEstimates::ofWindow(options_);
-  // The rotation-only calibration waits for the window to settle after initialization.
+  // The rotation-only calibration and t_d wait for the window to settle after initialization.
   if (keyframes_in_session_ < options_.extrinsic_rotation_hold_keyframes) estimates.extrinsic_rotation = false;
+  if (keyframes_in_session_ < options_.td_hold_keyframes) estimates.td = false;
   residuals_.addCalibrationBlocks(problem, &pose_manifold_, estimates, T_b_c_calibration_);
   gauge_.fixWithoutPrior(problem, window_, prior_ != nullptr);
   addPriorFactor(problem, prior_);

@@ -334,6 +334,8 @@ const std::vector<Option>& table() {
       // ---- time offset, extrinsic ----
       number(RGBDVIO_OPTION(td_s), closed(-0.5, 0.5), "s", "time offset camera − IMU t_d: initial, or fixed"),
       flag(RGBDVIO_OPTION(estimate_td), "estimate t_d online"),
+      number(RGBDVIO_OPTION(td_hold_keyframes), atLeast(0), "",
+             "estimate_td: keyframes after initialization before t_d is estimated"),
       flag(RGBDVIO_OPTION(estimate_extrinsic), "calibrate T_b_c online, held near the calibration by a prior"),
       number(RGBDVIO_OPTION(extrinsic_sigma_m), positive(), "m", "the extrinsic prior's σ on translation"),
       number(RGBDVIO_OPTION(extrinsic_sigma_deg), openClosed(0, 30), "deg", "the extrinsic prior's σ on rotation"),

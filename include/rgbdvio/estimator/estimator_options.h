@@ -118,6 +118,10 @@ struct EstimatorOptions {
   /// matched to a millisecond, and an untold 10 ms costs far more than estimating an exact
   /// offset (docs/estimator.md, "Online calibration, on by default").
   bool estimate_td = true;
+  /// With estimate_td, t_d stays where it is for this many keyframes after each
+  /// initialization, while the young window's biases settle (the two trade there); 0:
+  /// estimated from the first solve.
+  int td_hold_keyframes = 0;
 
   // ---- camera-IMU extrinsic T_b_c ----
   /// Calibrate T_b_c online: it becomes a parameter block of every visual factor, held near
