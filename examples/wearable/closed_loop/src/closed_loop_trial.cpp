@@ -253,7 +253,7 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
       const double end_horizontal =
           std::sqrt(std::max(1e-6, p.heading_beyond_m * p.heading_beyond_m - to_target.z() * to_target.z()));
       const double tilt_deg = std::atan2(to_target.z(), end_horizontal) / kDeg - elevationDeg(R_w_h.col(2));
-      const double walk_s = (g.p_h.norm() - p.heading_beyond_m) / p.heading_walk_m_per_s;
+      const double walk_s = walk_m / p.heading_walk_m_per_s;
       const double tilt_s = std::abs(tilt_deg) / p.proportional_tilt_deg_per_s;
       if (std::abs(tilt_deg) > p.aim_axes_dead_deg && walk_s <= tilt_s) {
         c->haptic = HapticCommand{static_cast<uint8_t>(motor::kForward | (tilt_deg > 0.0 ? motor::kUp : motor::kDown)),
