@@ -79,6 +79,11 @@ void usage() {
                "  --steer-by-heading closed loop: beyond 1.5 m steer by the horizontal bearing only: forward within\n"
                "                    10 deg, else left or right (also when the bowl is behind), no up or down\n"
                "  --heading-beyond M closed loop: with --steer-by-heading, the distance beyond which it steers (1.5)\n"
+               "  --heading-dead D  closed loop: with --steer-by-heading, \"walk forward\" within D deg of the\n"
+               "                    heading (default 10)\n"
+               "  --aim-dead D      closed loop: with --aim-by-axes, the turn and the tilt only beyond D deg (default 8)\n"
+               "  --combined-max D  closed loop: with --combined, a lateral correction within D deg of the axis (or\n"
+               "                    of the heading with --steer-by-heading) carries the forward motor (default 20)\n"
                "  --pre-tilt        closed loop: with --steer-by-heading, the last walking pattern also tilts the device\n"
                "                    towards the bowl, for the tilt the aim at 1.5 m would ask for\n"
                "  --walk-spoken     closed loop: with --steer-by-heading, a walk that starts says its length (\"walk\n"
@@ -104,6 +109,9 @@ void usage() {
                "  --reached M       closed loop: the device says \"reached\" within M of the bowl (default 0.10)\n"
                "  --confirm-window N closed loop: the bowl is confirmed by 3 detections among the last N detector\n"
                "                    frames (default 0: 3 in a row)\n"
+               "  --oracle WHAT     closed loop, a measurement: the device is given the truth in place of its\n"
+               "                    perception: target (the bowl's true centre; NanoDet does not run) or all (the\n"
+               "                    true pose too; nothing is rendered or estimated). Default none\n"
                "  --photo-bowl      closed loop: the simulator's photograph-textured bowl instead of the glazed one\n"
                "  --limit S         closed loop: time limit per trial (default 120)\n"
                "  --model FILE      closed loop: NanoDet ONNX (default: the installed nanodet.onnx)\n"
@@ -236,32 +244,7 @@ int main(int argc, char** argv) {
       } else if (a == "--speech-approach") {
         cl.policy.speech_for_approach = true;
       } else if (a == "--policy") {
-        const std::string v = value();
-        if (v == "paper") {
-          cl.policy = wroma::DevicePolicyOptions();
-          cl.guidance.confirm_window = 0;
-        } else if (v == "better" || v == "reach" || v == "aim" || v == "near" || v == "steer") {
-          cl.policy = wroma::DevicePolicyOptions();
-          cl.policy.period_s = 1.0;
-          cl.policy.proportional = cl.policy.combined = cl.policy.say_distance = cl.policy.walk_horizontal = true;
-          if (v == "reach" || v == "aim" || v == "near" || v == "steer") {
-            cl.policy.hold = cl.policy.behind_as_lateral = cl.policy.no_walk_while_walking = true;
-            cl.guidance.confirm_window = 6;
-          }
-          if (v == "aim") cl.policy.aim_before_reach = true;
-          if (v == "near" || v == "steer") {
-            cl.policy.combined_far_only = cl.policy.backward_near_spoken = true;
-            cl.policy.lost_pull_back = cl.policy.reached_margin = true;
-          }
-          if (v == "steer") {
-            cl.policy.steer_by_heading = cl.policy.aim_by_axes = true;
-            cl.policy.aim_max_pitch_deg = 55.0;
-            cl.policy.reached_after_commands = 3;
-            cl.policy.hold_settle_s = 0.5;
-          }
-        } else {
-          throw rgbdvio::ConfigError("--policy: expected paper, better, reach, aim, near or steer, got " + v);
-        }
+        wroma::applyPolicyPreset(value(), &cl);
       } else if (a == "--aim") {
         cl.policy.aim_before_reach = true;
       } else if (a == "--aim-min") {
@@ -294,8 +277,16 @@ int main(int argc, char** argv) {
         cl.policy.aim_by_axes = true;
       } else if (a == "--heading-beyond") {
         cl.policy.heading_beyond_m = std::stod(value());
+      } else if (a == "--heading-dead") {
+        cl.policy.heading_dead_deg = std::stod(value());
+      } else if (a == "--aim-dead") {
+        cl.policy.aim_axes_dead_deg = std::stod(value());
+      } else if (a == "--combined-max") {
+        cl.policy.combined_max_deg = std::stod(value());
       } else if (a == "--centre-behind") {
         cl.guidance.centre_behind_surface = std::stod(value());
+      } else if (a == "--oracle") {
+        cl.oracle = wroma::perceptionOracleFromString(value());
       } else if (a == "--centre-from-extent") {
         cl.guidance.centre_from_extent = true;
       } else if (a == "--behind-lateral") {
@@ -539,7 +530,7 @@ int main(int argc, char** argv) {
           "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
           "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"pre_tilt\": %s, \"walk_spoken\": %s, "
           "\"keep_target_across_reset\": %s, "
-          "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s},\n",
+          "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s, \"oracle\": \"%s\"},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
@@ -556,7 +547,7 @@ int main(int argc, char** argv) {
           cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
           cl.policy.pre_tilt ? "true" : "false", cl.policy.walk_spoken ? "true" : "false",
           cl.policy.keep_target_across_reset ? "true" : "false", cl.guidance.centre_behind_surface,
-          cl.guidance.centre_from_extent ? "true" : "false");
+          cl.guidance.centre_from_extent ? "true" : "false", wroma::toString(cl.oracle));
       extra_json = std::string(buf) + phase_json;
 #endif
     }

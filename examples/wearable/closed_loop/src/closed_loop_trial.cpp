@@ -466,7 +466,34 @@ Visibility bowlVisibility(const cv::Mat& primitive, int bowl_index, int min_pixe
   return v;
 }
 
+/// What the device knows of its pose on a frame (the estimator's result, or the truth).
+struct DevicePose {
+  bool has_pose = false;
+  rgbdvio::Transform T_w_b;
+  Eigen::Vector3d v_w_b = Eigen::Vector3d::Zero();
+  rgbdvio::EstimatorStatus status = rgbdvio::EstimatorStatus::initializing;
+};
+
 }  // namespace
+
+const char* toString(PerceptionOracle oracle) {
+  switch (oracle) {
+    case PerceptionOracle::none:
+      return "none";
+    case PerceptionOracle::target:
+      return "target";
+    case PerceptionOracle::all:
+      return "all";
+  }
+  return "?";
+}
+
+PerceptionOracle perceptionOracleFromString(const std::string& name) {
+  for (const PerceptionOracle o : {PerceptionOracle::none, PerceptionOracle::target, PerceptionOracle::all}) {
+    if (name == toString(o)) return o;
+  }
+  throw rgbdvio::ConfigError("perception oracle \"" + name + "\": expected none, target or all");
+}
 
 const char* toString(SearchPhase phase) {
   switch (phase) {
@@ -558,6 +585,35 @@ void DevicePolicyOptions::validate() const {
           "DevicePolicyOptions.heading_*: expected heading_beyond_m > 0, 0 < heading_dead_deg < 90, walk speed > 0");
 }
 
+void applyPolicyPreset(const std::string& v, ClosedLoopOptions* o) {
+  DevicePolicyOptions& p = o->policy;
+  if (v == "paper") {
+    p = DevicePolicyOptions();
+    o->guidance.confirm_window = 0;
+  } else if (v == "better" || v == "reach" || v == "aim" || v == "near" || v == "steer") {
+    p = DevicePolicyOptions();
+    p.period_s = 1.0;
+    p.proportional = p.combined = p.say_distance = p.walk_horizontal = true;
+    if (v == "reach" || v == "aim" || v == "near" || v == "steer") {
+      p.hold = p.behind_as_lateral = p.no_walk_while_walking = true;
+      o->guidance.confirm_window = 6;
+    }
+    if (v == "aim") p.aim_before_reach = true;
+    if (v == "near" || v == "steer") {
+      p.combined_far_only = p.backward_near_spoken = true;
+      p.lost_pull_back = p.reached_margin = true;
+    }
+    if (v == "steer") {
+      p.steer_by_heading = p.aim_by_axes = true;
+      p.aim_max_pitch_deg = 55.0;
+      p.reached_after_commands = 3;
+      p.hold_settle_s = 0.5;
+    }
+  } else {
+    throw rgbdvio::ConfigError("policy preset \"" + v + "\": expected paper, better, reach, aim, near or steer");
+  }
+}
+
 void ClosedLoopOptions::validate() const {
   require(time_limit_s > 0.0, "ClosedLoopOptions.time_limit_s: expected > 0");
   require(show_distance_m >= 0.9 && show_distance_m <= 2.0, "ClosedLoopOptions.show_distance_m: expected 0.9..2 m");
@@ -647,7 +703,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   no.model_path = o.model_path;
   no.class_filter = {o.target_class_id};
   no.score_threshold = o.detector_score;
-  NanoDetDetector detector(no);
+  // The oracle's trials run without the model.
+  std::optional<NanoDetDetector> detector;
+  if (o.oracle == PerceptionOracle::none) detector.emplace(no);
+  const bool perceive_pose = o.oracle != PerceptionOracle::all;
+  const bool perceive_target = o.oracle == PerceptionOracle::none;
   GuidanceOptions go = o.guidance;
   go.target_class_id = o.target_class_id;
   go.target_label = o.target_label;
@@ -731,7 +791,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   bool said_near = false;        // the last distance the device said was within near_m
   double near_said_at_s = -1.0;  // near_spoken_first: when the first near distance has been said
   double reach_said_at_s = -1e9;  // aim_by_axes: when the sentence of the last aimed reach ends
-  double last_range_m = -1.0;    // the device's distance at its last guided command (PolicyContext)
+  double last_range_m = -1.0;    // the device's last known distance to the target (PolicyContext)
   int commands_within_radius = 0;  // guided commands in a row within the reached radius (PolicyContext)
   uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
@@ -790,25 +850,33 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     const rgbdvio::Transform T_w_b_true = spline.pose(t);
     const rgbdvio::Transform T_w_c = T_w_b_true * T_b_c;
     const rgbdvio::Transform T_w_c_prev = spline.pose(std::max(dk, t - frame_period)) * T_b_c;
-    const sim::RenderedFrame img = renderer.render(T_w_c, T_w_c_prev, sim::mixSeed(cfg.seed, k));
-    result.cost.render_ms += msSince(t_render);
+    // With PerceptionOracle::all nothing reads the frames.
+    const sim::RenderedFrame img =
+        perceive_pose ? renderer.render(T_w_c, T_w_c_prev, sim::mixSeed(cfg.seed, k)) : sim::RenderedFrame();
+    if (perceive_pose) result.cost.render_ms += msSince(t_render);
 
     // ---- the device from here: frame in ... command out ----
     const double t_in = cpuMs();
-    for (const auto& s : batch) {
-      estimator.addImu(s);
-      imu_log.push_back(s);
+    for (const auto& s : batch) imu_log.push_back(s);
+    const int64_t t_ns = rgbdvio::secondsToNs(t);
+    DevicePose r;  // what the device knows of its pose: the estimator's, or the truth
+    if (perceive_pose) {
+      for (const auto& s : batch) estimator.addImu(s);
+      rgbdvio::RgbdFrame frame;
+      frame.t_ns = t_ns;
+      frame.image = img.color;
+      frame.depth = img.depth_m;
+      const rgbdvio::EstimatorResult e = estimator.addFrame(frame);
+      const double est_ms = msSince(t_in);
+      // The estimator's own (wall) timing splits its CPU time into front end and the rest.
+      const double front_share =
+          e.timing.total_ms > 0.0 ? std::min(1.0, e.timing.frontend_ms / e.timing.total_ms) : 1.0;
+      result.cost.frontend_ms += front_share * est_ms;
+      result.cost.window_ms += (1.0 - front_share) * est_ms;
+      r = {e.has_pose, e.state.T_w_b(), e.state.v_w_b, e.status};
+    } else {
+      r = {true, T_w_b_true, spline.velocityWorld(t), rgbdvio::EstimatorStatus::ok};
     }
-    rgbdvio::RgbdFrame frame;
-    frame.t_ns = rgbdvio::secondsToNs(t);
-    frame.image = img.color;
-    frame.depth = img.depth_m;
-    const rgbdvio::EstimatorResult r = estimator.addFrame(frame);
-    const double est_ms = msSince(t_in);
-    // The estimator's own (wall) timing splits its CPU time into front end and the rest.
-    const double front_share = r.timing.total_ms > 0.0 ? std::min(1.0, r.timing.frontend_ms / r.timing.total_ms) : 1.0;
-    result.cost.frontend_ms += front_share * est_ms;
-    result.cost.window_ms += (1.0 - front_share) * est_ms;
     ++result.cost.frames;
     if (had_pose && !r.has_pose) {
       if (o.policy.keep_target_across_reset) {
@@ -823,20 +891,28 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     last_hand_distance = (T_w_c.translation() - bowl).norm();
     if (r.has_pose) {
       if (result.init_time_s < 0.0) result.init_time_s = t - dk;
-      if (!align) align = T_w_b_true * r.state.T_w_b().inverse();
-      last_est = r.state.T_w_b();
+      if (!align) align = T_w_b_true * r.T_w_b.inverse();
+      last_est = r.T_w_b;
       have_est = true;
-      estimated.push_back({frame.t_ns, r.state.T_w_b(), r.state.v_w_b});
+      estimated.push_back({t_ns, r.T_w_b, r.v_w_b});
     }
-    const double sigma = pose_sigma.update(frame.t_ns, r.status);
-    const SafetyState s = safety.update(frame.t_ns, r.status, sigma);
+    const double sigma = pose_sigma.update(t_ns, r.status);
+    const SafetyState s = safety.update(t_ns, r.status, sigma);
 
     if (k % static_cast<size_t>(o.detect_every) == 0) {
       const double t_det = cpuMs();
-      const std::vector<Detection> dets = detector.detect(img.color, frame.t_ns);
-      result.cost.detector_ms += msSince(t_det);
-      ++result.cost.detector_frames;
-      const Visibility vis = bowlVisibility(img.primitive, bowl_index, min_visible_pixels);
+      std::vector<Detection> dets;
+      if (o.oracle == PerceptionOracle::none) {
+        dets = detector->detect(img.color, t_ns);
+        result.cost.detector_ms += msSince(t_det);
+        ++result.cost.detector_frames;
+      }
+      const Visibility vis = perceive_pose ? bowlVisibility(img.primitive, bowl_index, min_visible_pixels) : Visibility();
+      if (!perceive_target && r.has_pose && (vis.visible || !perceive_pose)) {
+        // A perfect detector and range sensor: the bowl where it is relative to the device, in
+        // the device's frame, while it is in view (always with the true pose).
+        guidance.remember(t_ns, r.T_w_b * (T_w_b_true.inverse() * bowl));
+      }
       bool on_bowl = false;
       for (const auto& d : dets) {
         if (d.class_id != o.target_class_id) continue;
@@ -845,7 +921,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         on_bowl |= hit;
         if (!hit) ++result.detector_false_boxes;
       }
-      if (vis.visible) {
+      if (vis.visible && perceive_target) {
         const double range = (T_w_c.translation() - bowl).norm();
         const int bin = range < 1.5 ? 0 : (range < 3.0 ? 1 : 2);
         ++result.detector_frames_bowl_visible;
@@ -858,23 +934,26 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
 
       const double t_guid = cpuMs();
       GuidanceOutput g;
-      g.t_ns = frame.t_ns;
-      if (r.has_pose) g = guidance.update(frame.t_ns, r.state.T_w_b(), dets, img.depth_m);
+      g.t_ns = t_ns;
+      if (r.has_pose) g = guidance.update(t_ns, r.T_w_b, dets, img.depth_m);
+      // A reach can take the hand within the depth's minimum range before the next command goes
+      // out: the pull back when tracking is lost there needs the distance of the last pose.
+      if (r.has_pose && g.range_known && g.kind != CommandKind::none) last_range_m = g.p_h.norm();
       if (t_search0 >= 0.0) ++result.frames_case[static_cast<int>(g.target_case)];
       const double hand_to_bowl = (T_w_c.translation() - bowl).norm();
       std::optional<DeviceCommand> c = scheduler->update(g, s);
       if (c) {
         const Eigen::Matrix3d R_w_h =
-            r.has_pose ? Eigen::Matrix3d(r.state.T_w_b().rotation() * T_b_c.rotation() * go.T_h_c.inverse().rotation())
+            r.has_pose ? Eigen::Matrix3d(r.T_w_b.rotation() * T_b_c.rotation() * go.T_h_c.inverse().rotation())
                        : Eigen::Matrix3d::Identity();
         PolicyContext ctx;
-        ctx.walking = r.has_pose && r.state.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
+        ctx.walking = r.has_pose && r.v_w_b.head<2>().norm() > o.policy.walking_speed_m_s;
         ctx.said_near = said_near;
         ctx.last_range_m = last_range_m;
         ctx.reached_distance_m = go.reached_distance_m;
         ctx.saying_near = t < near_said_at_s;
         ctx.commands_within_radius = commands_within_radius;
-        const bool still = !r.has_pose || r.state.v_w_b.norm() < o.policy.walking_speed_m_s;
+        const bool still = !r.has_pose || r.v_w_b.norm() < o.policy.walking_speed_m_s;
         ctx.reaching = t < reach_said_at_s + o.policy.reach_settle_s ||
                        (!still && t < reach_said_at_s + o.policy.reach_settle_max_s);
         // One pattern per correction: the running lateral pattern is not repeated.
@@ -948,7 +1027,8 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         }
         if (commands_out != nullptr) {
           commands_out->push_back({t_search0 >= 0.0 ? t - t_search0 : t - dk - 1000.0, c->text, c->haptic.motors,
-                                   c->haptic.duration_ms, bytes, hand_to_bowl});
+                                   c->haptic.duration_ms, bytes, hand_to_bowl,
+                                   c->guidance.range_known ? c->guidance.p_h.norm() : -1.0});
         }
       } else {
         result.cost.guidance_ms += msSince(t_guid);
@@ -1008,11 +1088,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     f << "# seed " << seed << ", bowl centre " << bowl.transpose() << " (world), search from "
       << (t_search0 >= 0.0 ? t_search0 : -1.0) << " s, success " << result.success << ", time " << result.time_s
       << " s\n";
-    f << "t_search_s,text,motors,duration_ms,frame,true_distance_m\n";
+    f << "t_search_s,text,motors,duration_ms,frame,true_distance_m,device_distance_m\n";
     if (commands_out != nullptr) {
       for (const auto& c : *commands_out) {
         f << c.t_s << ",\"" << c.text << "\"," << motorMaskToString(c.motors) << ',' << c.duration_ms << ','
-          << c.frame_hex << ',' << c.true_distance_m << '\n';
+          << c.frame_hex << ',' << c.true_distance_m << ',' << c.device_distance_m << '\n';
       }
     }
     std::ofstream b(fs::path(record_dir) / "bowl.txt");

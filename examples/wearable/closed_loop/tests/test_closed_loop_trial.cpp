@@ -73,6 +73,96 @@ TEST(ClosedLoopTrial, SameSeedSameTrial) {
   EXPECT_DOUBLE_EQ(a.final_pose_error_m, b.final_pose_error_m);
 }
 
+TEST(PerceptionOracle, AllGivesTheDeviceTheTruthAndRendersNothing) {
+  ClosedLoopOptions o;
+  o.oracle = PerceptionOracle::all;
+  o.time_limit_s = 8.0;
+  o.start_distance_min_m = o.start_distance_max_m = 2.0;
+  o.escort_path_factor = 1.0;
+  o.policy.say_distance = true;
+  std::vector<ClosedLoopCommand> commands;
+  const ClosedLoopResult r = runClosedLoopTrial(o, 3, "", &commands);
+  EXPECT_NEAR(r.init_time_s, 1.0 / 30.0, 1e-9) << "the true pose from the first frame";
+  EXPECT_NEAR(r.final_pose_error_m, 0.0, 1e-9);
+  EXPECT_EQ(r.estimator_resets, 0);
+  EXPECT_EQ(r.cost.detector_frames, 0) << "NanoDet does not run";
+  EXPECT_EQ(r.cost.render_ms, 0.0) << "nothing is rendered";
+  EXPECT_EQ(r.cost.frontend_ms + r.cost.window_ms, 0.0) << "nothing is estimated";
+  EXPECT_EQ(r.detector_frames_bowl_visible, 0);
+  // The device's distance to the bowl is the true one on every command of known range.
+  int ranged = 0;
+  for (const auto& c : commands) {
+    if (c.t_s < 0.0 || c.device_distance_m < 0.0) continue;
+    EXPECT_NEAR(c.device_distance_m, c.true_distance_m, 1e-9) << c.text;
+    ++ranged;
+  }
+  EXPECT_GT(ranged, 0);
+}
+
+TEST(PerceptionOracle, TargetStoresTheTrueBowlInTheEstimatorsFrame) {
+  ClosedLoopOptions o;
+  o.oracle = PerceptionOracle::target;
+  o.time_limit_s = 3.0;
+  o.start_distance_min_m = o.start_distance_max_m = 1.5;
+  o.escort_path_factor = 1.0;
+  o.show_duration_s = 2.0;
+  std::vector<ClosedLoopCommand> commands;
+  const ClosedLoopResult r = runClosedLoopTrial(o, 5, "", &commands);
+  EXPECT_GE(r.init_time_s, 0.0) << "the estimator runs";
+  EXPECT_GT(r.cost.frontend_ms, 0.0);
+  EXPECT_EQ(r.cost.detector_frames, 0) << "NanoDet does not run";
+  // The stored bowl is the truth relative to the device while it is in view, and carried by the
+  // estimator's motion while it is not: the device's distance differs from the true one by the
+  // estimator's drift since the bowl was last in view.
+  int ranged = 0;
+  for (const auto& c : commands) {
+    if (c.t_s < 0.0 || c.device_distance_m < 0.0) continue;
+    EXPECT_NEAR(c.device_distance_m, c.true_distance_m, 0.05) << c.text;
+    ++ranged;
+  }
+  EXPECT_GT(ranged, 0);
+}
+
+TEST(PerceptionOracle, AReachIntoTheTablesDepthShadowIsPulledBackAndReachesTheBowl) {
+  // Seed 4 with the steer policy and a perfect detector: the aimed reach takes the hand 0.11 m
+  // from the bowl, closer to the table than the depth's minimum range, and tracking is lost
+  // there before the next command. With the distance of the last guided command (1.06 m, before
+  // the reach) the device held the user still until the limit; with the last pose's it pulls
+  // the hand back and the bowl is reached.
+  ClosedLoopOptions o;
+  applyPolicyPreset("steer", &o);
+  o.oracle = PerceptionOracle::target;
+  o.time_limit_s = 40.0;
+  std::vector<ClosedLoopCommand> commands;
+  const ClosedLoopResult r = runClosedLoopTrial(o, 4, "", &commands);
+  bool pulled = false;
+  for (const auto& c : commands) pulled |= c.text == "tracking lost, pull back";
+  EXPECT_TRUE(pulled);
+  EXPECT_TRUE(r.success) << "final distance " << r.final_distance_m << " m";
+}
+
+TEST(ClosedLoopOptions, PoliciesByName) {
+  ClosedLoopOptions o;
+  applyPolicyPreset("steer", &o);
+  EXPECT_TRUE(o.policy.steer_by_heading && o.policy.aim_by_axes && o.policy.lost_pull_back && o.policy.hold);
+  EXPECT_EQ(o.policy.period_s, 1.0);
+  EXPECT_EQ(o.guidance.confirm_window, 6);
+  EXPECT_NO_THROW(o.validate());
+  applyPolicyPreset("paper", &o);
+  EXPECT_FALSE(o.policy.steer_by_heading);
+  EXPECT_EQ(o.policy.period_s, 2.0);
+  EXPECT_EQ(o.guidance.confirm_window, 0);
+  EXPECT_THROW(applyPolicyPreset("fast", &o), rgbdvio::ConfigError);
+}
+
+TEST(PerceptionOracle, NamesRoundTripAndUnknownOnesAreRefused) {
+  for (const PerceptionOracle p : {PerceptionOracle::none, PerceptionOracle::target, PerceptionOracle::all}) {
+    EXPECT_EQ(perceptionOracleFromString(toString(p)), p);
+  }
+  EXPECT_THROW(perceptionOracleFromString("pose"), rgbdvio::ConfigError);
+  EXPECT_EQ(ClosedLoopOptions().oracle, PerceptionOracle::none);
+}
+
 /// A scheduler's command for a target at p_h (metres, hand frame) with known range.
 DeviceCommand commandFor(const Eigen::Vector3d& p_h) {
   Guidance g(rgbdvio::PinholeCamera(640, 480, 500.0, 500.0, 320.0, 240.0), rgbdvio::Transform::identity());

@@ -261,6 +261,24 @@ TEST(Guidance, AWidenedMemoryKeepsItsPointWithMoreUncertaintyUntilSeenAgain) {
   EXPECT_FALSE(empty.memory().has_value());
 }
 
+TEST(Guidance, ARememberedPointIsGuidedToAsIfMeasuredThen) {
+  GuidanceOptions o = singleFrame();
+  o.sigma_seen_m = 0.02;
+  o.sigma_growth_per_s = 0.05;
+  o.sigma_growth_per_m = 0.0;
+  Guidance g(camera(), Transform::identity(), o);
+  const Eigen::Vector3d p_w(0.3, 0.0, 2.0);  // 0.3 m right of the optical axis, 2 m ahead
+  g.remember(1'000'000'000, p_w);
+  ASSERT_TRUE(g.memory().has_value());
+  EXPECT_TRUE(g.memory()->range_known);
+  GuidanceOutput out = g.update(3'000'000'000, Transform::identity(), {}, cv::Mat());
+  EXPECT_EQ(out.target_case, TargetCase::remembered);
+  EXPECT_TRUE(out.range_known);
+  EXPECT_NEAR(out.p_h.norm(), p_w.norm(), 1e-9);
+  EXPECT_NEAR(out.target_sigma_m, 0.02 + 0.05 * 2.0, 1e-9) << "sigma grows from the time given";
+  EXPECT_EQ(out.kind, g.commandForPoint(out.p_h).kind);
+}
+
 TEST(Guidance, UsesTheExtrinsicAndIgnoresOtherClasses) {
   // Camera 10 cm to the right of the body: the stored world point must include it.
   const Transform T_b_c(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.1, 0.0, 0.0));

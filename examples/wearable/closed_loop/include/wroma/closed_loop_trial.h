@@ -176,7 +176,7 @@ struct DevicePolicyOptions {
 struct PolicyContext {
   bool walking = false;              ///< the estimator's horizontal speed says the user walks
   bool said_near = false;            ///< the last distance the device said was within near_m
-  double last_range_m = -1.0;        ///< the device's distance to the target at its last guided command (-1: none)
+  double last_range_m = -1.0;        ///< the device's last known distance to the target (-1: none)
   double reached_distance_m = 0.10;  ///< the guidance's "reached" radius (GuidanceOptions::reached_distance_m)
   bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
   bool reaching = false;             ///< an aimed reach was asked for and the hand has not come to rest (aim_by_axes)
@@ -200,6 +200,19 @@ bool repeatsHeldPattern(const DevicePolicyOptions& policy, const DeviceCommand& 
                         double held_until_s, double t_s);
 /// The lateral pattern a sent command starts (its motors), 0 when it starts none.
 uint8_t lateralPatternOf(const DeviceCommand& command);
+
+/// What the trial gives the device's guidance in place of its own perception. A measurement,
+/// not a device: it splits a trial's time into what perception costs and what the policy and
+/// the user take when the device knows what the simulator knows.
+enum class PerceptionOracle {
+  none,    ///< the device: rgbdvio's pose, NanoDet's box and the depth patch
+  target,  ///< a perfect detector and range sensor: while the bowl is in view its true centre relative to
+           ///< the device is stored, through the estimator's pose (NanoDet does not run)
+  all,     ///< as `target`, and the true pose, velocity and status (nothing is rendered or estimated)
+};
+const char* toString(PerceptionOracle oracle);
+/// "none", "target" or "all"; throws rgbdvio::ConfigError naming the choices otherwise.
+PerceptionOracle perceptionOracleFromString(const std::string& name);
 
 struct ClosedLoopOptions {
   double time_limit_s = 120.0;
@@ -230,8 +243,14 @@ struct ClosedLoopOptions {
   SafetyOptions safety;
   DevicePolicyOptions policy;
   ContinuousUserOptions user;
+  PerceptionOracle oracle = PerceptionOracle::none;
   void validate() const;
 };
+
+/// The device policies of docs/wearable.md by name: "paper" (a command every 2 s, a 1 s pattern,
+/// one direction at a time), "better", "reach", "aim", "near", "steer"; each replaces `o->policy`
+/// and the guidance's confirm window. Throws rgbdvio::ConfigError naming the choices otherwise.
+void applyPolicyPreset(const std::string& name, ClosedLoopOptions* o);
 
 /// Where a guided search spends its time, on the search clock, split at milestones of the true
 /// motion: `orient` until the person first walks (the body 0.25 m from where it started: the turn
@@ -320,7 +339,8 @@ struct ClosedLoopCommand {
   uint8_t motors = 0;
   uint16_t duration_ms = 0;
   std::string frame_hex;
-  double true_distance_m = 0.0;
+  double true_distance_m = 0.0;    ///< the hand's (camera's) distance to the bowl's centre
+  double device_distance_m = -1.0;  ///< the device's idea of it (-1: range not known)
 };
 
 /// `record_dir` (empty: none): writes the trial as a dataset wroma_device_loop reads

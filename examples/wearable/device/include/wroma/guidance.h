@@ -199,6 +199,9 @@ class Guidance {
   void widenMemory(double sigma_m) {
     if (memory_) memory_->widened_m += sigma_m;
   }
+  /// Stores the target at a known world point, as if measured at t_ns (a map, or the trial's
+  /// ground truth in PerceptionOracle).
+  void remember(int64_t t_ns, const Eigen::Vector3d& p_w) { memory_ = TargetMemory{p_w, true, t_ns, 0.0, 0.0}; }
   const std::optional<TargetMemory>& memory() const { return memory_; }
   const GuidanceOptions& options() const { return options_; }
 
