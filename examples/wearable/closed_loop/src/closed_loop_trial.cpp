@@ -279,6 +279,15 @@ std::optional<bool> steerByHeading(const DevicePolicyOptions& p, const Eigen::Ma
   return true;
 }
 
+/// A distance beyond reach as said (one decimal): rounded up where rounding to the nearest would
+/// say a distance within near_m, which the user would take as "within reach" and shift the hand
+/// instead of aiming.
+std::string beyondReachText(double range_m, double near_m) {
+  double said = std::round(range_m * 10.0) / 10.0;
+  if (said <= near_m + 1e-9) said = std::floor(near_m * 10.0 + 1e-9) / 10.0 + 0.1;
+  return metresText(said);
+}
+
 /// DevicePolicyOptions::aim_by_axes: within heading_beyond_m and before a near distance was
 /// said, the command that turns, then tilts, then moves along the axis. Returns whether to send
 /// it, or nothing when it does not apply.
@@ -302,7 +311,7 @@ std::optional<bool> aimByAxes(const DevicePolicyOptions& p, const Eigen::Matrix3
     g.direction = turn ? (bearing_deg > 0.0 ? Direction::left : Direction::right)
                        : (tilt_deg > 0.0 ? Direction::up : Direction::down);
     c->text = guidanceSentence(g, label);
-    if (!near && p.say_distance) c->text += ", " + metresText(range);
+    if (!near && p.say_distance) c->text += ", " + beyondReachText(range, p.near_m);
     c->haptic = HapticCommand{motorsFor(g.direction), turn ? proportionalMs(p, bearing_deg, p.proportional_deg_per_s)
                                                            : proportionalMs(p, tilt_deg, p.proportional_tilt_deg_per_s)};
   } else {

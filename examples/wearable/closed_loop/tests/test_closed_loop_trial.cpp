@@ -550,6 +550,14 @@ TEST(DevicePolicy, AimByAxesTurnsThenTiltsThenGoesAlongTheAxis) {
   EXPECT_EQ(c.text, "move down");
   EXPECT_EQ(c.haptic.motors, motor::kDown);
   EXPECT_EQ(c.haptic.duration_ms, 1500);
+  // Just beyond reach (0.73 m): the distance said is beyond it too, rounded up, so that the user
+  // aims rather than shifts the hand ("0.7 metres" would be within the 0.7 m reach).
+  c = command(level, {0.73 * c30, 0.73 * s30, 0.0});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.text, "move left, 0.8 metres");
+  c = command(level, {1.23 * c30, 1.23 * s30, 0.0});
+  EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
+  EXPECT_EQ(c.text, "move left, 1.2 metres") << "rounded to the nearest further away";
   // Aimed: the reach along the axis, with its distance.
   const Eigen::Matrix3d down45 = levelHandLookingAlongX(-45.0);
   c = command(down45, {0.4, 0.0, -0.4});
