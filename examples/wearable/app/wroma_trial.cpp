@@ -369,7 +369,7 @@ int main(int argc, char** argv) {
       // the trial's thread CPU times then hold all of its work.
       cv::setNumThreads(1);
       const auto wall0 = std::chrono::steady_clock::now();
-      int visible = 0, detected = 0, false_boxes = 0, det_frames = 0;
+      int visible = 0, detected = 0, false_boxes = 0, det_frames = 0, guid_frames = 0;
       int vis_bin[3] = {0, 0, 0}, det_bin[3] = {0, 0, 0};
       std::vector<double> latency;
       double c_front = 0, c_window = 0, c_det = 0, c_guid = 0, c_render = 0, c_user = 0;
@@ -420,6 +420,7 @@ int main(int argc, char** argv) {
         false_boxes += r.detector_false_boxes;
         for (int k = 0; k < 3; ++k) vis_bin[k] += r.visible_by_range[k], det_bin[k] += r.detected_by_range[k];
         det_frames += r.cost.detector_frames;
+        guid_frames += r.cost.guidance_frames;
         latency.insert(latency.end(), r.cost.latency_ms.begin(), r.cost.latency_ms.end());
         c_front += r.cost.frontend_ms, c_window += r.cost.window_ms, c_det += r.cost.detector_ms;
         c_guid += r.cost.guidance_ms, c_render += r.cost.render_ms, c_user += r.cost.user_ms;
@@ -496,7 +497,7 @@ int main(int argc, char** argv) {
           "%.1f ms, window %.1f ms, "
           "detector %.1f ms per run (%d runs), guidance %.2f ms; simulator: render %.1f ms, user+IMU %.1f ms\n",
           wall_all, cpu_all, jobs, trials, frames, c_front / frames, c_window / frames, det_frames ? c_det / det_frames : 0.0,
-          det_frames, c_guid / std::max(1, det_frames), c_render / frames, c_user / frames);
+          det_frames, c_guid / std::max(1, guid_frames), c_render / frames, c_user / frames);
       std::printf(
           "latency frame -> command: mean %.1f ms, p99 %.1f ms (%zu commands); CPU share of the device: "
           "front end %.0f%%, window %.0f%%, detector %.0f%%, guidance %.1f%%\n",
@@ -533,7 +534,7 @@ int main(int argc, char** argv) {
           "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s, \"oracle\": \"%s\"},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
-          c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, det_frames),
+          c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, guid_frames),
           c_render / frames, mean_lat, percentile(latency, 0.99), cl.policy.period_s, cl.policy.pattern_ms,
           cl.policy.proportional ? "true" : "false", cl.policy.combined ? "true" : "false",
           cl.policy.speech_for_approach ? "true" : "false", cl.policy.say_distance ? "true" : "false",

@@ -942,6 +942,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       }
 
       const double t_guid = cpuMs();
+      ++result.cost.guidance_frames;
       GuidanceOutput g;
       g.t_ns = t_ns;
       if (r.has_pose) g = guidance.update(t_ns, r.T_w_b, dets, img.depth_m);

@@ -48,6 +48,7 @@ TEST(ClosedLoopTrial, ShortTrialRunsTheWholeDeviceInTheLoop) {
   // 30 Hz frames; NanoDet on every third.
   EXPECT_GT(r.cost.frames, static_cast<int>(30 * (o.show_duration_s + o.time_limit_s)) - 5);
   EXPECT_NEAR(r.cost.detector_frames, (r.cost.frames + 2) / 3, 1);
+  EXPECT_EQ(r.cost.guidance_frames, r.cost.detector_frames);
   EXPECT_GT(r.cost.frontend_ms, 0.0);
   EXPECT_GT(r.cost.detector_ms, 0.0);
   EXPECT_EQ(r.cost.latency_ms.size(), commands.size()) << "one latency per command";
@@ -86,6 +87,7 @@ TEST(PerceptionOracle, AllGivesTheDeviceTheTruthAndRendersNothing) {
   EXPECT_NEAR(r.final_pose_error_m, 0.0, 1e-9);
   EXPECT_EQ(r.estimator_resets, 0);
   EXPECT_EQ(r.cost.detector_frames, 0) << "NanoDet does not run";
+  EXPECT_NEAR(r.cost.guidance_frames, (r.cost.frames + 2) / 3, 1) << "the guidance runs on every third frame";
   EXPECT_EQ(r.cost.render_ms, 0.0) << "nothing is rendered";
   EXPECT_EQ(r.cost.frontend_ms + r.cost.window_ms, 0.0) << "nothing is estimated";
   EXPECT_EQ(r.detector_frames_bowl_visible, 0);

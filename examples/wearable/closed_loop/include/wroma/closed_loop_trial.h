@@ -298,7 +298,8 @@ struct ClosedLoopCost {
   double guidance_ms = 0.0;        ///< guidance, safety, scheduler, haptic encoding and decoding
   std::vector<double> latency_ms;  ///< frame in → command out (CPU time), per command
   int frames = 0;
-  int detector_frames = 0;
+  int detector_frames = 0;  ///< frames NanoDet ran on
+  int guidance_frames = 0;  ///< frames the guidance ran on (every detect_every-th, also with an oracle)
 };
 
 struct ClosedLoopResult {
