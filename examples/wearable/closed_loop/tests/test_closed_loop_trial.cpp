@@ -74,6 +74,18 @@ TEST(ClosedLoopTrial, SameSeedSameTrial) {
   EXPECT_DOUBLE_EQ(a.final_pose_error_m, b.final_pose_error_m);
 }
 
+/// Checks the device's distance to the bowl against the true one on every search command of
+/// known range; returns how many there were.
+int expectDeviceDistancesNearTheTrueOnes(const std::vector<ClosedLoopCommand>& commands, double tolerance_m) {
+  int ranged = 0;
+  for (const auto& c : commands) {
+    if (c.t_s < 0.0 || c.device_distance_m < 0.0) continue;
+    EXPECT_NEAR(c.device_distance_m, c.true_distance_m, tolerance_m) << c.text;
+    ++ranged;
+  }
+  return ranged;
+}
+
 TEST(PerceptionOracle, AllGivesTheDeviceTheTruthAndRendersNothing) {
   ClosedLoopOptions o;
   o.oracle = PerceptionOracle::all;
@@ -92,13 +104,7 @@ TEST(PerceptionOracle, AllGivesTheDeviceTheTruthAndRendersNothing) {
   EXPECT_EQ(r.cost.frontend_ms + r.cost.window_ms, 0.0) << "nothing is estimated";
   EXPECT_EQ(r.detector_frames_bowl_visible, 0);
   // The device's distance to the bowl is the true one on every command of known range.
-  int ranged = 0;
-  for (const auto& c : commands) {
-    if (c.t_s < 0.0 || c.device_distance_m < 0.0) continue;
-    EXPECT_NEAR(c.device_distance_m, c.true_distance_m, 1e-9) << c.text;
-    ++ranged;
-  }
-  EXPECT_GT(ranged, 0);
+  EXPECT_GT(expectDeviceDistancesNearTheTrueOnes(commands, 1e-9), 0);
 }
 
 TEST(PerceptionOracle, TargetStoresTheTrueBowlInTheEstimatorsFrame) {
@@ -116,13 +122,7 @@ TEST(PerceptionOracle, TargetStoresTheTrueBowlInTheEstimatorsFrame) {
   // The stored bowl is the truth relative to the device while it is in view, and carried by the
   // estimator's motion while it is not: the device's distance differs from the true one by the
   // estimator's drift since the bowl was last in view.
-  int ranged = 0;
-  for (const auto& c : commands) {
-    if (c.t_s < 0.0 || c.device_distance_m < 0.0) continue;
-    EXPECT_NEAR(c.device_distance_m, c.true_distance_m, 0.05) << c.text;
-    ++ranged;
-  }
-  EXPECT_GT(ranged, 0);
+  EXPECT_GT(expectDeviceDistancesNearTheTrueOnes(commands, 0.05), 0);
 }
 
 TEST(PerceptionOracle, AReachIntoTheTablesDepthShadowIsPulledBackAndReachesTheBowl) {
