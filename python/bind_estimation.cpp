@@ -311,6 +311,11 @@ void bindEstimation(py::module_& m) {
       .def_property_readonly("T_b_c", [](const EstimatorResult& r) { return transformMatrix(r.T_b_c); })
       .def_readonly("depth_scale", &EstimatorResult::depth_scale)
       .def_readonly("imu_chi2", &EstimatorResult::imu_chi2)
+      .def_readonly("landmarks_kept", &EstimatorResult::landmarks_kept)
+      .def_readonly("landmarks_kept_free", &EstimatorResult::landmarks_kept_free)
+      .def_readonly("landmarks_rejected", &EstimatorResult::landmarks_rejected)
+      .def_readonly("landmarks_rejected_fixed", &EstimatorResult::landmarks_rejected_fixed)
+      .def_readonly("sigma_tau_px", &EstimatorResult::sigma_tau_px)
       .def_property_readonly("timing", [](const EstimatorResult& r) { return timingDict(r.timing); })
       .def_readonly("message", &EstimatorResult::message)
       .def("__repr__", [](const EstimatorResult& r) {

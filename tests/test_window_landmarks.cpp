@@ -555,6 +555,33 @@ TEST(RejectOutliers, KeptReprojectionsCountWhatWasKept) {
   EXPECT_NE(c.w.landmarks().find(300), nullptr);
 }
 
+TEST(RejectOutliers, CountsTheRejectedLandmarksWhoseDepthWasFixed) {
+  const double f = 500.0;
+  OutlierCase free_outlier(f, 6.0);  // landmark 100 free: rejected, not counted as fixed
+  KeptReprojections kept;
+  rejectOutliers(free_outlier.w, free_outlier.T_b_c, f, 1.0, &kept);
+  EXPECT_EQ(kept.rejected, 1);
+  EXPECT_EQ(kept.rejected_fixed, 0);
+  OutlierCase fixed_outlier(f, 6.0);
+  fixed_outlier.w.landmarks().find(100)->state = LambdaState::fixed;
+  fixed_outlier.w.landmarks().find(3)->state = LambdaState::fixed;  // fixed and right: kept
+  kept = KeptReprojections();
+  rejectOutliers(fixed_outlier.w, fixed_outlier.T_b_c, f, 1.0, &kept);
+  EXPECT_EQ(kept.rejected, 1);
+  EXPECT_EQ(kept.rejected_fixed, 1);
+  EXPECT_EQ(kept.multi_view_inliers, 20);
+  EXPECT_EQ(kept.free_lambdas, 19);
+  // A fixed λ out of its range is rejected and counted too.
+  OutlierCase far(f, 0.0);
+  Landmark* lm = far.w.landmarks().find(7);
+  lm->state = LambdaState::fixed;
+  lm->inverse_depth = 1e-6;
+  kept = KeptReprojections();
+  rejectOutliers(far.w, far.T_b_c, f, 1.0, &kept);
+  EXPECT_EQ(kept.rejected, 1);
+  EXPECT_EQ(kept.rejected_fixed, 1);
+}
+
 TEST(RejectOutliers, InverseDepthOutsideItsRangeIsRejected) {
   // Landmarks seen once (no reprojection to test): only the range decides.
   SlidingWindow w;

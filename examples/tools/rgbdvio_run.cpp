@@ -448,7 +448,8 @@ class EstimatorRun {
       timing_log_.open(args_.timing_csv);
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
       timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
-                     "features,features_with_depth,resident_mb,td_ms,map_ms,imu_chi2\n";
+                     "features,features_with_depth,resident_mb,td_ms,map_ms,imu_chi2,landmarks_kept,landmarks_kept_free,"
+                     "landmarks_rejected,landmarks_rejected_fixed,sigma_tau_px\n";
     }
     if (!args_.states_csv.empty()) {
       states_log_.open(args_.states_csv);
@@ -690,7 +691,9 @@ class EstimatorRun {
                   << "," << fmt(r.timing.frontend_ms) << "," << fmt(r.timing.optimization_ms) << ","
                   << fmt(r.timing.marginalization_ms) << "," << fmt(r.timing.refinement_ms) << "," << r.num_features
                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << "," << fmt(1e3 * r.td_s)
-                  << "," << fmt(r.timing.map_ms) << "," << fmt(r.imu_chi2) << "\n";
+                  << "," << fmt(r.timing.map_ms) << "," << fmt(r.imu_chi2) << "," << r.landmarks_kept << ","
+                  << r.landmarks_kept_free << "," << r.landmarks_rejected << "," << r.landmarks_rejected_fixed << ","
+                  << fmt(r.sigma_tau_px) << "\n";
     }
     if (states_log_.is_open() && r.has_pose) {
       rgbdvio::writeEurocStateRow(states_log_, r.state);

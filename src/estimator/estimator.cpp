@@ -490,6 +490,11 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
   noise_.update(kept, window_.size());
   stats_.measured_pixel_sigma_px = noise_.measuredPx();
   residuals_.setSigmaNormalized(noise_.sigmaNormalized());
+  result->landmarks_kept = kept.multi_view_inliers;
+  result->landmarks_kept_free = kept.free_lambdas;
+  result->landmarks_rejected = kept.rejected;
+  result->landmarks_rejected_fixed = kept.rejected_fixed;
+  result->sigma_tau_px = noise_.sigmaPx();
   if (health_.rejectedTracksTooLong(kept, t_state)) {
     *failure = "failure: the window rejected the tracks for more than " + std::to_string(options_.max_imu_only_s) +
                " s (" + std::to_string(kept.multi_view_inliers) + " landmarks kept, " +

@@ -59,6 +59,16 @@ struct EstimatorResult {
   /// degree of freedom (about 1 when the motion agrees with the IMU's noise model; 0 on other
   /// frames). A diagnostic of the IMU's weight against vision, in rgbdvio_run --timing-csv.
   double imu_chi2 = 0.0;
+  /// After a keyframe's solve, its outlier test (0 on other frames): landmarks seen from two
+  /// keyframes or more that agree with the window, of them those whose λ is free (not fixed
+  /// by a depth reading), the landmarks removed as outliers, of them those whose λ the depth
+  /// fixed, and σ_τ in force (pixels). A window that keeps only free λ while it rejects the
+  /// fixed ones follows a motion the depth contradicts.
+  int landmarks_kept = 0;
+  int landmarks_kept_free = 0;
+  int landmarks_rejected = 0;
+  int landmarks_rejected_fixed = 0;
+  double sigma_tau_px = 0.0;
   EstimatorTiming timing;
   std::string message;  ///< why a reset happened, why initialization failed, what was skipped
 };

@@ -22,6 +22,7 @@ struct KeptReprojections {
   int free_lambdas = 0;        ///< kept landmarks with a free λ
   int multi_view_inliers = 0;  ///< landmarks seen from two keyframes or more that agree with the window
   int rejected = 0;            ///< landmarks removed as outliers
+  int rejected_fixed = 0;      ///< of them, landmarks whose λ the depth fixed (DepthUse::fixed)
 };
 
 struct OutlierTest {
@@ -49,6 +50,7 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
     if (lm.state == LambdaState::unknown) continue;
     if (!(lm.inverse_depth > 1.0 / test.max_depth_m) || lm.inverse_depth > 1.0 / test.min_depth_m) {
       bad.push_back(id);
+      if (kept != nullptr && lm.state == LambdaState::fixed) ++kept->rejected_fixed;
       continue;
     }
     const Keyframe* anchor = window.keyframeById(lm.anchorKeyframe());
@@ -75,6 +77,7 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
     }
     if (n > 0 && sum / n > max_err) {
       bad.push_back(id);
+      if (kept != nullptr && lm.state == LambdaState::fixed) ++kept->rejected_fixed;
     } else if (kept != nullptr && lm.observations.size() >= 2) {
       kept->abs_errors_px.insert(kept->abs_errors_px.end(), errors_px.begin(), errors_px.end());
       if (lm.state == LambdaState::free) ++kept->free_lambdas;
