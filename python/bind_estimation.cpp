@@ -93,6 +93,7 @@ py::dict statsDict(const EstimatorStats& s) {
   d["gauge_hold_shift_m"] = s.gauge_hold_shift_m;
   d["gauge_hold_turn_rad"] = s.gauge_hold_turn_rad;
   d["measured_pixel_sigma_px"] = s.measured_pixel_sigma_px;
+  d["pixel_sigma_px"] = s.pixel_sigma_px;
   d["map_keyframes"] = s.map_keyframes;
   d["map_points"] = s.map_points;
   d["map_queries"] = s.map_queries;

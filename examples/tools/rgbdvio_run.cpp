@@ -521,14 +521,9 @@ class EstimatorRun {
               << fmt(1e3 * st.gauge_hold_shift_m / n, 1) << " mm and turned it by "
               << fmt(st.gauge_hold_turn_rad / n * 180.0 / M_PI, 3) << " deg on average\n";
     }
-    {
-      // sigma_tau in force: the measured noise, not below the configured floor (adapt_pixel_sigma).
-      const rgbdvio::EstimatorOptions& eo = estimator_->options();
-      const double in_force =
-          eo.adapt_pixel_sigma ? std::max(eo.pixel_sigma_px, st.measured_pixel_sigma_px) : eo.pixel_sigma_px;
-      summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau in force "
-              << fmt(in_force, 2) << " px, floor pixel_sigma_px " << fmt(eo.pixel_sigma_px, 2) << " px)\n";
-    }
+    summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau in force "
+            << fmt(st.pixel_sigma_px, 2) << " px, floor pixel_sigma_px " << fmt(estimator_->options().pixel_sigma_px, 2)
+            << " px)\n";
     if (oracle_) {
       summary << "oracle tracks: the front end's pixels against the true projections they were replaced with\n";
       for (const std::string& line : oracle_->describeTrackErrors()) summary << "  " << line << "\n";

@@ -489,6 +489,7 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
   rejectOutliers(window_, T_b_c_, camera_.focalLength(), noise_.sigmaPx(), &kept);
   noise_.update(kept, window_.size());
   stats_.measured_pixel_sigma_px = noise_.measuredPx();
+  stats_.pixel_sigma_px = noise_.sigmaPx();
   residuals_.setSigmaNormalized(noise_.sigmaNormalized());
   result->landmarks_kept = kept.multi_view_inliers;
   result->landmarks_kept_free = kept.free_lambdas;

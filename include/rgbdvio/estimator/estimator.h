@@ -92,9 +92,11 @@ struct EstimatorStats {
   double gauge_hold_shift_m = 0.0;
   double gauge_hold_turn_rad = 0.0;
   /// Image noise σ_τ the window shows (robust spread of its reprojection errors after each
-  /// keyframe, smoothed over keyframes), px; 0 before the first. A diagnostic: the factors use
-  /// EstimatorOptions::pixel_sigma_px.
+  /// keyframe, smoothed over keyframes), px; 0 before the first.
   double measured_pixel_sigma_px = 0.0;
+  /// σ_τ the factors use after the last keyframe, px: the measured noise, not below
+  /// EstimatorOptions::pixel_sigma_px (that floor alone without adapt_pixel_sigma).
+  double pixel_sigma_px = 0.0;
   // Map reuse (EstimatorOptions::reuse_map).
   int64_t map_keyframes = 0;              ///< keyframes the map holds now
   int64_t map_points = 0;                 ///< their landmarks

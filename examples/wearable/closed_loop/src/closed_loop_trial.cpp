@@ -714,9 +714,9 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   no.score_threshold = o.detector_score;
   // The oracle's trials run without the model.
   std::optional<NanoDetDetector> detector;
-  if (o.oracle == PerceptionOracle::none) detector.emplace(no);
   const bool perceive_pose = o.oracle != PerceptionOracle::all;
   const bool perceive_target = o.oracle == PerceptionOracle::none;
+  if (perceive_target) detector.emplace(no);
   GuidanceOptions go = o.guidance;
   go.target_class_id = o.target_class_id;
   go.target_label = o.target_label;
@@ -911,7 +911,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
     if (k % static_cast<size_t>(o.detect_every) == 0) {
       const double t_det = cpuMs();
       std::vector<Detection> dets;
-      if (o.oracle == PerceptionOracle::none) {
+      if (perceive_target) {
         dets = detector->detect(img.color, t_ns);
         result.cost.detector_ms += msSince(t_det);
         ++result.cost.detector_frames;
@@ -948,7 +948,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       if (r.has_pose) g = guidance.update(t_ns, r.T_w_b, dets, img.depth_m);
       // A reach can take the hand within the depth's minimum range before the next command goes
       // out: the pull back when tracking is lost there needs the distance of the last pose.
-      if (r.has_pose && g.range_known && g.kind != CommandKind::none) last_range_m = g.p_h.norm();
+      if (r.has_pose && g.range_known) last_range_m = g.p_h.norm();
       if (t_search0 >= 0.0) ++result.frames_case[static_cast<int>(g.target_case)];
       const double hand_to_bowl = (T_w_c.translation() - bowl).norm();
       std::optional<DeviceCommand> c = scheduler->update(g, s);
@@ -1003,11 +1003,9 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
             said_near = near_now;
           }
           if (c->text.find("far away") != std::string::npos) said_near = false;
-          // What the device last knew of the range; a pull back moves the hand away by its step.
+          // A pull back moves the hand away by its step (the range of the last pose is kept above).
           if (c->paused && c->has_haptic && (c->haptic.motors & motor::kBackward)) {
             last_range_m += o.policy.lost_back_step_m;
-          } else if (!c->paused && c->guidance.range_known) {
-            last_range_m = c->guidance.p_h.norm();
           }
           if (!c->paused) {
             const bool within = c->guidance.range_known && c->guidance.p_h.norm() <= go.reached_distance_m;
