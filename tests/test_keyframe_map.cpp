@@ -153,6 +153,33 @@ TEST(KeyframeMap, RecognisesAReturnAndRecoversTheTruePoseFromADriftedEstimate) {
   EXPECT_LT(rotationAngle(r.T_w_c_verified.rotation(), T_w_c_true.rotation()), 1e-4);
 }
 
+TEST(KeyframeMap, ScalesItsPoseThresholdWithTheTrackNoise) {
+  // A real camera's tracks scatter by a few pixels (2–4 px on a Kinect): the same return
+  // visit with 6 px of per-axis noise on every feature. At σ_τ = 1 px (3 px threshold) about
+  // nine in ten matches fall outside the RANSAC's threshold and the place is not recognised;
+  // told the window's σ_τ of 6 px (18 px threshold) the map recognises it and finds the pose.
+  MapScene scene;
+  KeyframeMap map(kCamera);
+  ASSERT_TRUE(map.add(scene.stored));
+  const Transform T_w_c_true(expQuaternion({0.03, 0.05, -0.02}), Eigen::Vector3d(0.25, 0.05, -0.1));
+  std::vector<MapQueryFeature> features = scene.seenFrom(T_w_c_true);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise_px(0.0, 6.0);
+  for (MapQueryFeature& f : features) {
+    const Eigen::Vector2d d(noise_px(rng), noise_px(rng));
+    f.uv += d;
+    f.xy += d / kCamera.focalLength();
+  }
+  const MapQueryResult at_floor = map.query(T_w_c_true, kLater, features, {}, 1.0);
+  const MapQueryResult at_measured = map.query(T_w_c_true, kLater, features, {}, 6.0);
+  std::printf("inliers at sigma 1 px: %zu, at sigma 6 px: %zu of %zu features\n", at_floor.inliers.size(),
+              at_measured.inliers.size(), features.size());
+  EXPECT_TRUE(at_floor.inliers.empty());
+  EXPECT_GE(at_measured.inliers.size(), features.size() * 9 / 10);
+  EXPECT_LT((at_measured.T_w_c_verified.translation() - T_w_c_true.translation()).norm(), 0.05);
+  EXPECT_THROW(map.query(T_w_c_true, kLater, features, {}, 0.0), ConfigError);
+}
+
 TEST(KeyframeMap, RefusesAWrongPlaceARecentKeyframeTheWindowsOwnTracksAndAFarEstimate) {
   MapScene scene;
   KeyframeMap map(kCamera);

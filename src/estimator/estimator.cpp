@@ -506,7 +506,7 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
     // The matches act from the next solve on: a second solve now would double the cost of
     // this keyframe for a correction a few frames earlier.
     const auto tm = Clock::now();
-    map_reuse_.match(window_.back(), window_, T_b_c_, session_.worldFromSession(), &stats_);
+    map_reuse_.match(window_.back(), window_, T_b_c_, session_.worldFromSession(), noise_.sigmaPx(), &stats_);
     result->timing.map_ms += msSince(tm);
   }
   result->imu_chi2 = HealthMonitor::imuChi2PerDof(window_, gravityVector(options_.g_norm));

@@ -34,7 +34,7 @@ void KeyframeMapOptions::validate() const {
   require(max_hamming >= 0 && max_hamming <= 256, "max_hamming must be in [0, 256]");
   require(ratio > 0.0 && ratio <= 1.0, "ratio must be in (0, 1]");
   require(min_inliers >= 6, "min_inliers must be >= 6 (PnP in RANSAC)");
-  require(ransac_threshold_px > 0.0, "ransac_threshold_px must be > 0");
+  require(ransac_threshold_sigmas > 0.0, "ransac_threshold_sigmas must be > 0");
   require(max_correction_m > 0.0 && max_correction_deg > 0.0, "max_correction_m and _deg must be > 0");
   require(min_separation_m >= 0.0 && min_separation_deg >= 0.0, "min_separation_m and _deg must be >= 0");
   require(max_keyframes >= 1, "max_keyframes must be >= 1");
@@ -65,8 +65,9 @@ size_t KeyframeMap::numPoints() const {
 }
 
 MapQueryResult KeyframeMap::query(const Transform& T_w_c, int64_t t_ns, const std::vector<MapQueryFeature>& features,
-                                  const std::unordered_set<uint64_t>& live_tracks) const {
+                                  const std::unordered_set<uint64_t>& live_tracks, double pixel_sigma_px) const {
   MapQueryResult result;
+  if (!(pixel_sigma_px > 0.0)) throw ConfigError("KeyframeMap::query: pixel_sigma_px must be > 0");
   const int64_t newest_ns = t_ns - static_cast<int64_t>(options_.min_age_s * 1e9);
   std::vector<std::pair<double, const StoredKeyframe*>> candidates;
   for (const StoredKeyframe& s : keyframes_) {
@@ -141,7 +142,7 @@ MapQueryResult KeyframeMap::query(const Transform& T_w_c, int64_t t_ns, const st
   cv::Mat tvec(3, 1, CV_64F);
   for (int k = 0; k < 3; ++k) tvec.at<double>(k) = T_c_w.translation()(k);
   std::vector<int> inliers;
-  const double threshold = options_.ransac_threshold_px / camera_.focalLength();
+  const double threshold = options_.ransac_threshold_sigmas * pixel_sigma_px / camera_.focalLength();
   const bool ok = cv::solvePnPRansac(object, image, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, true, 100,
                                      static_cast<float>(threshold), 0.99, inliers, cv::SOLVEPNP_EPNP);
   if (!ok || inliers.size() < static_cast<size_t>(options_.min_inliers)) return result;

@@ -35,7 +35,11 @@ struct KeyframeMapOptions {
   int max_hamming = 50;                ///< of 256 bits
   double ratio = 0.8;                  ///< best distance below ratio × second best
   int min_inliers = 15;                ///< matches that must agree on the pose
-  double ransac_threshold_px = 3.0;
+  /// Reprojection threshold of the PnP RANSAC and of the inlier count, in σ_τ: the track noise
+  /// in force, which query() is given. A fixed pixel threshold at the noise of simulated tracks
+  /// (3 px at the 1 px floor) finds no place on a real camera, whose tracks scatter by 2–4 px
+  /// (docs/experiments/real_camera.md, "Map reuse on the real recording").
+  double ransac_threshold_sigmas = 3.0;
   /// The pose the matches agree on may differ from the estimate by at most this: a larger
   /// correction is more likely a wrong place than drift.
   double max_correction_m = 0.3;
@@ -89,9 +93,10 @@ class KeyframeMap {
 
   /// Matches the features of a keyframe at time t_ns with estimated pose T_w_c against the
   /// stored keyframes. Tracks in `live_tracks` (still in the window) are not matched to the
-  /// points they made themselves.
+  /// points they made themselves. `pixel_sigma_px` is the track noise σ_τ in force, the unit of
+  /// ransac_threshold_sigmas.
   MapQueryResult query(const Transform& T_w_c, int64_t t_ns, const std::vector<MapQueryFeature>& features,
-                       const std::unordered_set<uint64_t>& live_tracks) const;
+                       const std::unordered_set<uint64_t>& live_tracks, double pixel_sigma_px = 1.0) const;
 
   size_t size() const { return keyframes_.size(); }
   size_t numPoints() const;

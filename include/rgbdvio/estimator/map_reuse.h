@@ -28,11 +28,11 @@ class MapReuse {
   /// place under another roll matches.
   void describe(Keyframe& kf, const FrameFeatures& features, const cv::Mat& grey, const Transform& T_b_c) const;
 
-  /// Matches a keyframe, at its estimated pose, to the stored keyframes; the landmarks the
-  /// match confirms observe this keyframe from the next window solve on, and go into the
-  /// prior with it.
+  /// Matches a keyframe, at its estimated pose, to the stored keyframes, with the window's
+  /// track noise σ_τ `pixel_sigma_px`; the landmarks the match confirms observe this keyframe
+  /// from the next window solve on, and go into the prior with it.
   void match(Keyframe& kf, const SlidingWindow& window, const Transform& T_b_c, const Transform& world_from_session,
-             EstimatorStats* stats) const;
+             double pixel_sigma_px, EstimatorStats* stats) const;
 
   /// Stores a keyframe leaving the window (with its landmarks as the window holds them).
   void store(const Keyframe& kf, const SlidingWindow& window, const Transform& T_b_c,

@@ -1,0 +1,171 @@
+#!/usr/bin/env python3
+"""Which calibration errors a real recording's tracks show: fits small corrections of the
+calibration to the front end's tracks against the motion capture, and prints how far each set
+of corrections lowers the tracks' error.
+
+Each track's point is placed at its first sight with depth through the capture's pose (as
+benchmarks/track_errors.py does); every later observation within --max-age frames is compared
+with that point's projection. The corrections, fitted by robust least squares (soft-L1, 3 px):
+  rot    the camera-body rotation turned by a rotation vector (camera frame)
+  lever  the camera centre moved from where the calibration puts it (camera frame, m)
+  scale  the depth reading s times the true depth
+  K      the focal lengths and the principal point (px)
+  k1     a residual radial distortion of the undistorted image
+  dt     the capture's clock shifted against the camera's (ms)
+A set that lowers the median error by little names errors the tracks do not show; what no set
+removes is the tracks' own error.
+
+    rgbdvio_run DIR --out T.tum --tracks-csv TRACKS.csv
+    /usr/bin/python3 benchmarks/track_calibration_fit.py DIR TRACKS.csv [--max-age 20] [--samples 40000]
+
+DIR is a converted recording (rgbdvio_sim --from-recording), whose groundtruth.tum holds the
+capture's poses of the body and calibration.yaml the undistorted camera and T_b_c.
+"""
+import argparse
+import os
+import re
+import sys
+
+import numpy as np
+
+try:
+    from scipy.optimize import least_squares
+    from scipy.spatial.transform import Rotation, Slerp
+except ImportError:
+    sys.exit("track_calibration_fit: needs scipy (Debian: python3-scipy)")
+
+SETS = [[], ["rot"], ["rot", "dt"], ["rot", "lever"], ["rot", "scale"], ["rot", "K"], ["rot", "k1"],
+        ["rot", "lever", "scale", "K", "k1", "dt"]]
+SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1}
+
+
+def yaml_number(text, key):
+    m = re.search(r"\b" + key + r":\s*([-+0-9.eE]+)", text)
+    if not m:
+        sys.exit(f"track_calibration_fit: no {key} in calibration.yaml")
+    return float(m.group(1))
+
+
+def yaml_matrix(text, key):
+    m = re.search(key + r":.*?data:\s*\[([^\]]*)\]", text, re.S)
+    if not m:
+        sys.exit(f"track_calibration_fit: no {key} in calibration.yaml")
+    return np.array([float(x) for x in m.group(1).replace("\n", " ").split(",")])
+
+
+def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
+    """(t0, x0, y0, z0, t, x, y) for each later sight of a track within max_age frames of its
+    first sight with depth; at most `samples` of them, drawn at random."""
+    try:
+        tr = np.loadtxt(tracks_csv, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError) as e:
+        sys.exit(f"track_calibration_fit: cannot read {tracks_csv}: {e}")
+    if tr.shape[1] < 8:
+        sys.exit(f"track_calibration_fit: {tracks_csv} is not rgbdvio_run's --tracks-csv")
+    tr = tr[np.lexsort((tr[:, 0], tr[:, 1]))]
+    ids = tr[:, 1].astype(np.int64)
+    starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
+    ends = np.r_[starts[1:], len(ids)]
+    rows = []
+    for s, e in zip(starts, ends):
+        o = tr[s:e]
+        with_depth = np.flatnonzero(o[:, 7] > 0)
+        if not len(with_depth):
+            continue
+        k0 = with_depth[0]
+        for k in range(k0 + 1, min(len(o), k0 + 1 + max_age)):
+            rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6]))
+    a = np.array(rows)
+    if len(a) == 0:
+        sys.exit("track_calibration_fit: no track seen again after a sight with depth")
+    a = a[(a[:, 0] > t_min) & (a[:, 4] < t_max)]
+    if len(a) > samples:
+        a = a[rng.choice(len(a), samples, replace=False)]
+    return a
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sequence")
+    ap.add_argument("tracks")
+    ap.add_argument("--max-age", type=int, default=20, help="frames after the first sight with depth")
+    ap.add_argument("--samples", type=int, default=40000, help="observations used (drawn at random)")
+    ap.add_argument("--seed", type=int, default=1, help="of the draw")
+    args = ap.parse_args()
+    if args.max_age < 1 or args.samples < 100:
+        sys.exit("track_calibration_fit: --max-age must be >= 1 and --samples >= 100")
+    cal = open(os.path.join(args.sequence, "calibration.yaml")).read()
+    fx, fy = yaml_number(cal, "fx"), yaml_number(cal, "fy")
+    R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
+    U, _, Vt = np.linalg.svd(R_b_c)
+    R_b_c = U @ Vt
+    p_b_c = yaml_matrix(cal, "extrinsicTranslation")
+    gt = np.loadtxt(os.path.join(args.sequence, "groundtruth.tum"), comments="#", ndmin=2)
+    slerp = Slerp(gt[:, 0], Rotation.from_quat(gt[:, 4:8]))
+    A = observations(args.tracks, args.max_age, gt[0, 0] + 0.05, gt[-1, 0] - 0.05, args.samples,
+                     np.random.default_rng(args.seed))
+    n = len(A)
+
+    def camera_pose(t):
+        R_w_b = slerp(t).as_matrix()
+        p_w_b = np.stack([np.interp(t, gt[:, 0], gt[:, 1 + i]) for i in range(3)], 1)
+        return R_w_b @ R_b_c, np.einsum("nij,j->ni", R_w_b, p_b_c) + p_w_b
+
+    def unpack(theta, names):
+        p = {"rot": np.zeros(3), "lever": np.zeros(3), "scale": 1.0, "K": np.zeros(4), "k1": 0.0, "dt": 0.0}
+        i = 0
+        for name in names:
+            v = theta[i:i + SIZE[name]]
+            p[name] = v if SIZE[name] > 1 else v[0]
+            i += SIZE[name]
+        return p
+
+    def residuals(theta, names):
+        p = unpack(theta, names)
+        dK = p["K"]
+        sx, sy, ox, oy = 1 + dK[0] / fx, 1 + dK[1] / fy, dK[2] / fx, dK[3] / fy
+
+        def corrected(x, y):
+            x, y = (x - ox) / sx, (y - oy) / sy
+            r2 = x * x + y * y
+            return x * (1 + p["k1"] * r2), y * (1 + p["k1"] * r2)
+
+        x0, y0 = corrected(A[:, 1], A[:, 2])
+        x1, y1 = corrected(A[:, 5], A[:, 6])
+        Rc = Rotation.from_rotvec(p["rot"]).as_matrix()
+        R0, c0 = camera_pose(A[:, 0] + 1e-3 * p["dt"])
+        R1, c1 = camera_pose(A[:, 4] + 1e-3 * p["dt"])
+        ray = np.stack([x0, y0, np.ones(n)], 1) * (A[:, 3] / p["scale"])[:, None]
+        P_w = np.einsum("nij,nj->ni", R0, ray @ Rc.T + p["lever"]) + c0
+        q = (np.einsum("nji,nj->ni", R1, P_w - c1) - p["lever"]) @ Rc
+        return np.concatenate([fx * (x1 - q[:, 0] / q[:, 2]), fy * (y1 - q[:, 1] / q[:, 2])])
+
+    print(f"{n} observations of tracks up to {args.max_age} frames after their first sight with depth")
+    print("| corrections | median error [px] | p90 [px] | fitted |")
+    print("|---|---:|---:|---|")
+    for names in SETS:
+        theta = np.concatenate([np.ones(1) if k == "scale" else np.zeros(SIZE[k]) for k in names]) if names else []
+        if names:
+            theta = least_squares(residuals, theta, args=(names,), loss="soft_l1", f_scale=3.0, x_scale="jac",
+                                  diff_step=1e-3).x
+        r = residuals(np.asarray(theta, float), names)
+        e = np.hypot(r[:n], r[n:])
+        p = unpack(np.asarray(theta, float), names)
+        fitted = []
+        if "rot" in names:
+            fitted.append("rotation (%.2f, %.2f, %.2f)°" % tuple(np.degrees(p["rot"])))
+        if "lever" in names:
+            fitted.append("lever (%.1f, %.1f, %.1f) mm" % tuple(1e3 * p["lever"]))
+        if "scale" in names:
+            fitted.append("depth scale %.4f" % p["scale"])
+        if "K" in names:
+            fitted.append("fx %+.1f fy %+.1f cx %+.1f cy %+.1f px" % tuple(p["K"]))
+        if "k1" in names:
+            fitted.append("k1 %+.4f" % p["k1"])
+        if "dt" in names:
+            fitted.append("dt %+.1f ms" % p["dt"])
+        print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
+
+
+if __name__ == "__main__":
+    main()
