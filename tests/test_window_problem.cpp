@@ -150,6 +150,40 @@ TEST(WindowResiduals, AnObservationWithDepthIsADepthEdgeElseAReprojection) {
   EXPECT_TRUE(is<ReprojectionFactor>(run(no_edges, 2.0)));
 }
 
+TEST(WindowResiduals, AnObservationsSigmaGrowsWithTheImageSpeedOfItsSights) {
+  CalibrationBlocks cal;
+  double pose_i[7] = {0, 0, 0, 0, 0, 0, 1}, pose_j[7] = {0.1, 0, 0, 0, 0, 0, 1}, lambda = 0.5;
+  AnchoredObservation ao;
+  ao.xy_i = Eigen::Vector2d(0.05, -0.02);
+  ao.xy_j = Eigen::Vector2d(0.1, 0.03);  // off the prediction, so that the residual is not zero
+  ao.velocity_i = Eigen::Vector2d(0.6, 0.8);  // 1 normalized unit per second
+  ao.velocity_j = Eigen::Vector2d(0.0, 2.0);
+  const double sigma = 1.0 / 400.0;
+  const auto residual = [&](double per_speed_s) {
+    EstimatorOptions o;
+    o.pixel_sigma_per_speed_s = per_speed_s;
+    WindowResiduals r(o, cal);
+    r.setSigmaNormalized(sigma);
+    Recorder rec;
+    r.addObservation(ao, 0.0, nullptr, pose_i, pose_j, &lambda, rec.add());
+    EXPECT_TRUE(is<ReprojectionFactor>(rec.calls.front()));
+    std::vector<double*> blocks = rec.calls.front().blocks;
+    std::vector<const double*> params(blocks.begin(), blocks.end());
+    Eigen::Vector2d res;
+    rec.calls.front().cost->Evaluate(params.data(), res.data(), nullptr);
+    return res;
+  };
+  const Eigen::Vector2d plain = residual(0.0);
+  ASSERT_GT(plain.norm(), 1.0);
+  // κ = 2 ms: σ² = σ_τ² + κ² (|u̇_i|² + |u̇_j|²) = (1/400)² + 0.002² · 5.
+  const double grown = std::sqrt(sigma * sigma + 0.002 * 0.002 * 5.0);
+  EXPECT_NEAR((residual(0.002) - plain * (sigma / grown)).norm(), 0.0, 1e-9 * plain.norm());
+  // A still camera's sights keep σ_τ whatever κ.
+  ao.velocity_i.setZero();
+  ao.velocity_j.setZero();
+  EXPECT_EQ(residual(0.002), residual(0.0));
+}
+
 TEST(WindowResiduals, ALandmarkGetsItsDepthPriorThenOneFactorPerLaterObservation) {
   EstimatorOptions o;
   SlidingWindow w;

@@ -282,6 +282,8 @@ const std::vector<Option>& table() {
       // ---- visual measurement model ----
       number(RGBDVIO_OPTION(pixel_sigma_px), positive(), "px", "σ_τ of the visual factors: a floor under the measured"),
       flag(RGBDVIO_OPTION(adapt_pixel_sigma), "σ_τ is max(pixel_sigma_px, the image noise the window's tracks show)"),
+      number(RGBDVIO_OPTION(pixel_sigma_per_speed_s), atLeast(0), "s",
+             "a visual factor's σ grows with the image speed of its two sights: √(σ_τ² + (κ u̇_i)² + (κ u̇_j)²); 0: off"),
       number(RGBDVIO_OPTION(rolling_shutter_readout_s), closedOpen(0, 1), "s",
              "rolling-shutter readout: tracks move along their image velocity to the middle row's time; 0: off"),
       choice(RGBDVIO_OPTION(depth_noise.kind),

@@ -60,6 +60,11 @@ struct EstimatorOptions {
   /// camera. Rendered images track to a few tenths of a pixel, below the floor, so it rarely acts on the
   /// simulator; a real Kinect's tracks show 3.5-4.6 px (docs/estimator.md, "Real cameras").
   bool adapt_pixel_sigma = true;
+  /// A track's error grows with the image's speed (motion blur, the rows' timing): each visual
+  /// factor's σ is √(σ_τ² + (κ |u̇_i|)² + (κ |u̇_j|)²), κ this many seconds and u̇ the image
+  /// velocity of the anchor's and the observing keyframe's sight. 0: one σ_τ for every
+  /// observation.
+  double pixel_sigma_per_speed_s = 0.0;
   /// Rolling-shutter readout time (SensorCalibration::rolling_shutter_tr_s): each track is moved
   /// along its image velocity to the middle row's time (frontend/rolling_shutter.h). 0: off.
   double rolling_shutter_readout_s = 0.0;

@@ -131,7 +131,7 @@ class WindowResiduals {
     if (useDepthEdges() && depth_m > 0.0) {
       addDepthEdge(ao, depth_m, loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic}, add);
     } else {
-      add(new ReprojectionFactor(ao, sigma_normalized_), loss,
+      add(new ReprojectionFactor(ao, observationSigma(ao)), loss,
           {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic});
     }
   }
@@ -157,6 +157,15 @@ class WindowResiduals {
     }
   }
 
+  /// The σ of one observation's bearing rows, normalized: σ_τ, grown with the image speed of
+  /// its two sights when pixel_sigma_per_speed_s is set.
+  double observationSigma(const AnchoredObservation& ao) const {
+    const double k = o_.pixel_sigma_per_speed_s;
+    if (k == 0.0) return sigma_normalized_;
+    return std::sqrt(sigma_normalized_ * sigma_normalized_ +
+                     k * k * (ao.velocity_i.squaredNorm() + ao.velocity_j.squaredNorm()));
+  }
+
  private:
   /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
   /// under `loss`, or (option split_depth_edges) the factor that puts its bearing rows under the
@@ -167,11 +176,11 @@ class WindowResiduals {
   void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss,
                     std::vector<double*> blocks, Add&& add) const {
     if (!o_.split_depth_edges) {
-      add(new DepthEdgeFactor(ao, depth_m, sigma_normalized_, o_.depth_noise), loss, blocks);
+      add(new DepthEdgeFactor(ao, depth_m, observationSigma(ao), o_.depth_noise), loss, blocks);
       return;
     }
     blocks.push_back(calibration_.depth_scale);
-    add(new RobustDepthEdgeFactor(ao, depth_m, sigma_normalized_, o_.depth_noise, o_.robust_loss_scale,
+    add(new RobustDepthEdgeFactor(ao, depth_m, observationSigma(ao), o_.depth_noise, o_.robust_loss_scale,
                                   o_.depth_edge_loss_scale),
         nullptr, blocks);
   }
