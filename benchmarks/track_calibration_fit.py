@@ -54,8 +54,9 @@ def yaml_matrix(text, key):
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
-    """(t0, x0, y0, z0, t, x, y) for each later sight of a track within max_age frames of its
-    first sight with depth; at most `samples` of them, drawn at random."""
+    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames]) for each later sight of a
+    track within max_age frames of its first sight with depth; at most `samples` of them, drawn
+    at random. The speed is the pixel's motion since the track's previous frame."""
     try:
         tr = np.loadtxt(tracks_csv, delimiter=",", skiprows=1, ndmin=2)
     except (OSError, ValueError) as e:
@@ -74,7 +75,8 @@ def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
             continue
         k0 = with_depth[0]
         for k in range(k0 + 1, min(len(o), k0 + 1 + max_age)):
-            rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6]))
+            speed = np.hypot(o[k, 3] - o[k - 1, 3], o[k, 4] - o[k - 1, 4]) / (1e-9 * (o[k, 0] - o[k - 1, 0]))
+            rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6], speed, k - k0))
     a = np.array(rows)
     if len(a) == 0:
         sys.exit("track_calibration_fit: no track seen again after a sight with depth")
@@ -101,9 +103,15 @@ def main():
     R_b_c = U @ Vt
     p_b_c = yaml_matrix(cal, "extrinsicTranslation")
     gt = np.loadtxt(os.path.join(args.sequence, "groundtruth.tum"), comments="#", ndmin=2)
-    slerp = Slerp(gt[:, 0], Rotation.from_quat(gt[:, 4:8]))
     A = observations(args.tracks, args.max_age, gt[0, 0] + 0.05, gt[-1, 0] - 0.05, args.samples,
                      np.random.default_rng(args.seed))
+    # Times from the capture's first pose: a shift of a millisecond's fraction must not drown in
+    # the rounding of seconds since 1970.
+    t_ref = gt[0, 0]
+    gt[:, 0] -= t_ref
+    A[:, 0] -= t_ref
+    A[:, 4] -= t_ref
+    slerp = Slerp(gt[:, 0], Rotation.from_quat(gt[:, 4:8]))
     n = len(A)
 
     def camera_pose(t):
@@ -141,6 +149,7 @@ def main():
         return np.concatenate([fx * (x1 - q[:, 0] / q[:, 2]), fy * (y1 - q[:, 1] / q[:, 2])])
 
     print(f"{n} observations of tracks up to {args.max_age} frames after their first sight with depth")
+    by_speed = None
     print("| corrections | median error [px] | p90 [px] | fitted |")
     print("|---|---:|---:|---|")
     for names in SETS:
@@ -165,6 +174,17 @@ def main():
         if "dt" in names:
             fitted.append("dt %+.1f ms" % p["dt"])
         print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
+        if names == ["rot"]:
+            by_speed = e
+    # The error by the pixel's speed, with the rotation corrected: motion blur and any error of
+    # the rows' timing grow with it.
+    print("\nerror by image speed, rotation corrected (median [px] / observations): "
+          "all ages | 1-3 frames after the first sight")
+    for lo, hi in [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, np.inf)]:
+        m = (A[:, 7] >= lo) & (A[:, 7] < hi)
+        young = m & (A[:, 8] <= 3)
+        cells = [f"{np.median(by_speed[x]):.2f} / {int(x.sum())}" if x.sum() else "- / 0" for x in (m, young)]
+        print(f"  {lo:4.0f}-{hi:<5.0f} px/s: {cells[0]} | {cells[1]}")
 
 
 if __name__ == "__main__":
