@@ -17,7 +17,7 @@ import sys
 
 import numpy as np
 
-from trajectory_math import rotation_matrix, umeyama
+from trajectory_math import nearest, rotation_matrix, umeyama
 
 
 def load(path):
@@ -46,10 +46,7 @@ def main():
     except ValueError:
         sys.exit(f"error_over_time: --after wants seconds separated by commas, got '{a.after}'")
     gt, est = load(a.gt), load(a.est)
-    idx = np.clip(np.searchsorted(gt[:, 0], est[:, 0]), 1, len(gt) - 1)
-    prev = idx - 1
-    pick = np.where(np.abs(gt[prev, 0] - est[:, 0]) < np.abs(gt[idx, 0] - est[:, 0]), prev, idx)
-    ok = np.abs(gt[pick, 0] - est[:, 0]) <= a.max_diff
+    pick, ok = nearest(gt[:, 0], est[:, 0], a.max_diff)
     if ok.sum() < 3:
         sys.exit("error_over_time: fewer than 3 poses associated")
     E, G = est[ok], gt[pick[ok]]

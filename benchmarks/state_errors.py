@@ -17,6 +17,8 @@ import sys
 
 import numpy as np
 
+from trajectory_math import nearest, umeyama
+
 
 def load(path, columns, what):
     try:
@@ -40,19 +42,11 @@ def main():
         sys.exit("state_errors: --step must be >= 1")
     gt = load(a.truth, 17, "a state ground truth (t_ns, p, q, v, b_g, b_a)")
     est = load(a.states, 17, "rgbdvio_run's --states")
-    idx = np.clip(np.searchsorted(gt[:, 0], est[:, 0]), 1, len(gt) - 1)
-    prev = idx - 1
-    pick = np.where(np.abs(gt[prev, 0] - est[:, 0]) < np.abs(gt[idx, 0] - est[:, 0]), prev, idx)
-    ok = np.abs(gt[pick, 0] - est[:, 0]) <= a.max_diff_ms * 1e6
+    pick, ok = nearest(gt[:, 0], est[:, 0], a.max_diff_ms * 1e6)
     if ok.sum() < 3:
         sys.exit("state_errors: fewer than 3 states associated")
     E, G = est[ok], gt[pick[ok]]
-    # The SE(3) that best maps the estimated positions onto the true ones (Umeyama, no scale).
-    me, mg = E[:, 1:4].mean(0), G[:, 1:4].mean(0)
-    U, _, Vt = np.linalg.svd((G[:, 1:4] - mg).T @ (E[:, 1:4] - me))
-    D = np.eye(3)
-    D[2, 2] = np.sign(np.linalg.det(U @ Vt))
-    R = U @ D @ Vt
+    R, p, _ = umeyama(E[:, 1:4], G[:, 1:4], with_scale=False)
     print("t [s]  position error [m]  velocity error [m/s]  speed [m/s]  accel bias, estimated  true [m/s²]"
           "  gyro bias error [rad/s]")
     t0 = gt[0, 0]
@@ -60,7 +54,7 @@ def main():
         t = 1e-9 * (E[k, 0] - t0)
         if t > a.until:
             break
-        dp = np.linalg.norm(R @ (E[k, 1:4] - me) + mg - G[k, 1:4])
+        dp = np.linalg.norm(R @ E[k, 1:4] + p - G[k, 1:4])
         dv = np.linalg.norm(R @ E[k, 8:11] - G[k, 8:11])
         ba = " ".join(f"{x:+.3f}" for x in E[k, 14:17])
         ba_true = " ".join(f"{x:+.3f}" for x in G[k, 14:17])

@@ -24,6 +24,15 @@ def umeyama(src, dst, with_scale):
     return R, md - s * R @ ms, s
 
 
+def nearest(t_ref, t, max_diff):
+    """For each time in t, the index of the nearest time in the sorted t_ref, and whether it is
+    within max_diff (same units)."""
+    idx = np.clip(np.searchsorted(t_ref, t), 1, len(t_ref) - 1)
+    prev = idx - 1
+    pick = np.where(np.abs(t_ref[prev] - t) < np.abs(t_ref[idx] - t), prev, idx)
+    return pick, np.abs(t_ref[pick] - t) <= max_diff
+
+
 def interpolate_pose(gt, t):
     """(R_w_b, p_w_b) at time t (s) from rows (t, p, q(x, y, z, w)) of a TUM trajectory: the
     neighbouring poses blended linearly (quaternions on the same hemisphere, renormalized by
