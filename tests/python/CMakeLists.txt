@@ -29,4 +29,5 @@ if(TARGET rgbdvio_simlib AND TARGET rgbdvio_run AND TARGET rgbdvio_sim AND TARGE
   rgbdvio_add_pytest(python_estimator_matches_a_whole_run test_estimator.py FIXTURES_REQUIRED python_sequence)
   rgbdvio_add_pytest(python_run_matches_rgbdvio_run test_run.py FIXTURES_REQUIRED python_sequence COST 17)
   rgbdvio_add_pytest(python_evaluate_matches_rgbdvio_eval test_evaluate.py FIXTURES_REQUIRED python_sequence)
+  rgbdvio_add_pytest(python_diagnostic_scripts test_diagnostics.py FIXTURES_REQUIRED python_sequence)
 endif()
