@@ -155,7 +155,7 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsWithTheImageSpeedOfItsSights) {
   double pose_i[7] = {0, 0, 0, 0, 0, 0, 1}, pose_j[7] = {0.1, 0, 0, 0, 0, 0, 1}, lambda = 0.5;
   AnchoredObservation ao;
   ao.xy_i = Eigen::Vector2d(0.05, -0.02);
-  ao.xy_j = Eigen::Vector2d(0.1, 0.03);  // off the prediction, so that the residual is not zero
+  ao.xy_j = Eigen::Vector2d(0.1, 0.03);       // off the prediction, so that the residual is not zero
   ao.velocity_i = Eigen::Vector2d(0.6, 0.8);  // 1 normalized unit per second
   ao.velocity_j = Eigen::Vector2d(0.0, 2.0);
   const double sigma = 1.0 / 400.0;

@@ -32,7 +32,8 @@ void MapReuse::match(Keyframe& kf, const SlidingWindow& window, const Transform&
   std::unordered_set<uint64_t> live;
   live.reserve(window.landmarks().landmarks().size());
   for (const auto& [id, lm] : window.landmarks().landmarks()) live.insert(id);
-  const MapQueryResult r = map_.query(world_from_session * kf.T_w_c(T_b_c), kf.t_ns, kf.described, live, pixel_sigma_px);
+  const MapQueryResult r =
+      map_.query(world_from_session * kf.T_w_c(T_b_c), kf.t_ns, kf.described, live, pixel_sigma_px);
   if (r.candidates > 0) ++stats->map_queries;
   if (r.inliers.empty()) return;
   ++stats->map_recognitions;
