@@ -59,7 +59,8 @@ void usage() {
                "                    --confirm-window 6) or aim (reach plus --aim) or near (reach plus\n"
                "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin) or steer\n"
                "                    (near plus --steer-by-heading --aim-by-axes --aim-max-pitch 55\n"
-               "                    --reached-after 3 --hold-settle 0.5);\n"
+               "                    --reached-after 3 --hold-settle 0.5) or flow (--flow --period 0.1 --hold\n"
+               "                    --lost-pull-back --aim-max-pitch 55 --confirm-window 6);\n"
                "                    flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
@@ -94,6 +95,21 @@ void usage() {
                "                    after the running one ends (default 0)\n"
                "  --reached-after N closed loop: with --reached-margin, \"reached\" within the reached radius once N\n"
                "                    commands in a row were made within it (default 0: never)\n"
+               "  --flow            closed loop: the flow dialogue: one turn, one spoken walk (\"forward, D metres\",\n"
+               "                    understood as the turn ends, stopping --flow-end from the bowl), turns while\n"
+               "                    walking beyond --flow-walk-dead, a tilt while walking, at the walk's end a turn\n"
+               "                    and a tilt beyond --flow-aim-dead, one spoken reach (the distance times\n"
+               "                    --flow-overshoot), then hand shifts; each command as soon as the last one is\n"
+               "                    expected to be done (--period is the longest wait)\n"
+               "  --flow-end M      closed loop: with --flow, the horizontal hand-to-bowl distance where the walk\n"
+               "                    ends (default 0.5)\n"
+               "  --flow-walk-dead D closed loop: with --flow, a turn while walking only beyond D deg (default 6)\n"
+               "  --flow-aim-dead D closed loop: with --flow, the turn and tilt at the walk's end only beyond D deg\n"
+               "                    (default 6)\n"
+               "  --flow-overshoot K closed loop: with --flow, the spoken reach is the distance times K, at most\n"
+               "                    0.7 m (default 1.1)\n"
+               "  --flow-settle S   closed loop: with --flow, seconds after a movement's expected end before the\n"
+               "                    next command (default 0.3)\n"
                "  --aim-by-axes     closed loop: within 1.5 m, before a distance within reach was said, turn, then tilt\n"
                "                    the device at the bowl (no distance said within reach), then forward along the\n"
                "                    axis (a reach within 0.7 m, else a walk); not below --aim-max-pitch\n"
@@ -261,6 +277,18 @@ int main(int argc, char** argv) {
         cl.policy.reached_margin = true;
       } else if (a == "--near-spoken-first") {
         cl.policy.near_spoken_first = true;
+      } else if (a == "--flow") {
+        cl.policy.flow = true;
+      } else if (a == "--flow-end") {
+        cl.policy.flow_end_m = std::stod(value());
+      } else if (a == "--flow-walk-dead") {
+        cl.policy.flow_walk_dead_deg = std::stod(value());
+      } else if (a == "--flow-aim-dead") {
+        cl.policy.flow_aim_dead_deg = std::stod(value());
+      } else if (a == "--flow-overshoot") {
+        cl.policy.flow_overshoot = std::stod(value());
+      } else if (a == "--flow-settle") {
+        cl.policy.flow_settle_s = std::stod(value());
       } else if (a == "--steer-by-heading") {
         cl.policy.steer_by_heading = true;
       } else if (a == "--pre-tilt") {

@@ -563,6 +563,179 @@ bool repeatsHeldPattern(const DevicePolicyOptions& p, const DeviceCommand& c, ui
   return p.hold && motors != 0 && motors == held_motors && t_s < held_until_s + p.hold_settle_s;
 }
 
+FlowDialogue::FlowDialogue(const DevicePolicyOptions& policy) : p_(policy) {
+  p_.validate();
+}
+
+void FlowDialogue::turnOrTilt(double t, double angle_deg, bool turn, DeviceCommand* c) {
+  GuidanceOutput& g = c->guidance;
+  g.kind = CommandKind::lateral;
+  g.direction = turn ? (angle_deg > 0.0 ? Direction::left : Direction::right)
+                     : (angle_deg > 0.0 ? Direction::up : Direction::down);
+  g.newly_found = false;
+  c->text = std::string("move ") + toString(g.direction);
+  const double rate = turn ? p_.proportional_deg_per_s : p_.proportional_tilt_deg_per_s;
+  c->has_haptic = true;
+  c->haptic = HapticCommand{motorsFor(g.direction), proportionalMs(p_, angle_deg, rate)};
+  // Felt a reaction time after its onset and its end; the movement then settles.
+  busy_until_s_ = t + std::max(speakingSeconds(c->text),
+                               1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s);
+}
+
+void FlowDialogue::reach(double t, double distance_m, uint8_t lateral, double shift_s, DeviceCommand* c) {
+  GuidanceOutput& g = c->guidance;
+  const double said = std::clamp(std::round(distance_m * 10.0) / 10.0, 0.1, std::floor(p_.near_m * 10.0 + 1e-9) / 10.0);
+  g.kind = CommandKind::forward;
+  g.distance_m = said;
+  g.newly_found = false;
+  c->text = "forward, " + metresText(said);
+  // The forward motor would be read as "walk" by a user who does not know the target is near:
+  // the reach is spoken only; a lateral shift before it has its motors.
+  c->has_haptic = lateral != 0;
+  c->haptic = HapticCommand{0, 0};
+  if (lateral != 0) {
+    c->text = std::string("move ") + toString(g.direction) + ", " + c->text;
+    c->haptic = HapticCommand{lateral, static_cast<uint16_t>(std::clamp<double>(
+                                           std::round(1000.0 * shift_s), p_.proportional_min_ms, p_.hold_max_ms))};
+  }
+  const double understood = t + speakingSeconds(c->text) + p_.flow_reaction_s;
+  const double shifted = t + 1e-3 * c->haptic.duration_ms + p_.flow_reaction_s;
+  busy_until_s_ = std::max(understood, shifted) + p_.flow_settle_s;
+  still_by_s_ = busy_until_s_ + p_.reach_settle_max_s;
+  stage_ = Stage::near;
+}
+
+bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx, const std::string& label,
+                          DeviceCommand* c) {
+  if (c->paused) return applyDevicePolicy(p_, R_w_h, ctx, label, c);
+  if (ctx.walking) walked_ = true;
+  GuidanceOutput& g = c->guidance;
+  if (t < busy_until_s_) return false;
+  if (g.kind == CommandKind::reached) {
+    // The user feels around the spot: say it once, then give them time.
+    busy_until_s_ = t + speakingSeconds(c->text) + 2.0;
+    return true;
+  }
+  const std::optional<double> bearing =
+      g.range_known && g.p_h.norm() > 0.0 ? horizontalBearingDeg(R_w_h, g.p_h) : std::nullopt;
+  if (!isGuidedDirection(g.kind) || !bearing) {
+    // Nothing to guide by (no target, unknown range, the device straight up or down): the
+    // scheduler's command, once per sentence and reaction.
+    busy_until_s_ = t + std::max(1.0, speakingSeconds(c->text) + p_.flow_reaction_s);
+    return true;
+  }
+  if (t < still_by_s_ && !ctx.still) return false;  // a reach is still under way
+  const double b = *bearing;
+  const Eigen::Vector3d d = R_w_h * g.p_h;
+  const double h = d.head<2>().norm(), range = g.p_h.norm();
+  const double pitch = elevationDeg(R_w_h.col(2));
+  const double walk_m = h - p_.flow_end_m;
+  // A walk is said only when its spoken distance is one (beyond near_m); walked away from the
+  // target (a walk stopped by a pause, a reach that fell short): walk again.
+  const bool walk_needed = walk_m + p_.flow_stop_short_m > p_.near_m + 0.1;
+  if (stage_ != Stage::orient && stage_ != Stage::walk && walk_m > p_.near_m) {
+    stage_ = Stage::orient;
+    walk_at_s_ = -1.0;
+  }
+  if (stage_ == Stage::orient) {
+    if (!walk_needed) {
+      stage_ = Stage::aim;
+    } else {
+      const std::string walk_text = "forward, " + metresText(walk_m + p_.flow_stop_short_m);
+      if (walk_at_s_ < 0.0 && std::abs(b) > p_.flow_walk_dead_deg) {
+        // Turn first; the walk is said so that it is understood as the turn ends (the walk
+        // follows the rest of the turn).
+        turnOrTilt(t, b, true, c);
+        walk_at_s_ = std::max(t + speakingSeconds(c->text),
+                              busy_until_s_ - p_.flow_reaction_s - speakingSeconds(walk_text));
+        busy_until_s_ = walk_at_s_;
+        return true;
+      }
+      g.kind = CommandKind::forward;
+      g.distance_m = walk_m + p_.flow_stop_short_m;
+      g.newly_found = false;
+      c->text = walk_text;
+      c->has_haptic = false;  // a motor now would replace the turn's pattern
+      const double starts = t + speakingSeconds(c->text) + p_.flow_reaction_s;
+      walk_ends_s_ = starts + walk_m / p_.heading_walk_m_per_s;
+      busy_until_s_ = starts + p_.flow_settle_s;
+      walked_ = false;
+      stage_ = Stage::walk;
+      return true;
+    }
+  }
+  if (stage_ == Stage::walk) {
+    const bool over = (walked_ && !ctx.walking && t > walk_ends_s_ - 1.0) || t > walk_ends_s_ + 2.0;
+    if (!over) {
+      // The walk goes on through the turns; the device's pitch does not change it.
+      if (std::abs(b) > p_.flow_walk_dead_deg && h > p_.flow_walk_turn_min_m) {
+        turnOrTilt(t, b, true, c);
+        return true;
+      }
+      const double tilt = std::atan2(d.z(), p_.flow_end_m) / kDeg - pitch;
+      if (std::abs(tilt) > p_.flow_aim_dead_deg) {
+        turnOrTilt(t, tilt, false, c);
+        return true;
+      }
+      return false;
+    }
+    stage_ = Stage::aim;
+  }
+  if (stage_ == Stage::aim) {
+    const double tilt = elevationDeg(d) - pitch;
+    if (std::abs(b) > p_.flow_aim_dead_deg) {
+      turnOrTilt(t, b, true, c);
+      return true;
+    }
+    if (std::abs(tilt) > p_.flow_aim_dead_deg && elevationDeg(d) >= -p_.aim_max_pitch_deg) {
+      turnOrTilt(t, tilt, false, c);
+      return true;
+    }
+    reach(t, std::min(p_.near_m, range * p_.flow_overshoot), 0, 0.0, c);
+    return true;
+  }
+  // Within reach (the user knows it): shift the hand in the image plane (precise, 0.1 m/s),
+  // reach along the axis, or pull back.
+  const double lateral = std::hypot(g.p_h.x(), g.p_h.y());
+  const double ahead = g.p_h.z();
+  if (lateral > p_.flow_lateral_dead_m) {
+    g.kind = CommandKind::lateral;
+    g.direction = sectorFromAngle(sectorAngleDeg(g.p_h.x(), g.p_h.y()));
+    g.newly_found = false;
+    const uint8_t motors = motorsFor(g.direction);
+    const Eigen::Vector2d v = lateralDirection(motors);
+    const double along = std::max(0.0, v.x() * g.p_h.x() - v.y() * g.p_h.y());
+    const double shift_s = along / p_.proportional_m_per_s;
+    if (ahead > p_.flow_lateral_dead_m + 0.05) {
+      reach(t, ahead * p_.flow_overshoot, motors, shift_s, c);
+      return true;
+    }
+    c->text = std::string("move ") + toString(g.direction);
+    c->has_haptic = true;
+    c->haptic = HapticCommand{motors, static_cast<uint16_t>(std::clamp<double>(
+                                          std::round(1000.0 * shift_s), p_.proportional_min_ms, p_.hold_max_ms))};
+    busy_until_s_ = t + std::max(speakingSeconds(c->text),
+                                 1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s);
+    return true;
+  }
+  if (ahead > p_.reached_min_m) {
+    reach(t, ahead * p_.flow_overshoot, 0, 0.0, c);
+    return true;
+  }
+  if (ahead < -p_.reached_min_m) {
+    // Past it: the backward motor pulls the hand back (a user who knows the target is near).
+    g.kind = CommandKind::backward;
+    g.newly_found = false;
+    c->text = "move backward";
+    c->has_haptic = true;
+    c->haptic = HapticCommand{motor::kBackward, p_.proportional_min_ms};
+    busy_until_s_ = t + speakingSeconds(c->text) + p_.flow_reaction_s + p_.flow_settle_s;
+    still_by_s_ = busy_until_s_ + p_.reach_settle_max_s;
+    return true;
+  }
+  return false;
+}
+
 void DevicePolicyOptions::validate() const {
   require(period_s > 0.0 && std::isfinite(period_s), "DevicePolicyOptions.period_s: expected > 0 seconds");
   require(pattern_ms > 0, "DevicePolicyOptions.pattern_ms: expected > 0");
@@ -590,6 +763,11 @@ void DevicePolicyOptions::validate() const {
   require(reach_settle_s >= 0.0 && reach_settle_max_s >= reach_settle_s,
           "DevicePolicyOptions.reach_settle_*: expected 0 <= reach_settle_s <= reach_settle_max_s");
   require(aim_axes_dead_deg > 0.0 && aim_axes_dead_deg < 90.0, "DevicePolicyOptions.aim_axes_dead_deg: expected (0, 90)");
+  require(flow_end_m > 0.0 && flow_stop_short_m >= 0.0 && flow_walk_dead_deg > 0.0 && flow_walk_turn_min_m >= 0.0 &&
+              flow_aim_dead_deg > 0.0 && flow_overshoot >= 1.0 && flow_reaction_s >= 0.0 && flow_settle_s >= 0.0 &&
+              flow_lateral_dead_m > 0.0 && flow_still_m_s > 0.0,
+          "DevicePolicyOptions.flow_*: expected end > 0, stop short >= 0, dead zones > 0, overshoot >= 1, "
+          "reaction and settle >= 0, lateral dead zone and still speed > 0");
   require(heading_beyond_m > 0.0 && heading_dead_deg > 0.0 && heading_dead_deg < 90.0 && heading_walk_m_per_s > 0.0,
           "DevicePolicyOptions.heading_*: expected heading_beyond_m > 0, 0 < heading_dead_deg < 90, walk speed > 0");
 }
@@ -618,8 +796,16 @@ void applyPolicyPreset(const std::string& v, ClosedLoopOptions* o) {
       p.reached_after_commands = 3;
       p.hold_settle_s = 0.5;
     }
+  } else if (v == "flow") {
+    // The flow dialogue; the scheduler offers a command on every guidance frame and the
+    // dialogue decides when the user is ready for the next one.
+    p = DevicePolicyOptions();
+    p.period_s = 0.1;
+    p.flow = p.hold = p.lost_pull_back = true;
+    p.aim_max_pitch_deg = 55.0;
+    o->guidance.confirm_window = 6;
   } else {
-    throw rgbdvio::ConfigError("policy preset \"" + v + "\": expected paper, better, reach, aim, near or steer");
+    throw rgbdvio::ConfigError("policy preset \"" + v + "\": expected paper, better, reach, aim, near, steer or flow");
   }
 }
 
@@ -804,6 +990,8 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   int commands_within_radius = 0;  // guided commands in a row within the reached radius (PolicyContext)
   uint8_t held_motors = 0;       // DevicePolicyOptions::hold: the running lateral pattern
   double held_until_s = -1.0;
+  std::optional<FlowDialogue> flow;  // DevicePolicyOptions::flow: the dialogue's state
+  if (o.policy.flow) flow.emplace(o.policy);
   const int min_visible_pixels = 150;
   SearchPhaseClock::Options phase_o;
   phase_o.arm_reach_m = o.user.arm_reach_m;
@@ -831,6 +1019,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
       // The user felt nothing of the escort's patterns: none of them holds back the first command.
       held_motors = 0;
       held_until_s = -1.0;
+      if (flow) flow.emplace(o.policy);  // a new dialogue for the search
       if (log != nullptr) *log << "closed loop, seed " << seed << ": search from t = " << t << " s\n";
     }
     if (log != nullptr && k % 150 == 0) {
@@ -966,9 +1155,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
         const bool still = !r.has_pose || r.v_w_b.norm() < o.policy.walking_speed_m_s;
         ctx.reaching = t < reach_said_at_s + o.policy.reach_settle_s ||
                        (!still && t < reach_said_at_s + o.policy.reach_settle_max_s);
+        ctx.still = !r.has_pose || r.v_w_b.norm() < o.policy.flow_still_m_s;
         // One pattern per correction: the running lateral pattern is not repeated.
-        const bool send = applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c) &&
-                          !repeatsHeldPattern(o.policy, *c, held_motors, held_until_s, t);
+        const bool send = flow ? flow->update(t, R_w_h, ctx, o.target_label, &*c)
+                               : applyDevicePolicy(o.policy, R_w_h, ctx, o.target_label, &*c) &&
+                                     !repeatsHeldPattern(o.policy, *c, held_motors, held_until_s, t);
         if (send && c->has_haptic) {
           held_motors = lateralPatternOf(*c);
           held_until_s = t + 1e-3 * c->haptic.duration_ms;

@@ -169,6 +169,27 @@ struct DevicePolicyOptions {
   double aim_axes_dead_deg = 8.0;
   double reach_settle_s = 0.6;
   double reach_settle_max_s = 3.0;
+  /// The flow dialogue (FlowDialogue): a few long commands instead of a correction every
+  /// period. One turn towards the target, then one spoken walk ("forward, D metres") timed to be
+  /// understood as the turn ends and sized to stop the hand flow_end_m (horizontally) from the
+  /// target; turns only when the bearing is off by more than flow_walk_dead_deg while walking,
+  /// and a tilt to the elevation the target will have at the walk's end; at the walk's end a
+  /// turn and a tilt beyond flow_aim_dead_deg, then one spoken reach of the distance times
+  /// flow_overshoot (at most near_m) along the axis; within reach, hand shifts (and a short
+  /// reach) for what is left. The next command goes out as soon as the previous one is expected
+  /// to have been carried out (pattern or sentence, flow_reaction_s, flow_settle_s), not at a
+  /// fixed period: the scheduler's period_s is the longest wait.
+  bool flow = false;
+  double flow_end_m = 0.5;           ///< horizontal hand-to-target distance where the walk ends
+  double flow_stop_short_m = 0.35;   ///< how far short of a spoken walking distance the user stops
+  double flow_walk_dead_deg = 6.0;   ///< while walking: a turn only beyond this bearing
+  double flow_walk_turn_min_m = 1.0;  ///< ... and only while the target is farther than this
+  double flow_aim_dead_deg = 6.0;    ///< at the walk's end: a turn or a tilt only beyond this
+  double flow_overshoot = 1.1;       ///< the spoken reach is the distance times this (at most near_m)
+  double flow_reaction_s = 0.4;      ///< the reaction time the device allows the user
+  double flow_settle_s = 0.3;        ///< after a movement's expected end, before the next command
+  double flow_lateral_dead_m = 0.04;  ///< within reach: a hand shift only beyond this offset
+  double flow_still_m_s = 0.05;      ///< after a reach the next command waits for the hand below this speed
   void validate() const;
 };
 
@@ -181,6 +202,7 @@ struct PolicyContext {
   bool saying_near = false;          ///< the first distance within reach is still being said (near_spoken_first)
   bool reaching = false;             ///< an aimed reach was asked for and the hand has not come to rest (aim_by_axes)
   int commands_within_radius = 0;    ///< guided commands in a row made within reached_distance_m (reached_after_commands)
+  bool still = true;                 ///< the estimator's speed is below flow_still_m_s (flow)
 };
 
 /// The policy applied to a scheduler's command: `R_w_h` the hand frame's rotation in the world
@@ -200,6 +222,42 @@ bool repeatsHeldPattern(const DevicePolicyOptions& policy, const DeviceCommand& 
                         double held_until_s, double t_s);
 /// The lateral pattern a sent command starts (its motors), 0 when it starts none.
 uint8_t lateralPatternOf(const DeviceCommand& command);
+
+/// DevicePolicyOptions::flow: the device's side of the flow dialogue. Its state is the
+/// dialogue so far (what was said, when the user is expected to be done with it); one instance
+/// per search. Paused commands (safety) and commands without a known range go through
+/// applyDevicePolicy.
+class FlowDialogue {
+ public:
+  enum class Stage { orient, walk, aim, near };
+  explicit FlowDialogue(const DevicePolicyOptions& policy);
+  /// The scheduler's command at t_s (seconds, any clock that does not go back): `R_w_h` the hand
+  /// frame's rotation in the world (gravity along −z), `walking` whether the estimator's
+  /// horizontal speed says the user walks. Rewrites *command; false when nothing is to be sent.
+  /// `context.walking` and `context.still` say what the estimator's velocity shows.
+  bool update(double t_s, const Eigen::Matrix3d& R_w_h, const PolicyContext& context, const std::string& label,
+              DeviceCommand* command);
+  Stage stage() const { return stage_; }
+  /// No guided command before this time: the user is still carrying out the last one.
+  double busyUntil() const { return busy_until_s_; }
+  /// When the walk that was said is expected to end (-1: none said).
+  double walkEndsAt() const { return walk_ends_s_; }
+
+ private:
+  /// A turn (left/right, at proportional_deg_per_s) or a tilt (up/down, at
+  /// proportional_tilt_deg_per_s) of angle_deg; busy until it is expected to be done.
+  void turnOrTilt(double t_s, double angle_deg, bool turn, DeviceCommand* c);
+  /// A spoken reach along the axis of `distance_m` (at most near_m), with `lateral` motors for a
+  /// hand shift of `shift_s` before it (0: none); busy until it is done and the hand is still.
+  void reach(double t_s, double distance_m, uint8_t lateral, double shift_s, DeviceCommand* c);
+  DevicePolicyOptions p_;
+  Stage stage_ = Stage::orient;
+  double busy_until_s_ = -1e9;
+  double still_by_s_ = -1e9;  ///< after a reach: wait for the hand to be still until this time
+  double walk_at_s_ = -1.0;   ///< orient: when the walk's sentence is to go out (after the turn)
+  double walk_ends_s_ = -1.0;
+  bool walked_ = false;       ///< the estimator has seen the walk
+};
 
 /// What the trial gives the device's guidance in place of its own perception. A measurement,
 /// not a device: it splits a trial's time into what perception costs and what the policy and
@@ -248,7 +306,7 @@ struct ClosedLoopOptions {
 };
 
 /// The device policies of docs/wearable.md by name: "paper" (a command every 2 s, a 1 s pattern,
-/// one direction at a time), "better", "reach", "aim", "near", "steer"; each replaces `o->policy`
+/// one direction at a time), "better", "reach", "aim", "near", "steer", "flow"; each replaces `o->policy`
 /// and the guidance's confirm window. Throws rgbdvio::ConfigError naming the choices otherwise.
 void applyPolicyPreset(const std::string& name, ClosedLoopOptions* o);
 
