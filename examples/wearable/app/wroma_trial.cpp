@@ -108,6 +108,10 @@ void usage() {
                "                    (default 6)\n"
                "  --flow-overshoot K closed loop: with --flow, the spoken reach is the distance times K, at most\n"
                "                    0.7 m (default 1.1)\n"
+               "  --flow-walk-lead S closed loop: with --flow, the walk is understood S seconds before the first turn\n"
+               "                    ends (default 0.5)\n"
+               "  --flow-reach-after-walk closed loop: with --flow, the reach is said once the walk has ended (default:\n"
+               "                    during the walk, to be understood as it ends, when the axis will point at the bowl)\n"
                "  --flow-settle S   closed loop: with --flow, seconds after a movement's expected end before the\n"
                "                    next command (default 0.3)\n"
                "  --aim-by-axes     closed loop: within 1.5 m, before a distance within reach was said, turn, then tilt\n"
@@ -287,6 +291,10 @@ int main(int argc, char** argv) {
         cl.policy.flow_aim_dead_deg = std::stod(value());
       } else if (a == "--flow-overshoot") {
         cl.policy.flow_overshoot = std::stod(value());
+      } else if (a == "--flow-walk-lead") {
+        cl.policy.flow_walk_lead_s = std::stod(value());
+      } else if (a == "--flow-reach-after-walk") {
+        cl.policy.flow_reach_on_walk = false;
       } else if (a == "--flow-settle") {
         cl.policy.flow_settle_s = std::stod(value());
       } else if (a == "--steer-by-heading") {

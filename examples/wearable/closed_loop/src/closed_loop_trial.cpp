@@ -573,13 +573,15 @@ void FlowDialogue::turnOrTilt(double t, double angle_deg, bool turn, DeviceComma
   g.direction = turn ? (angle_deg > 0.0 ? Direction::left : Direction::right)
                      : (angle_deg > 0.0 ? Direction::up : Direction::down);
   g.newly_found = false;
-  c->text = std::string("move ") + toString(g.direction);
+  // Vibration only: a sentence "move left" understood after a short pattern has ended would be
+  // followed again as a spoken direction (ContinuousUser: a direction heard with no vibration
+  // felt since the last sentence is followed for 1 s).
+  c->text.clear();
   const double rate = turn ? p_.proportional_deg_per_s : p_.proportional_tilt_deg_per_s;
   c->has_haptic = true;
   c->haptic = HapticCommand{motorsFor(g.direction), proportionalMs(p_, angle_deg, rate)};
   // Felt a reaction time after its onset and its end; the movement then settles.
-  busy_until_s_ = t + std::max(speakingSeconds(c->text),
-                               1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s);
+  busy_until_s_ = t + 1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s;
 }
 
 void FlowDialogue::reach(double t, double distance_m, uint8_t lateral, double shift_s, DeviceCommand* c) {
@@ -594,7 +596,6 @@ void FlowDialogue::reach(double t, double distance_m, uint8_t lateral, double sh
   c->has_haptic = lateral != 0;
   c->haptic = HapticCommand{0, 0};
   if (lateral != 0) {
-    c->text = std::string("move ") + toString(g.direction) + ", " + c->text;
     c->haptic = HapticCommand{lateral, static_cast<uint16_t>(std::clamp<double>(
                                            std::round(1000.0 * shift_s), p_.proportional_min_ms, p_.hold_max_ms))};
   }
@@ -646,8 +647,8 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
         // Turn first; the walk is said so that it is understood as the turn ends (the walk
         // follows the rest of the turn).
         turnOrTilt(t, b, true, c);
-        walk_at_s_ = std::max(t + speakingSeconds(c->text),
-                              busy_until_s_ - p_.flow_reaction_s - speakingSeconds(walk_text));
+        walk_at_s_ = std::max(t, busy_until_s_ - p_.flow_settle_s - p_.flow_walk_lead_s - p_.flow_reaction_s -
+                                     speakingSeconds(walk_text));
         busy_until_s_ = walk_at_s_;
         return true;
       }
@@ -657,7 +658,8 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
       c->text = walk_text;
       c->has_haptic = false;  // a motor now would replace the turn's pattern
       const double starts = t + speakingSeconds(c->text) + p_.flow_reaction_s;
-      walk_ends_s_ = starts + walk_m / p_.heading_walk_m_per_s;
+      // At walking speed v with a start and a stop at flow_walk_accel_m_s2: L / v + v / a.
+      walk_ends_s_ = starts + walk_m / p_.heading_walk_m_per_s + p_.heading_walk_m_per_s / p_.flow_walk_accel_m_s2;
       busy_until_s_ = starts + p_.flow_settle_s;
       walked_ = false;
       stage_ = Stage::walk;
@@ -665,7 +667,7 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
     }
   }
   if (stage_ == Stage::walk) {
-    const bool over = (walked_ && !ctx.walking && t > walk_ends_s_ - 1.0) || t > walk_ends_s_ + 2.0;
+    const bool over = (walked_ && !ctx.walking && t > walk_ends_s_ - 1.7) || t > walk_ends_s_ + 1.5;
     if (!over) {
       // The walk goes on through the turns; the device's pitch does not change it.
       if (std::abs(b) > p_.flow_walk_dead_deg && h > p_.flow_walk_turn_min_m) {
@@ -677,9 +679,25 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
         turnOrTilt(t, tilt, false, c);
         return true;
       }
+      if (p_.flow_reach_on_walk) {
+        // The reach, said so that it is understood as the walk ends, when the axis will point at
+        // the target there: the bearing seen from the end (the offset across stays).
+        const double end_m = std::max(p_.flow_end_m, h - std::max(0.0, walk_ends_s_ - t) * p_.heading_walk_m_per_s);
+        const double across = h * std::sin(b * kDeg);
+        const double b_end = std::asin(std::clamp(across / end_m, -1.0, 1.0)) / kDeg;
+        const double end_range = std::hypot(end_m, d.z());
+        const std::string text = "forward, " + metresText(std::min(p_.near_m, end_range * p_.flow_overshoot));
+        if (std::abs(b_end) <= p_.flow_aim_dead_deg &&
+            t + speakingSeconds(text) + p_.flow_reaction_s >= walk_ends_s_) {
+          reach(t, std::min(p_.near_m, end_range * p_.flow_overshoot), 0, 0.0, c);
+          return true;
+        }
+      }
       return false;
     }
-    stage_ = Stage::aim;
+    stage_ = walk_m > p_.near_m ? Stage::orient : Stage::aim;  // stopped far short: walk again
+    walk_at_s_ = -1.0;
+    if (stage_ == Stage::orient) return update(t, R_w_h, ctx, label, c);
   }
   if (stage_ == Stage::aim) {
     const double tilt = elevationDeg(d) - pitch;
@@ -710,12 +728,11 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
       reach(t, ahead * p_.flow_overshoot, motors, shift_s, c);
       return true;
     }
-    c->text = std::string("move ") + toString(g.direction);
+    c->text.clear();  // vibration only, as turnOrTilt
     c->has_haptic = true;
     c->haptic = HapticCommand{motors, static_cast<uint16_t>(std::clamp<double>(
                                           std::round(1000.0 * shift_s), p_.proportional_min_ms, p_.hold_max_ms))};
-    busy_until_s_ = t + std::max(speakingSeconds(c->text),
-                                 1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s);
+    busy_until_s_ = t + 1e-3 * c->haptic.duration_ms + p_.flow_reaction_s + p_.flow_settle_s;
     return true;
   }
   if (ahead > p_.reached_min_m) {
@@ -726,10 +743,10 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
     // Past it: the backward motor pulls the hand back (a user who knows the target is near).
     g.kind = CommandKind::backward;
     g.newly_found = false;
-    c->text = "move backward";
+    c->text.clear();
     c->has_haptic = true;
     c->haptic = HapticCommand{motor::kBackward, p_.proportional_min_ms};
-    busy_until_s_ = t + speakingSeconds(c->text) + p_.flow_reaction_s + p_.flow_settle_s;
+    busy_until_s_ = t + p_.flow_reaction_s + p_.flow_settle_s;
     still_by_s_ = busy_until_s_ + p_.reach_settle_max_s;
     return true;
   }
@@ -765,9 +782,9 @@ void DevicePolicyOptions::validate() const {
   require(aim_axes_dead_deg > 0.0 && aim_axes_dead_deg < 90.0, "DevicePolicyOptions.aim_axes_dead_deg: expected (0, 90)");
   require(flow_end_m > 0.0 && flow_stop_short_m >= 0.0 && flow_walk_dead_deg > 0.0 && flow_walk_turn_min_m >= 0.0 &&
               flow_aim_dead_deg > 0.0 && flow_overshoot >= 1.0 && flow_reaction_s >= 0.0 && flow_settle_s >= 0.0 &&
-              flow_lateral_dead_m > 0.0 && flow_still_m_s > 0.0,
+              flow_lateral_dead_m > 0.0 && flow_still_m_s > 0.0 && flow_walk_lead_s >= 0.0 && flow_walk_accel_m_s2 > 0.0,
           "DevicePolicyOptions.flow_*: expected end > 0, stop short >= 0, dead zones > 0, overshoot >= 1, "
-          "reaction and settle >= 0, lateral dead zone and still speed > 0");
+          "reaction, settle and walk lead >= 0, lateral dead zone, still speed and walk acceleration > 0");
   require(heading_beyond_m > 0.0 && heading_dead_deg > 0.0 && heading_dead_deg < 90.0 && heading_walk_m_per_s > 0.0,
           "DevicePolicyOptions.heading_*: expected heading_beyond_m > 0, 0 < heading_dead_deg < 90, walk speed > 0");
 }
@@ -1180,7 +1197,7 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
           if (unit.framesAccepted() != last_accepted) {
             user->feel(t - t_search0, unit.patternMotors(), unit.patternDurationMs() * 1e-3);
           }
-          user->hear(t - t_search0, c->text);
+          if (!c->text.empty()) user->hear(t - t_search0, c->text);  // a command may be vibration only
           // What the device last told about the range (DevicePolicyOptions::aim_before_reach).
           if (const auto d = ContinuousUser::spokenDistance(c->text)) {
             const bool near_now = *d <= o.policy.near_m;

@@ -189,6 +189,11 @@ struct DevicePolicyOptions {
   double flow_reaction_s = 0.4;      ///< the reaction time the device allows the user
   double flow_settle_s = 0.3;        ///< after a movement's expected end, before the next command
   double flow_lateral_dead_m = 0.04;  ///< within reach: a hand shift only beyond this offset
+  double flow_walk_lead_s = 0.5;     ///< the walk is understood this long before the turn ends
+  double flow_walk_accel_m_s2 = 1.0;  ///< how fast the user starts and stops a walk (its expected end)
+  /// The reach is said during the walk, to be understood as the walk ends, when the axis will
+  /// point at the target from there (off: said once the walk has ended and the axis is aimed).
+  bool flow_reach_on_walk = true;
   double flow_still_m_s = 0.05;      ///< after a reach the next command waits for the hand below this speed
   void validate() const;
 };
