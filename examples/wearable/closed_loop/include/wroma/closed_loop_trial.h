@@ -180,11 +180,11 @@ struct DevicePolicyOptions {
   /// to have been carried out (pattern or sentence, flow_reaction_s, flow_settle_s), not at a
   /// fixed period: the scheduler's period_s is the longest wait.
   bool flow = false;
-  double flow_end_m = 0.5;           ///< horizontal hand-to-target distance where the walk ends
+  double flow_end_m = 0.45;          ///< horizontal hand-to-target distance where the walk ends
   double flow_stop_short_m = 0.35;   ///< how far short of a spoken walking distance the user stops
   double flow_walk_dead_deg = 6.0;   ///< while walking: a turn only beyond this bearing
   double flow_walk_turn_min_m = 1.0;  ///< ... and only while the target is farther than this
-  double flow_aim_dead_deg = 6.0;    ///< at the walk's end: a turn or a tilt only beyond this
+  double flow_aim_dead_deg = 12.0;   ///< at the walk's end: a turn or a tilt only beyond this
   double flow_overshoot = 1.1;       ///< the spoken reach is the distance times this (at most near_m)
   double flow_reaction_s = 0.4;      ///< the reaction time the device allows the user
   double flow_settle_s = 0.3;        ///< after a movement's expected end, before the next command
