@@ -100,7 +100,7 @@ void usage() {
                "                    walking beyond --flow-walk-dead, a tilt while walking, at the walk's end a turn\n"
                "                    and a tilt beyond --flow-aim-dead, one spoken reach (the distance times\n"
                "                    --flow-overshoot), then hand shifts; each command as soon as the last one is\n"
-               "                    expected to be done (--period is the longest wait)\n"
+               "                    expected to be done (with --period 0.1 the scheduler offers one every 0.1 s)\n"
                "  --flow-end M      closed loop: with --flow, the horizontal hand-to-bowl distance where the walk\n"
                "                    ends (default 0.45)\n"
                "  --flow-walk-dead D closed loop: with --flow, a turn while walking only beyond D deg (default 6)\n"

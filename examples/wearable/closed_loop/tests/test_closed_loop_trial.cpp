@@ -150,8 +150,13 @@ TEST(ClosedLoopOptions, PoliciesByName) {
   EXPECT_EQ(o.policy.period_s, 1.0);
   EXPECT_EQ(o.guidance.confirm_window, 6);
   EXPECT_NO_THROW(o.validate());
+  applyPolicyPreset("flow", &o);
+  EXPECT_TRUE(o.policy.flow && o.policy.hold && o.policy.lost_pull_back && !o.policy.steer_by_heading);
+  EXPECT_EQ(o.policy.period_s, 0.1);
+  EXPECT_EQ(o.guidance.confirm_window, 6);
+  EXPECT_NO_THROW(o.validate());
   applyPolicyPreset("paper", &o);
-  EXPECT_FALSE(o.policy.steer_by_heading);
+  EXPECT_FALSE(o.policy.steer_by_heading || o.policy.flow);
   EXPECT_EQ(o.policy.period_s, 2.0);
   EXPECT_EQ(o.guidance.confirm_window, 0);
   EXPECT_THROW(applyPolicyPreset("fast", &o), rgbdvio::ConfigError);
@@ -465,6 +470,152 @@ TEST(DevicePolicy, SteerByHeadingFarAwayTurnsAndWalksByTheBearingAlone) {
   c = commandFor({-2.0, 0.5, -3.0});
   EXPECT_TRUE(applyDevicePolicy(p, level, false, "bowl", &c));
   EXPECT_EQ(c.haptic.motors, motor::kBackward);
+}
+
+/// A guided command for a target at world offset `d_w` from a hand with rotation R_w_h.
+DeviceCommand commandForWorld(const Eigen::Matrix3d& R_w_h, const Eigen::Vector3d& d_w) {
+  return commandFor(R_w_h.transpose() * d_w);
+}
+
+TEST(FlowDialogue, TurnsThenSaysOneWalkTimedToTheTurnsEndThenTiltsAndTurnsOnlyBeyondTheDeadZone) {
+  DevicePolicyOptions p;
+  p.flow = p.hold = true;
+  FlowDialogue f(p);
+  PolicyContext ctx;
+  const Eigen::Matrix3d level = levelHandLookingAlongX(0.0);
+  const double a = 120.0 * M_PI / 180.0;
+  // 4 m away, 120 deg to the left, 0.5 m below: a turn of 120 deg at 60 deg/s, vibration only.
+  DeviceCommand c = commandForWorld(level, {4.0 * std::cos(a), 4.0 * std::sin(a), -0.5});
+  ASSERT_TRUE(f.update(0.0, level, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kLeft);
+  EXPECT_EQ(c.haptic.duration_ms, 2000);
+  EXPECT_TRUE(c.text.empty());
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::orient);
+  // The walk is said so that it is understood (1.125 s of speech and a reaction time) half a
+  // second before the turn is done (its pattern, a reaction time and the settling).
+  const double walk_at = 2.0 + 0.4 + 0.3 - 0.3 - 0.5 - 0.4 - 1.125;
+  EXPECT_NEAR(f.busyUntil(), walk_at, 1e-9);
+  c = commandForWorld(level, {4.0 * std::cos(a), 4.0 * std::sin(a), -0.5});
+  EXPECT_FALSE(f.update(0.2, level, ctx, "bowl", &c));
+  // Mid-turn (still 60 deg off): the walk anyway, 4 m less the 0.45 m where it is to end, plus
+  // the 0.35 m the user stops short; no motor, which would cut the turn short.
+  const double b = 60.0 * M_PI / 180.0;
+  c = commandForWorld(level, {4.0 * std::cos(b), 4.0 * std::sin(b), -0.5});
+  ASSERT_TRUE(f.update(0.4, level, ctx, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 3.9 metres");
+  EXPECT_FALSE(c.has_haptic);
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::walk);
+  const double starts = 0.4 + 1.125 + 0.4;
+  EXPECT_NEAR(f.walkEndsAt(), starts + 3.55 / 0.7 + 0.7, 1e-9);
+  // Walking, 3 deg off: no turn; a tilt to the target's elevation from where the walk ends.
+  ctx.walking = true;
+  c = commandForWorld(level, {3.0, 3.0 * std::tan(3.0 * M_PI / 180.0), -0.5});
+  ASSERT_TRUE(f.update(3.0, level, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  const double tilt = std::atan2(0.5, 0.45) * 180.0 / M_PI;
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * tilt / 30.0, 0.5);
+  EXPECT_TRUE(c.text.empty());
+  const Eigen::Matrix3d tilted = levelHandLookingAlongX(-tilt);
+  c = commandForWorld(tilted, {2.0, 2.0 * std::tan(10.0 * M_PI / 180.0), -0.5});
+  EXPECT_FALSE(f.update(f.busyUntil() - 0.05, tilted, ctx, "bowl", &c));
+  // 10 deg to the left: beyond the 6 deg of the walk, a turn of 10 deg at 60 deg/s.
+  ASSERT_TRUE(f.update(f.busyUntil(), tilted, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kLeft);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * 10.0 / 60.0, 0.5);
+  // 4 deg off 1.1 m away, the tilt right, too early for the reach: nothing while the walk goes on.
+  const double quiet = f.busyUntil() + 0.01;
+  ASSERT_LT(quiet + 1.125 + 0.4, f.walkEndsAt());
+  c = commandForWorld(tilted, {1.1, 1.1 * std::tan(4.0 * M_PI / 180.0), -0.5});
+  EXPECT_FALSE(f.update(quiet, tilted, ctx, "bowl", &c));
+  // The reach, once its sentence (1.125 s) and a reaction time end no earlier than the walk: the
+  // distance from where the walk ends (0.45 m across, 0.5 m below) times 1.1, at most 0.7 m;
+  // spoken only (a forward motor would be read as "walk").
+  c = commandForWorld(tilted, {1.1, 1.1 * std::tan(4.0 * M_PI / 180.0), -0.5});
+  ASSERT_TRUE(f.update(f.walkEndsAt() - 1.5, tilted, ctx, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 0.7 metres");
+  EXPECT_FALSE(c.has_haptic);
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::near);
+}
+
+TEST(FlowDialogue, AfterTheWalkItAimsThenReachesAndWithinReachShiftsThePreciseWay) {
+  DevicePolicyOptions p;
+  p.flow = p.hold = true;
+  p.flow_reach_on_walk = false;
+  FlowDialogue f(p);
+  PolicyContext ctx;
+  const Eigen::Matrix3d level = levelHandLookingAlongX(0.0);
+  // A target 0.6 m away horizontally (0.15 m beyond where a walk would end, too short for a
+  // walk), 20 deg to the right, 0.4 m below: turn (beyond 12 deg), then tilt, then the reach.
+  const double r = 20.0 * M_PI / 180.0;
+  DeviceCommand c = commandForWorld(level, {0.6 * std::cos(r), -0.6 * std::sin(r), -0.4});
+  ASSERT_TRUE(f.update(0.0, level, ctx, "bowl", &c));
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::aim);
+  EXPECT_EQ(c.haptic.motors, motor::kRight);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * 20.0 / 60.0, 0.5);
+  EXPECT_NEAR(f.busyUntil(), 1e-3 * c.haptic.duration_ms + 0.4 + 0.3, 1e-9);
+  const double el = std::atan2(0.4, 0.6) * 180.0 / M_PI;  // 33.7 deg below
+  c = commandForWorld(level, {0.6, 0.0, -0.4});
+  ASSERT_TRUE(f.update(1.5, level, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kDown);
+  EXPECT_NEAR(c.haptic.duration_ms, 1000.0 * el / 30.0, 0.5);
+  // Aimed within 12 deg: one spoken reach of the distance (0.72 m) times 1.1, at most 0.7 m.
+  const Eigen::Matrix3d aimed = levelHandLookingAlongX(-el + 5.0);
+  c = commandForWorld(aimed, {0.6, 0.0, -0.4});
+  ASSERT_TRUE(f.update(4.0, aimed, ctx, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 0.7 metres");
+  EXPECT_FALSE(c.has_haptic);
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::near);
+  // Until the sentence is understood and has settled, and then while the hand moves, nothing.
+  const double done = 4.0 + 1.125 + 0.4 + 0.3;
+  EXPECT_NEAR(f.busyUntil(), done, 1e-9);
+  c = commandFor({0.1, 0.0, 0.3});
+  EXPECT_FALSE(f.update(done - 0.05, aimed, ctx, "bowl", &c));
+  ctx.still = false;
+  c = commandFor({0.1, 0.0, 0.3});
+  EXPECT_FALSE(f.update(done + 0.1, aimed, ctx, "bowl", &c));
+  ctx.still = true;
+  // 0.1 m to the right and 0.3 m ahead: the right motor for the shift at 0.1 m/s, and the
+  // short reach said with it (understood after the shift).
+  c = commandFor({0.1, 0.0, 0.3});
+  ASSERT_TRUE(f.update(done + 0.2, aimed, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kRight);
+  EXPECT_EQ(c.haptic.duration_ms, 1000);
+  EXPECT_EQ(c.text, "forward, 0.3 metres");
+  // Up and right 0.1 m each, 2 cm ahead: the diagonal alone, vibration only, for the offset
+  // along it (0.141 m at 0.1 m/s).
+  c = commandFor({0.1, -0.1, 0.02});
+  ASSERT_TRUE(f.update(f.busyUntil() + 0.01, aimed, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kUp | motor::kRight);
+  EXPECT_EQ(c.haptic.duration_ms, 1414);
+  EXPECT_TRUE(c.text.empty());
+  // 8 cm past it, on the axis: the backward motor (the user pulls the hand back).
+  c = commandFor({0.0, 0.0, -0.08});
+  ASSERT_TRUE(f.update(f.busyUntil() + 0.01, aimed, ctx, "bowl", &c));
+  EXPECT_EQ(c.haptic.motors, motor::kBackward);
+  // Walked away from it (1.5 m): a new walk.
+  c = commandFor({0.0, 0.0, 1.5});
+  ASSERT_TRUE(f.update(f.busyUntil() + 3.1, level, ctx, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 1.4 metres");
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::walk);
+}
+
+TEST(PerceptionOracle, TheFlowPresetReachesTheBowlWithPerfectPerception) {
+  ClosedLoopOptions o;
+  applyPolicyPreset("flow", &o);
+  o.oracle = PerceptionOracle::all;
+  std::vector<ClosedLoopCommand> commands;
+  const ClosedLoopResult r = runClosedLoopTrial(o, 200, "", &commands);
+  EXPECT_TRUE(r.success);
+  EXPECT_LT(r.time_s, 20.0);
+  // One walk is said, and no command repeats a sentence with "move" in it.
+  int walks = 0;
+  for (const auto& c : commands) {
+    if (c.t_s < 0.0) continue;
+    const auto d = ContinuousUser::spokenDistance(c.text);
+    if (d && *d > o.policy.near_m) ++walks;
+    EXPECT_EQ(c.text.find("move "), std::string::npos) << c.text;
+  }
+  EXPECT_EQ(walks, 1);
 }
 
 TEST(DevicePolicy, PreTiltTiltsWhileWalkingOnceTheWalkIsNoLongerThanTheTilt) {

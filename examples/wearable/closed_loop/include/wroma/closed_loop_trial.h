@@ -178,7 +178,7 @@ struct DevicePolicyOptions {
   /// flow_overshoot (at most near_m) along the axis; within reach, hand shifts (and a short
   /// reach) for what is left. The next command goes out as soon as the previous one is expected
   /// to have been carried out (pattern or sentence, flow_reaction_s, flow_settle_s), not at a
-  /// fixed period: the scheduler's period_s is the longest wait.
+  /// fixed period (the scheduler offers a command every period_s; the preset: every guidance frame).
   bool flow = false;
   double flow_end_m = 0.45;          ///< horizontal hand-to-target distance where the walk ends
   double flow_stop_short_m = 0.35;   ///< how far short of a spoken walking distance the user stops
