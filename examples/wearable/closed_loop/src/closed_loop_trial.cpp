@@ -608,9 +608,28 @@ void FlowDialogue::reach(double t, double distance_m, uint8_t lateral, double sh
 
 bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyContext& ctx, const std::string& label,
                           DeviceCommand* c) {
-  if (c->paused) return applyDevicePolicy(p_, R_w_h, ctx, label, c);
+  if (c->paused) {
+    // Said when the pause begins, and again only once it has been heard and its pattern (the
+    // pull back) carried out.
+    const bool begins = !paused_;
+    paused_ = true;
+    if (!begins && t < busy_until_s_) return false;
+    const bool send = applyDevicePolicy(p_, R_w_h, ctx, label, c);
+    busy_until_s_ = t + speakingSeconds(c->text) + p_.flow_reaction_s +
+                    (c->has_haptic ? 1e-3 * c->haptic.duration_ms : 0.0) + p_.flow_settle_s;
+    return send;
+  }
   if (ctx.walking) walked_ = true;
   GuidanceOutput& g = c->guidance;
+  if (paused_) {
+    // The user holds still after "tracking lost" until the next sentence: say that guidance goes
+    // on before the next vibration-only command.
+    paused_ = false;
+    c->text = "tracking resumed";
+    c->has_haptic = false;
+    busy_until_s_ = t + speakingSeconds(c->text) + p_.flow_reaction_s;
+    return true;
+  }
   if (t < busy_until_s_) return false;
   if (g.kind == CommandKind::reached) {
     // The user feels around the spot: say it once, then give them time.

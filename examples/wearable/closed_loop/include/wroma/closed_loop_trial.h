@@ -262,6 +262,7 @@ class FlowDialogue {
   double walk_at_s_ = -1.0;   ///< orient: when the walk's sentence is to go out (after the turn)
   double walk_ends_s_ = -1.0;
   bool walked_ = false;       ///< the estimator has seen the walk
+  bool paused_ = false;       ///< the last command was a pause (safety)
 };
 
 /// What the trial gives the device's guidance in place of its own perception. A measurement,
