@@ -60,7 +60,7 @@ void usage() {
                "                    --no-combined-near --backward-spoken --lost-pull-back --reached-margin) or steer\n"
                "                    (near plus --steer-by-heading --aim-by-axes --aim-max-pitch 55\n"
                "                    --reached-after 3 --hold-settle 0.5) or flow (--flow --period 0.1 --hold\n"
-               "                    --lost-pull-back --aim-max-pitch 55 --confirm-window 6);\n"
+               "                    --lost-pull-back --keep-target --aim-max-pitch 55 --confirm-window 6);\n"
                "                    flags after it add to it\n"
                "  --aim             closed loop: within 1.3 m and > 20 deg off the axis, aim the device (no\n"
                "                    distance, pattern = angle / turn or tilt rate) before any near distance\n"
@@ -522,6 +522,13 @@ int main(int argc, char** argv) {
                   cl.policy.pre_tilt ? "on" : "off", cl.policy.walk_spoken ? "on" : "off",
                   cl.policy.keep_target_across_reset ? "on" : "off", cl.guidance.centre_behind_surface,
                   cl.guidance.centre_from_extent ? "on" : "off");
+      if (cl.policy.flow) {
+        std::printf("policy: flow dialogue (walk ends %.2f m from the bowl, turns while walking beyond %.0f deg, aim "
+                    "beyond %.0f deg, reach x%.2f, walk lead %.2f s, reach %s, settle %.2f s)\n",
+                    cl.policy.flow_end_m, cl.policy.flow_walk_dead_deg, cl.policy.flow_aim_dead_deg,
+                    cl.policy.flow_overshoot, cl.policy.flow_walk_lead_s,
+                    cl.policy.flow_reach_on_walk ? "said during the walk" : "after the walk", cl.policy.flow_settle_s);
+      }
       const auto pct = [](int x, int n) { return n ? 100.0 * x / n : 0.0; };
       std::printf(
           "detection: bowl boxed on %d of %d detector frames with the bowl in view (%.1f%%; < 1.5 m %d/%d "
@@ -567,7 +574,9 @@ int main(int argc, char** argv) {
           "\"glazed_bowl\": %s, \"detect_every\": %d, \"near_spoken_first\": %s, \"steer_by_heading\": %s, "
           "\"heading_beyond_m\": %.2f, \"heading_dead_deg\": %.1f, \"aim_by_axes\": %s, \"pre_tilt\": %s, \"walk_spoken\": %s, "
           "\"keep_target_across_reset\": %s, "
-          "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s, \"oracle\": \"%s\"},\n",
+          "\"centre_behind_surface\": %.3f, \"centre_from_extent\": %s, \"flow\": %s, \"flow_end_m\": %.2f, "
+          "\"flow_walk_dead_deg\": %.1f, \"flow_aim_dead_deg\": %.1f, \"flow_overshoot\": %.2f, "
+          "\"flow_walk_lead_s\": %.2f, \"flow_reach_on_walk\": %s, \"flow_settle_s\": %.2f, \"oracle\": \"%s\"},\n",
           visible, detected, visible ? static_cast<double>(detected) / visible : 0.0, false_boxes, det_bin[0],
           vis_bin[0], det_bin[1], vis_bin[1], det_bin[2], vis_bin[2], wall_all, cpu_all, jobs, frames, c_front / frames,
           c_window / frames, det_frames ? c_det / det_frames : 0.0, det_frames, c_guid / std::max(1, guid_frames),
@@ -584,7 +593,10 @@ int main(int argc, char** argv) {
           cl.policy.heading_beyond_m, cl.policy.heading_dead_deg, cl.policy.aim_by_axes ? "true" : "false",
           cl.policy.pre_tilt ? "true" : "false", cl.policy.walk_spoken ? "true" : "false",
           cl.policy.keep_target_across_reset ? "true" : "false", cl.guidance.centre_behind_surface,
-          cl.guidance.centre_from_extent ? "true" : "false", wroma::toString(cl.oracle));
+          cl.guidance.centre_from_extent ? "true" : "false", cl.policy.flow ? "true" : "false", cl.policy.flow_end_m,
+          cl.policy.flow_walk_dead_deg, cl.policy.flow_aim_dead_deg, cl.policy.flow_overshoot,
+          cl.policy.flow_walk_lead_s, cl.policy.flow_reach_on_walk ? "true" : "false", cl.policy.flow_settle_s,
+          wroma::toString(cl.oracle));
       extra_json = std::string(buf) + phase_json;
 #endif
     }

@@ -650,6 +650,13 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
   const double h = d.head<2>().norm(), range = g.p_h.norm();
   const double pitch = elevationDeg(R_w_h.col(2));
   const double walk_m = h - p_.flow_end_m;
+  // A reach along an axis pitched down ends no lower than flow_reach_below_m under the target's
+  // centre: an overshoot there goes into the table, inside the depth's minimum range.
+  const auto reachable = [&](double distance_m) {
+    const double down = std::sin(-pitch * kDeg);
+    if (down <= 0.05) return distance_m;
+    return std::min(distance_m, std::max(0.0, -d.z() + p_.flow_reach_below_m) / down);
+  };
   // A walk is said only when its spoken distance is one (beyond near_m); walked away from the
   // target (a walk stopped by a pause, a reach that fell short): walk again.
   const bool walk_needed = walk_m + p_.flow_stop_short_m > p_.near_m + 0.1;
@@ -705,10 +712,11 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
         const double across = h * std::sin(b * kDeg);
         const double b_end = std::asin(std::clamp(across / end_m, -1.0, 1.0)) / kDeg;
         const double end_range = std::hypot(end_m, d.z());
-        const std::string text = "forward, " + metresText(std::min(p_.near_m, end_range * p_.flow_overshoot));
+        const double reach_m = reachable(std::min(p_.near_m, end_range * p_.flow_overshoot));
+        const std::string text = "forward, " + metresText(reach_m);
         if (std::abs(b_end) <= p_.flow_aim_dead_deg &&
             t + speakingSeconds(text) + p_.flow_reaction_s >= walk_ends_s_) {
-          reach(t, std::min(p_.near_m, end_range * p_.flow_overshoot), 0, 0.0, c);
+          reach(t, reach_m, 0, 0.0, c);
           return true;
         }
       }
@@ -728,7 +736,7 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
       turnOrTilt(t, tilt, false, c);
       return true;
     }
-    reach(t, std::min(p_.near_m, range * p_.flow_overshoot), 0, 0.0, c);
+    reach(t, reachable(std::min(p_.near_m, range * p_.flow_overshoot)), 0, 0.0, c);
     return true;
   }
   // Within reach (the user knows it): shift the hand in the image plane (precise, 0.1 m/s),
@@ -744,7 +752,7 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
     const double along = std::max(0.0, v.x() * g.p_h.x() - v.y() * g.p_h.y());
     const double shift_s = along / p_.proportional_m_per_s;
     if (ahead > p_.flow_lateral_dead_m + 0.05) {
-      reach(t, ahead * p_.flow_overshoot, motors, shift_s, c);
+      reach(t, reachable(ahead * p_.flow_overshoot), motors, shift_s, c);
       return true;
     }
     c->text.clear();  // vibration only, as turnOrTilt
@@ -755,7 +763,7 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
     return true;
   }
   if (ahead > p_.reached_min_m) {
-    reach(t, ahead * p_.flow_overshoot, 0, 0.0, c);
+    reach(t, reachable(ahead * p_.flow_overshoot), 0, 0.0, c);
     return true;
   }
   if (ahead < -p_.reached_min_m) {
@@ -801,7 +809,8 @@ void DevicePolicyOptions::validate() const {
   require(aim_axes_dead_deg > 0.0 && aim_axes_dead_deg < 90.0, "DevicePolicyOptions.aim_axes_dead_deg: expected (0, 90)");
   require(flow_end_m > 0.0 && flow_stop_short_m >= 0.0 && flow_walk_dead_deg > 0.0 && flow_walk_turn_min_m >= 0.0 &&
               flow_aim_dead_deg > 0.0 && flow_overshoot >= 1.0 && flow_reaction_s >= 0.0 && flow_settle_s >= 0.0 &&
-              flow_lateral_dead_m > 0.0 && flow_still_m_s > 0.0 && flow_walk_lead_s >= 0.0 && flow_walk_accel_m_s2 > 0.0,
+              flow_lateral_dead_m > 0.0 && flow_still_m_s > 0.0 && flow_walk_lead_s >= 0.0 && flow_walk_accel_m_s2 > 0.0 &&
+              flow_reach_below_m >= 0.0,
           "DevicePolicyOptions.flow_*: expected end > 0, stop short >= 0, dead zones > 0, overshoot >= 1, "
           "reaction, settle and walk lead >= 0, lateral dead zone, still speed and walk acceleration > 0");
   require(heading_beyond_m > 0.0 && heading_dead_deg > 0.0 && heading_dead_deg < 90.0 && heading_walk_m_per_s > 0.0,
@@ -837,7 +846,7 @@ void applyPolicyPreset(const std::string& v, ClosedLoopOptions* o) {
     // dialogue decides when the user is ready for the next one.
     p = DevicePolicyOptions();
     p.period_s = 0.1;
-    p.flow = p.hold = p.lost_pull_back = true;
+    p.flow = p.hold = p.lost_pull_back = p.keep_target_across_reset = true;
     p.aim_max_pitch_deg = 55.0;
     o->guidance.confirm_window = 6;
   } else {

@@ -194,6 +194,7 @@ struct DevicePolicyOptions {
   /// The reach is said during the walk, to be understood as the walk ends, when the axis will
   /// point at the target from there (off: said once the walk has ended and the axis is aimed).
   bool flow_reach_on_walk = true;
+  double flow_reach_below_m = 0.03;  ///< a reach pitched down ends no lower than this under the target
   double flow_still_m_s = 0.05;      ///< after a reach the next command waits for the hand below this speed
   void validate() const;
 };
