@@ -484,8 +484,8 @@ TEST(FlowDialogue, TurnsThenSaysOneWalkTimedToTheTurnsEndThenTiltsAndTurnsOnlyBe
   PolicyContext ctx;
   const Eigen::Matrix3d level = levelHandLookingAlongX(0.0);
   const double a = 120.0 * M_PI / 180.0;
-  // 4 m away, 120 deg to the left, 0.5 m below: a turn of 120 deg at 60 deg/s, vibration only.
-  DeviceCommand c = commandForWorld(level, {4.0 * std::cos(a), 4.0 * std::sin(a), -0.5});
+  // 6 m away, 120 deg to the left, 0.5 m below: a turn of 120 deg at 60 deg/s, vibration only.
+  DeviceCommand c = commandForWorld(level, {6.0 * std::cos(a), 6.0 * std::sin(a), -0.5});
   ASSERT_TRUE(f.update(0.0, level, ctx, "bowl", &c));
   EXPECT_EQ(c.haptic.motors, motor::kLeft);
   EXPECT_EQ(c.haptic.duration_ms, 2000);
@@ -495,18 +495,18 @@ TEST(FlowDialogue, TurnsThenSaysOneWalkTimedToTheTurnsEndThenTiltsAndTurnsOnlyBe
   // second before the turn is done (its pattern, a reaction time and the settling).
   const double walk_at = 2.0 + 0.4 + 0.3 - 0.3 - 0.5 - 0.4 - 1.125;
   EXPECT_NEAR(f.busyUntil(), walk_at, 1e-9);
-  c = commandForWorld(level, {4.0 * std::cos(a), 4.0 * std::sin(a), -0.5});
+  c = commandForWorld(level, {6.0 * std::cos(a), 6.0 * std::sin(a), -0.5});
   EXPECT_FALSE(f.update(0.2, level, ctx, "bowl", &c));
-  // Mid-turn (still 60 deg off): the walk anyway, 4 m less the 0.45 m where it is to end, plus
+  // Mid-turn (still 60 deg off): the walk anyway, 6 m less the 0.45 m where it is to end, plus
   // the 0.35 m the user stops short; no motor, which would cut the turn short.
   const double b = 60.0 * M_PI / 180.0;
-  c = commandForWorld(level, {4.0 * std::cos(b), 4.0 * std::sin(b), -0.5});
+  c = commandForWorld(level, {6.0 * std::cos(b), 6.0 * std::sin(b), -0.5});
   ASSERT_TRUE(f.update(0.4, level, ctx, "bowl", &c));
-  EXPECT_EQ(c.text, "forward, 3.9 metres");
+  EXPECT_EQ(c.text, "forward, 5.9 metres");
   EXPECT_FALSE(c.has_haptic);
   EXPECT_EQ(f.stage(), FlowDialogue::Stage::walk);
   const double starts = 0.4 + 1.125 + 0.4;
-  EXPECT_NEAR(f.walkEndsAt(), starts + 3.55 / 0.7 + 0.7, 1e-9);
+  EXPECT_NEAR(f.walkEndsAt(), starts + 5.55 / 0.7 + 0.7, 1e-9);
   // Walking, 3 deg off: no turn; a tilt to the target's elevation from where the walk ends.
   ctx.walking = true;
   c = commandForWorld(level, {3.0, 3.0 * std::tan(3.0 * M_PI / 180.0), -0.5});
@@ -588,8 +588,8 @@ TEST(FlowDialogue, AfterTheWalkItAimsThenReachesAndWithinReachShiftsThePreciseWa
   EXPECT_EQ(c.haptic.motors, motor::kUp | motor::kRight);
   EXPECT_EQ(c.haptic.duration_ms, 1414);
   EXPECT_TRUE(c.text.empty());
-  // 8 cm past it, on the axis: the backward motor (the user pulls the hand back).
-  c = commandFor({0.0, 0.0, -0.08});
+  // 12 cm past it, on the axis: the backward motor (the user pulls the hand back).
+  c = commandFor({0.0, 0.0, -0.12});
   ASSERT_TRUE(f.update(f.busyUntil() + 0.01, aimed, ctx, "bowl", &c));
   EXPECT_EQ(c.haptic.motors, motor::kBackward);
   // Walked away from it (1.5 m): a new walk.
@@ -597,6 +597,27 @@ TEST(FlowDialogue, AfterTheWalkItAimsThenReachesAndWithinReachShiftsThePreciseWa
   ASSERT_TRUE(f.update(f.busyUntil() + 3.1, level, ctx, "bowl", &c));
   EXPECT_EQ(c.text, "forward, 1.4 metres");
   EXPECT_EQ(f.stage(), FlowDialogue::Stage::walk);
+}
+
+TEST(FlowDialogue, AReachPitchedDownEndsNoLowerThanJustUnderTheTarget) {
+  DevicePolicyOptions p;
+  p.flow = p.hold = true;
+  FlowDialogue f(p);
+  PolicyContext ctx;
+  // 0.6 m away, 40 deg below the level, the device pitched down 50 deg (within the 12 deg of the
+  // aim): 0.6 m times 1.1 would be said as 0.7 m and take the hand 0.54 m down, 0.15 m under
+  // the target's centre; the reach stops 3 cm under it: (0.386 + 0.03) m / sin 50 deg = 0.54 m.
+  const double el = 40.0 * M_PI / 180.0;
+  const Eigen::Matrix3d pitched = levelHandLookingAlongX(-50.0);
+  DeviceCommand c = commandForWorld(pitched, {0.6 * std::cos(el), 0.0, -0.6 * std::sin(el)});
+  ASSERT_TRUE(f.update(0.0, pitched, ctx, "bowl", &c));
+  EXPECT_EQ(f.stage(), FlowDialogue::Stage::near);
+  EXPECT_EQ(c.text, "forward, 0.5 metres");
+  p.flow_reach_below_m = 1.0;  // no floor in reach
+  FlowDialogue g(p);
+  c = commandForWorld(pitched, {0.6 * std::cos(el), 0.0, -0.6 * std::sin(el)});
+  ASSERT_TRUE(g.update(0.0, pitched, ctx, "bowl", &c));
+  EXPECT_EQ(c.text, "forward, 0.7 metres");
 }
 
 TEST(PerceptionOracle, TheFlowPresetReachesTheBowlWithPerfectPerception) {
