@@ -693,6 +693,9 @@ bool FlowDialogue::update(double t, const Eigen::Matrix3d& R_w_h, const PolicyCo
     }
   }
   if (stage_ == Stage::walk) {
+    // Over when the estimator saw the walk and now sees the user stand, no earlier than 1.7 s
+    // before its expected end (the 0.7 s of its start and stop and a second more), or 1.5 s after
+    // it should have ended.
     const bool over = (walked_ && !ctx.walking && t > walk_ends_s_ - 1.7) || t > walk_ends_s_ + 1.5;
     if (!over) {
       // The walk goes on through the turns; the device's pitch does not change it.
