@@ -173,10 +173,11 @@ struct DevicePolicyOptions {
   /// period. One turn towards the target, then one spoken walk ("forward, D metres") timed to be
   /// understood as the turn ends and sized to stop the hand flow_end_m (horizontally) from the
   /// target; turns only when the bearing is off by more than flow_walk_dead_deg while walking,
-  /// and a tilt to the elevation the target will have at the walk's end; at the walk's end a
-  /// turn and a tilt beyond flow_aim_dead_deg, then one spoken reach of the distance times
-  /// flow_overshoot (at most near_m) along the axis; within reach, hand shifts (and a short
-  /// reach) for what is left. The next command goes out as soon as the previous one is expected
+  /// and a tilt to the elevation the target will have at the walk's end; one spoken reach of the
+  /// distance times flow_overshoot (at most near_m, and not deeper than flow_reach_below_m under
+  /// the target) along the axis, said to be understood as the walk ends when the axis will point
+  /// at the target from there (flow_reach_on_walk), else after the walk and a turn and a tilt
+  /// beyond flow_aim_dead_deg; within reach, hand shifts (and a short reach) for what is left. The next command goes out as soon as the previous one is expected
   /// to have been carried out (pattern or sentence, flow_reaction_s, flow_settle_s), not at a
   /// fixed period (the scheduler offers a command every period_s; the preset: every guidance frame).
   bool flow = false;
