@@ -177,9 +177,10 @@ struct DevicePolicyOptions {
   /// distance times flow_overshoot (at most near_m, and not deeper than flow_reach_below_m under
   /// the target) along the axis, said to be understood as the walk ends when the axis will point
   /// at the target from there (flow_reach_on_walk), else after the walk and a turn and a tilt
-  /// beyond flow_aim_dead_deg; within reach, hand shifts (and a short reach) for what is left. The next command goes out as soon as the previous one is expected
-  /// to have been carried out (pattern or sentence, flow_reaction_s, flow_settle_s), not at a
-  /// fixed period (the scheduler offers a command every period_s; the preset: every guidance frame).
+  /// beyond flow_aim_dead_deg; within reach, hand shifts (and a short reach) for what is left.
+  /// The next command goes out as soon as the previous one is expected to have been carried out
+  /// (pattern or sentence, flow_reaction_s, flow_settle_s), not at a fixed period (the scheduler
+  /// offers a command every period_s; the preset: every guidance frame).
   bool flow = false;
   double flow_end_m = 0.45;          ///< horizontal hand-to-target distance where the walk ends
   double flow_stop_short_m = 0.35;   ///< how far short of a spoken walking distance the user stops
