@@ -23,10 +23,11 @@ capture's poses of the body and calibration.yaml the undistorted camera and T_b_
 """
 import argparse
 import os
-import re
 import sys
 
 import numpy as np
+
+from calibration_yaml import yaml_matrix, yaml_scalar
 
 try:
     from scipy.optimize import least_squares
@@ -37,20 +38,6 @@ except ImportError:
 SETS = [[], ["rot"], ["rot", "dt"], ["rot", "lever"], ["rot", "scale"], ["rot", "K"], ["rot", "k1"],
         ["rot", "lever", "scale", "K", "k1", "dt"]]
 SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1}
-
-
-def yaml_number(text, key):
-    m = re.search(r"\b" + key + r":\s*([-+0-9.eE]+)", text)
-    if not m:
-        sys.exit(f"track_calibration_fit: no {key} in calibration.yaml")
-    return float(m.group(1))
-
-
-def yaml_matrix(text, key):
-    m = re.search(key + r":.*?data:\s*\[([^\]]*)\]", text, re.S)
-    if not m:
-        sys.exit(f"track_calibration_fit: no {key} in calibration.yaml")
-    return np.array([float(x) for x in m.group(1).replace("\n", " ").split(",")])
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
@@ -97,7 +84,7 @@ def main():
     if args.max_age < 1 or args.samples < 100:
         sys.exit("track_calibration_fit: --max-age must be >= 1 and --samples >= 100")
     cal = open(os.path.join(args.sequence, "calibration.yaml")).read()
-    fx, fy = yaml_number(cal, "fx"), yaml_number(cal, "fy")
+    fx, fy = yaml_scalar(cal, "fx"), yaml_scalar(cal, "fy")
     R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
     U, _, Vt = np.linalg.svd(R_b_c)
     R_b_c = U @ Vt
