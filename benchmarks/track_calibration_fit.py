@@ -41,9 +41,9 @@ SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1}
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
-    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames]) for each later sight of a
-    track within max_age frames of its first sight with depth; at most `samples` of them, drawn
-    at random. The speed is the pixel's motion since the track's previous frame."""
+    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇ [px/s]) for each later
+    sight of a track within max_age frames of its first sight with depth; at most `samples` of
+    them, drawn at random. The velocity is the pixel's motion since the track's previous frame."""
     try:
         tr = np.loadtxt(tracks_csv, delimiter=",", skiprows=1, ndmin=2)
     except (OSError, ValueError) as e:
@@ -62,8 +62,10 @@ def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
             continue
         k0 = with_depth[0]
         for k in range(k0 + 1, min(len(o), k0 + 1 + max_age)):
-            speed = np.hypot(o[k, 3] - o[k - 1, 3], o[k, 4] - o[k - 1, 4]) / (1e-9 * (o[k, 0] - o[k - 1, 0]))
-            rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6], speed, k - k0))
+            dt = 1e-9 * (o[k, 0] - o[k - 1, 0])
+            du, dv = (o[k, 3] - o[k - 1, 3]) / dt, (o[k, 4] - o[k - 1, 4]) / dt
+            rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6],
+                         np.hypot(du, dv), k - k0, du, dv))
     a = np.array(rows)
     if len(a) == 0:
         sys.exit("track_calibration_fit: no track seen again after a sight with depth")
@@ -162,7 +164,7 @@ def main():
             fitted.append("dt %+.1f ms" % p["dt"])
         print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
         if names == ["rot"]:
-            by_speed = e
+            by_speed, rot_residuals = e, r
     # The error by the pixel's speed, with the rotation corrected: motion blur and any error of
     # the rows' timing grow with it.
     print("\nerror by image speed, rotation corrected (median [px] / observations): "
@@ -172,6 +174,18 @@ def main():
         young = m & (A[:, 8] <= 3)
         cells = [f"{np.median(by_speed[x]):.2f} / {int(x.sum())}" if x.sum() else "- / 0" for x in (m, young)]
         print(f"  {lo:4.0f}-{hi:<5.0f} px/s: {cells[0]} | {cells[1]}")
+    # Blur spreads a feature along its motion: an error mostly along it is the KLT's uncertainty
+    # in a smeared patch, one as large across it is not blur.
+    speed = np.maximum(A[:, 7], 1e-9)
+    along = (rot_residuals[:n] * A[:, 9] + rot_residuals[n:] * A[:, 10]) / speed
+    across = (rot_residuals[n:] * A[:, 9] - rot_residuals[:n] * A[:, 10]) / speed
+    print("\nerror along and across the pixel's motion, rotation corrected (median |along| / |across| [px], "
+          "mean along [px])")
+    for lo, hi in [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, np.inf)]:
+        m = (A[:, 7] >= lo) & (A[:, 7] < hi)
+        if m.sum():
+            print(f"  {lo:4.0f}-{hi:<5.0f} px/s: {np.median(np.abs(along[m])):.2f} / {np.median(np.abs(across[m])):.2f}, "
+                  f"{np.mean(along[m]):+.2f}")
 
 
 if __name__ == "__main__":

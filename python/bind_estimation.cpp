@@ -94,6 +94,7 @@ py::dict statsDict(const EstimatorStats& s) {
   d["gauge_hold_turn_rad"] = s.gauge_hold_turn_rad;
   d["measured_pixel_sigma_px"] = s.measured_pixel_sigma_px;
   d["pixel_sigma_px"] = s.pixel_sigma_px;
+  d["pixel_sigma_per_speed_s"] = s.pixel_sigma_per_speed_s;
   d["map_keyframes"] = s.map_keyframes;
   d["map_points"] = s.map_points;
   d["map_queries"] = s.map_queries;
@@ -317,6 +318,7 @@ void bindEstimation(py::module_& m) {
       .def_readonly("landmarks_rejected", &EstimatorResult::landmarks_rejected)
       .def_readonly("landmarks_rejected_fixed", &EstimatorResult::landmarks_rejected_fixed)
       .def_readonly("sigma_tau_px", &EstimatorResult::sigma_tau_px)
+      .def_readonly("kappa_s", &EstimatorResult::kappa_s)
       .def_property_readonly("timing", [](const EstimatorResult& r) { return timingDict(r.timing); })
       .def_readonly("message", &EstimatorResult::message)
       .def("__repr__", [](const EstimatorResult& r) {

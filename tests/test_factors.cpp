@@ -4,6 +4,7 @@
 #include "jacobian_check.h"
 
 #include <rgbdvio/error.h>
+#include <rgbdvio/factors/bearing_noise.h>
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -268,6 +269,49 @@ TEST(DepthEdgeFactor, ResidualMatchesDefinitionAndJacobiansMatch) {
   expectJacobiansMatch(factor, blocks);
   blocks[4] = movedExtrinsicBlock();
   expectJacobiansMatch(factor, blocks);
+}
+
+// The bearing noise grown along the sights' motion: each factor's bearing rows are Σ^(-1/2)
+// times what they are at σ = 1, and the Jacobians still match.
+TEST(BearingNoise, EveryVisualFactorWhitensItsBearingRowsWithTheFullSqrtInformation) {
+  const DepthEdgeScene sc;
+  const DepthNoiseModel noise;
+  const double sigma = 1.2 / 460.0;
+  const Eigen::Matrix2d W = bearingSqrtInformation(sigma, 0.008, sc.obs.velocity_i, sc.obs.velocity_j);
+  ASSERT_GT(std::abs(W(0, 1)), 0.05 * W.norm());  // a noise that is not the same in every direction
+  const double measured_z = sc.P_cj.z() + 0.01;
+  Blocks blocks = sc.blocks(0.6, -0.008);
+  std::vector<const double*> ptrs = blockPointers(blocks);
+  Eigen::Vector2d r_unit, r_full;
+  ASSERT_TRUE(ReprojectionFactor(sc.obs, 1.0).Evaluate(ptrs.data(), r_unit.data(), nullptr));
+  const ReprojectionFactor reprojection(sc.obs, W);
+  ASSERT_TRUE(reprojection.Evaluate(ptrs.data(), r_full.data(), nullptr));
+  EXPECT_LT((r_full - W * r_unit).norm(), 1e-9 * r_full.norm());
+  expectJacobiansMatch(reprojection, blocks);
+
+  Eigen::Vector3d e_unit, e_full;
+  ASSERT_TRUE(DepthEdgeFactor(sc.obs, measured_z, 1.0, noise).Evaluate(ptrs.data(), e_unit.data(), nullptr));
+  const DepthEdgeFactor edge(sc.obs, measured_z, W, noise);
+  ASSERT_TRUE(edge.Evaluate(ptrs.data(), e_full.data(), nullptr));
+  EXPECT_LT((e_full.head<2>() - W * e_unit.head<2>()).norm(), 1e-9 * e_full.norm());
+  EXPECT_DOUBLE_EQ(e_full.z(), e_unit.z());
+  expectJacobiansMatch(edge, blocks);
+
+  Blocks robust_blocks = blocks;
+  robust_blocks.push_back({1.01});
+  std::vector<const double*> robust_ptrs = blockPointers(robust_blocks);
+  Eigen::Vector4d g_plain;
+  const RobustDepthEdgeFactor robust_plain(sc.obs, measured_z, W, noise, 0.0, 0.0);
+  ASSERT_TRUE(robust_plain.Evaluate(robust_ptrs.data(), g_plain.data(), nullptr));
+  EXPECT_LT((g_plain.head<2>() - r_full).norm(), 1e-9 * r_full.norm());
+  expectJacobiansMatch(robust_plain, robust_blocks);
+
+  // The whitening is Σ^(-1/2): W Σ W = I, and without growth it is 1/σ.
+  const Eigen::Matrix2d S = bearingCovariance(sigma, 0.008, sc.obs.velocity_i, sc.obs.velocity_j);
+  EXPECT_LT((W * S * W - Eigen::Matrix2d::Identity()).norm(), 1e-9);
+  EXPECT_LT((bearingSqrtInformation(sigma, 0.0, sc.obs.velocity_i, sc.obs.velocity_j) -
+             Eigen::Matrix2d::Identity() / sigma).norm(),
+            1e-9 / sigma);
 }
 
 // The third row of the paper's dr_kj as a factor of its own: the reference for the depth part

@@ -7,6 +7,7 @@
 #include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/estimator/outlier_rejection.h>
 #include <rgbdvio/estimator/sliding_window.h>
+#include <rgbdvio/factors/bearing_noise.h>
 
 #include <gtest/gtest.h>
 
@@ -202,6 +203,21 @@ void buildViews(TwoViewCase* c, const Eigen::Vector3d& P, const std::vector<Tran
 }
 
 }  // namespace
+
+TEST(SlidingWindow, IsOverfullBeyondItsSizeUnlessItsKeyframesSpanTooShortATime) {
+  // Keyframes 0.1 s apart: four of them after the oldest span 0.3 s.
+  SlidingWindow w;
+  for (int k = 0; k < 5; ++k) {
+    addCameraKeyframe(w, camera({0.01 * k, 0, 0}), Transform(), {feature(1, {0.0, 0.0})}, kS + k * kS / 10);
+  }
+  ASSERT_EQ(w.size(), 5u);
+  EXPECT_NEAR(w.spanWithoutOldestS(), 0.3, 1e-9);
+  EXPECT_FALSE(w.overfull(5, 0.0, 30));  // not beyond its size
+  EXPECT_TRUE(w.overfull(4, 0.0, 30));   // no span asked: the size decides
+  EXPECT_TRUE(w.overfull(4, 0.3, 30));   // the rest spans the 0.3 s asked
+  EXPECT_FALSE(w.overfull(4, 0.5, 30));  // it would span less: the oldest stays
+  EXPECT_TRUE(w.overfull(3, 0.5, 4));    // but never beyond max_keep
+}
 
 TEST(SlidingWindow, TriangulationRecoversTheDepthOfExactRays) {
   TwoViewCase c;
@@ -718,4 +734,136 @@ TEST(TrackNoiseEstimator, NoUpdateFromFewerThan100Errors) {
   KeptReprojections k100 = gaussianErrors(3.0, 100, 17);
   est.update(k100, 1);
   EXPECT_GT(est.measuredPx(), 1.0);
+}
+
+// ---- track noise growing along the motion ---------------------------------------------------
+
+namespace {
+
+/// Errors of `n` observations whose sights move at up to 1200 px/s in random directions, drawn
+/// from bearingCovariance (px units), a fraction `outliers` of them uniform in ±40 px instead.
+KeptReprojections speedErrors(double sigma_px, double kappa_s, size_t n, uint64_t seed, double outliers = 0.0) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  KeptReprojections k;
+  k.collect_speed_components = true;
+  for (size_t i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * u(rng), b = a + 0.4 * g(rng);
+    const Eigen::Vector2d vi = 1200.0 * u(rng) * Eigen::Vector2d(std::cos(a), std::sin(a));
+    const Eigen::Vector2d vj = 1200.0 * u(rng) * Eigen::Vector2d(std::cos(b), std::sin(b));
+    const Eigen::Matrix2d L = bearingCovariance(sigma_px, kappa_s, vi, vj).llt().matrixL();
+    Eigen::Vector2d e = L * Eigen::Vector2d(g(rng), g(rng));
+    if (u(rng) < outliers) e = Eigen::Vector2d(80.0 * u(rng) - 40.0, 80.0 * u(rng) - 40.0);
+    k.abs_errors_px.push_back(std::abs(e.x()));
+    k.abs_errors_px.push_back(std::abs(e.y()));
+    appendSpeedComponents(e, vi, vj, &k.speed_components);
+  }
+  return k;
+}
+
+}  // namespace
+
+TEST(FitSpeedNoise, RecoversSigmaAndKappaOfErrorsThatGrowAlongTheMotion) {
+  for (const auto& [sigma, kappa] : {std::pair{1.2, 0.006}, std::pair{0.5, 0.003}, std::pair{2.0, 0.0}}) {
+    KeptReprojections k = speedErrors(sigma, kappa, 8000, 21);
+    double s = 0.0, kp = 0.0;
+    ASSERT_TRUE(fitSpeedNoise(k.speed_components, 1.0, 0.03, &s, &kp));
+    EXPECT_NEAR(s, sigma, 0.08 * sigma) << sigma << " " << kappa;
+    EXPECT_NEAR(kp, kappa, std::max(0.1 * kappa, 0.0003)) << sigma << " " << kappa;
+  }
+  // One error in ten far off moves neither by much.
+  KeptReprojections k = speedErrors(1.2, 0.006, 8000, 22, 0.1);
+  double s = 0.0, kp = 0.0;
+  ASSERT_TRUE(fitSpeedNoise(k.speed_components, 1.0, 0.03, &s, &kp));
+  EXPECT_NEAR(s, 1.2, 0.25 * 1.2);
+  EXPECT_NEAR(kp, 0.006, 0.25 * 0.006);
+  // Too few to fit.
+  std::vector<SpeedErrorComponent> few(19);
+  EXPECT_FALSE(fitSpeedNoise(few, 1.0, 0.03, &s, &kp));
+}
+
+TEST(TrackNoiseEstimator, MeasuresKappaWhenAskedWithTheConfiguredOneAsAFloor) {
+  TrackNoiseEstimator measuring(1.0, 460.0, true, 0.0, true);
+  ASSERT_TRUE(measuring.measuresKappa());
+  EXPECT_EQ(measuring.kappaS(), 0.0);
+  // The first fit is taken as it is, later ones smoothed like σ_τ.
+  KeptReprojections first = speedErrors(1.2, 0.006, 8000, 23);
+  measuring.update(first, 1);
+  EXPECT_NEAR(measuring.kappaS(), 0.006, 0.0006);
+  EXPECT_NEAR(measuring.sigmaPx(), 1.2, 0.1);  // the noise across the motion, not the mixture
+  const double kappa_1 = measuring.measuredKappaS();
+  KeptReprojections second = speedErrors(1.2, 0.003, 8000, 24);
+  double s2 = 0.0, k2 = 0.0;
+  std::vector<SpeedErrorComponent> copy = second.speed_components;
+  ASSERT_TRUE(fitSpeedNoise(copy, 1.0, 0.03, &s2, &k2));
+  measuring.update(second, 1);
+  EXPECT_NEAR(measuring.kappaS(), kappa_1 + 0.2 * (k2 - kappa_1), 1e-12);
+  // Without adapt_kappa, σ_τ is the mixture's spread and κ stays as configured.
+  TrackNoiseEstimator plain(1.0, 460.0, true, 0.002, false);
+  EXPECT_FALSE(plain.measuresKappa());
+  KeptReprojections k_plain = speedErrors(1.2, 0.006, 8000, 25);
+  plain.update(k_plain, 1);
+  EXPECT_EQ(plain.kappaS(), 0.002);
+  EXPECT_GT(plain.sigmaPx(), 2.0);
+  // The fit stops at its ceiling, 30 ms.
+  TrackNoiseEstimator ceiling(1.0, 460.0, true, 0.0, true);
+  KeptReprojections k_wild = speedErrors(1.2, 0.05, 8000, 26);
+  ceiling.update(k_wild, 1);
+  EXPECT_DOUBLE_EQ(ceiling.kappaS(), 0.03);
+  // A configured κ above the measured one holds.
+  TrackNoiseEstimator floored(1.0, 460.0, true, 0.004, true);
+  for (uint64_t seed = 60; seed < 70; ++seed) {
+    KeptReprojections k = speedErrors(1.2, 0.001, 8000, seed);
+    floored.update(k, 1);
+  }
+  EXPECT_EQ(floored.kappaS(), 0.004);
+  EXPECT_LT(floored.measuredKappaS(), 0.002);
+}
+
+TEST(RejectOutliers, WithKappaAFastSightsErrorAlongItsMotionIsNoOutlier) {
+  // The landmark 2 m ahead seen from two cameras; the second sight is 8 px off (σ_τ 1 px),
+  // along its image motion (1000 px/s in x) or across it.
+  const double f = 500.0;
+  const auto kept_with = [&](const Eigen::Vector2d& error_px, double kappa_s) {
+    SlidingWindow w;
+    TrackedFeature a = feature(1, {0.1, 0.0});
+    a.velocity_xy_s = {1000.0 / f, 0.0};
+    TrackedFeature b = feature(1, Eigen::Vector2d(0.05, 0.0) + error_px / f);
+    b.velocity_xy_s = {1000.0 / f, 0.0};
+    addCameraKeyframe(w, camera({0, 0, 0}), Transform(), {a}, kS);
+    addCameraKeyframe(w, camera({0.1, 0, 0}), Transform(), {b}, 2 * kS);
+    Landmark* lm = w.landmarks().find(1);
+    lm->inverse_depth = 0.5;
+    lm->state = LambdaState::free;
+    OutlierTest test;
+    test.bearing = {1.0 / f, 1.0 / f, kappa_s};
+    rejectOutliers(w, Transform(), f, 1.0, nullptr, test);
+    return w.landmarks().find(1) != nullptr;
+  };
+  EXPECT_TRUE(kept_with({0.0, 0.0}, 0.0));
+  EXPECT_FALSE(kept_with({8.0, 0.0}, 0.0));
+  EXPECT_TRUE(kept_with({8.0, 0.0}, 0.006));
+  EXPECT_FALSE(kept_with({0.0, 8.0}, 0.006));
+}
+
+TEST(BearingNoise, NoDirectionIsTrustedBeyondTheSigmaInForce) {
+  // The model's 0.2 px across and κ = 1 ms along a sight moving at 500 px/s (f = 500) stay below
+  // a 1 px floor: σ_τ alone. At 3000 px/s the model passes it along the motion only.
+  const double f = 500.0;
+  const BearingNoise noise{1.0 / f, 0.2 / f, 0.001};
+  const Eigen::Vector2d slow(500.0 / f, 0.0), fast(0.0, 3000.0 / f), still(0.0, 0.0);
+  EXPECT_FALSE(noise.grows(slow, still));
+  EXPECT_FALSE((BearingNoise{1.0 / f, 0.2 / f, 0.0}.grows(fast, fast)));
+  ASSERT_TRUE(noise.grows(still, fast));
+  const Eigen::Matrix2d W = noise.sqrtInformation(still, fast);
+  EXPECT_NEAR(W(0, 0), f / 1.0, 1e-9 * f);                              // across: the floor
+  EXPECT_NEAR(W(1, 1), 1.0 / std::hypot(0.2 / f, 0.001 * 3000.0 / f), 1e-9 * f);  // along: the model
+  EXPECT_NEAR(W(0, 1), 0.0, 1e-9 * f);
+  // Above the floor in every direction, the model's own Σ^(-1/2).
+  const BearingNoise above{1.0 / f, 2.0 / f, 0.004};
+  const Eigen::Vector2d vi(300.0 / f, 400.0 / f), vj(-200.0 / f, 900.0 / f);
+  const Eigen::Matrix2d S = bearingCovariance(2.0 / f, 0.004, vi, vj);
+  const Eigen::Matrix2d Wa = above.sqrtInformation(vi, vj);
+  EXPECT_LT((Wa * S * Wa - Eigen::Matrix2d::Identity()).norm(), 1e-9);
 }

@@ -13,6 +13,7 @@
 #include <rgbdvio/estimator/window_gauge.h>
 #include <rgbdvio/estimator/window_marginalizer.h>
 #include <rgbdvio/estimator/window_problem.h>
+#include <rgbdvio/factors/bearing_noise.h>
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/pose_manifold.h>
 #include <rgbdvio/factors/pose_prior.h>
@@ -150,7 +151,7 @@ TEST(WindowResiduals, AnObservationWithDepthIsADepthEdgeElseAReprojection) {
   EXPECT_TRUE(is<ReprojectionFactor>(run(no_edges, 2.0)));
 }
 
-TEST(WindowResiduals, AnObservationsSigmaGrowsWithTheImageSpeedOfItsSights) {
+TEST(WindowResiduals, AnObservationsSigmaGrowsAlongTheImageMotionOfItsSights) {
   CalibrationBlocks cal;
   double pose_i[7] = {0, 0, 0, 0, 0, 0, 1}, pose_j[7] = {0.1, 0, 0, 0, 0, 0, 1}, lambda = 0.5;
   AnchoredObservation ao;
@@ -161,9 +162,9 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsWithTheImageSpeedOfItsSights) {
   const double sigma = 1.0 / 400.0;
   const auto residual = [&](double per_speed_s) {
     EstimatorOptions o;
-    o.pixel_sigma_per_speed_s = per_speed_s;
     WindowResiduals r(o, cal);
     r.setSigmaNormalized(sigma);
+    r.setSigmaPerSpeed(per_speed_s);
     Recorder rec;
     r.addObservation(ao, 0.0, nullptr, pose_i, pose_j, &lambda, rec.add());
     EXPECT_TRUE(is<ReprojectionFactor>(rec.calls.front()));
@@ -175,13 +176,15 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsWithTheImageSpeedOfItsSights) {
   };
   const Eigen::Vector2d plain = residual(0.0);
   ASSERT_GT(plain.norm(), 1.0);
-  // κ = 2 ms: σ² = σ_τ² + κ² (|u̇_i|² + |u̇_j|²) = (1/400)² + 0.002² · 5.
-  const double grown = std::sqrt(sigma * sigma + 0.002 * 0.002 * 5.0);
-  EXPECT_NEAR((residual(0.002) - plain * (sigma / grown)).norm(), 0.0, 1e-9 * plain.norm());
+  // κ = 2 ms: Σ = σ_τ² I + κ² (u̇_i u̇_iᵀ + u̇_j u̇_jᵀ), the error σ_τ · plain whitened by it.
+  const Eigen::Matrix2d W = bearingSqrtInformation(sigma, 0.002, ao.velocity_i, ao.velocity_j);
+  EXPECT_NEAR((residual(0.002) - W * (sigma * plain)).norm(), 0.0, 1e-9 * plain.norm());
+  // Along u̇_j (y) the σ grew more than across it.
+  EXPECT_LT(std::abs(residual(0.002).y() / plain.y()), std::abs(residual(0.002).x() / plain.x()));
   // A still camera's sights keep σ_τ whatever κ.
   ao.velocity_i.setZero();
   ao.velocity_j.setZero();
-  EXPECT_EQ(residual(0.002), residual(0.0));
+  EXPECT_NEAR((residual(0.002) - residual(0.0)).norm(), 0.0, 1e-12 * plain.norm());
 }
 
 TEST(WindowResiduals, ALandmarkGetsItsDepthPriorThenOneFactorPerLaterObservation) {

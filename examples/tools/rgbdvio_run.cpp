@@ -449,7 +449,7 @@ class EstimatorRun {
       if (!timing_log_) throw rgbdvio::DataError(args_.timing_csv + ": cannot write");
       timing_log_ << "t_s,status,keyframe,total_ms,frontend_ms,optimization_ms,marginalization_ms,refinement_ms,"
                      "features,features_with_depth,resident_mb,td_ms,map_ms,imu_chi2,landmarks_kept,landmarks_kept_free,"
-                     "landmarks_rejected,landmarks_rejected_fixed,sigma_tau_px\n";
+                     "landmarks_rejected,landmarks_rejected_fixed,sigma_tau_px,kappa_ms\n";
     }
     if (!args_.states_csv.empty()) {
       states_log_.open(args_.states_csv);
@@ -524,6 +524,10 @@ class EstimatorRun {
     summary << "image noise of the tracks " << fmt(st.measured_pixel_sigma_px, 2) << " px (sigma_tau in force "
             << fmt(st.pixel_sigma_px, 2) << " px, floor pixel_sigma_px " << fmt(estimator_->options().pixel_sigma_px, 2)
             << " px)\n";
+    if (st.pixel_sigma_per_speed_s > 0.0) {
+      summary << "track noise growth along the motion kappa " << fmt(1e3 * st.pixel_sigma_per_speed_s, 2) << " ms ("
+              << (estimator_->options().adapt_pixel_sigma_per_speed ? "measured" : "configured") << ")\n";
+    }
     if (oracle_) {
       summary << "oracle tracks: the front end's pixels against the true projections they were replaced with\n";
       for (const std::string& line : oracle_->describeTrackErrors()) summary << "  " << line << "\n";
@@ -593,6 +597,7 @@ class EstimatorRun {
          << ",\n  \"gauge_hold_mean_turn_rad\": "
          << (st.gauge_holds > 0 ? st.gauge_hold_turn_rad / static_cast<double>(st.gauge_holds) : 0.0)
          << ",\n  \"measured_pixel_sigma_px\": " << st.measured_pixel_sigma_px
+         << ",\n  \"pixel_sigma_per_speed_s\": " << st.pixel_sigma_per_speed_s
          << ",\n  \"depth_scale_estimated\": " << (estimator_->options().depthScaleEstimated() ? "true" : "false")
          << ",\n  \"depth_scale\": " << depth_scale_last_ << ",\n  \"map_queries\": " << st.map_queries
          << ",\n  \"map_recognitions\": " << st.map_recognitions << ",\n  \"map_matches\": " << st.map_matches
@@ -688,7 +693,7 @@ class EstimatorRun {
                   << "," << r.num_features_with_depth << "," << fmt(residentMemoryMb(), 1) << "," << fmt(1e3 * r.td_s)
                   << "," << fmt(r.timing.map_ms) << "," << fmt(r.imu_chi2) << "," << r.landmarks_kept << ","
                   << r.landmarks_kept_free << "," << r.landmarks_rejected << "," << r.landmarks_rejected_fixed << ","
-                  << fmt(r.sigma_tau_px) << "\n";
+                  << fmt(r.sigma_tau_px) << "," << fmt(1e3 * r.kappa_s) << "\n";
     }
     if (states_log_.is_open() && r.has_pose) {
       rgbdvio::writeEurocStateRow(states_log_, r.state);

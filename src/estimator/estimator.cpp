@@ -77,7 +77,8 @@ class Estimator::Impl {
         imu_(imuIntervalOptions(options_)),
         residuals_(options_, calibration_),
         gauge_(options_),
-        noise_(options_.pixel_sigma_px, camera.focalLength(), options_.adapt_pixel_sigma),
+        noise_(options_.pixel_sigma_px, camera.focalLength(), options_.adapt_pixel_sigma,
+               options_.pixel_sigma_per_speed_s, options_.adapt_pixel_sigma_per_speed),
         health_(options_),
         map_reuse_(camera, options_.map, options_.min_depth_m, options_.max_depth_m),
         initializer_(camera, options_) {
@@ -85,6 +86,7 @@ class Estimator::Impl {
     calibration_.td[0] = options_.td_s;
     calibration_.setExtrinsic(T_b_c_);
     residuals_.setSigmaNormalized(noise_.sigmaNormalized());
+    residuals_.setSigmaPerSpeed(noise_.kappaS());
   }
 
   std::optional<NavState> addImu(const ImuSample& s);
@@ -133,6 +135,9 @@ class Estimator::Impl {
   void initializeLandmarks() { window_.initializeLandmarks(depth_policy_, calibration_.depth_scale[0], T_b_c_); }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
   void marginalizeOldest();
+  bool windowOverfull() const {
+    return window_.overfull(options_.window_size, options_.window_min_span_s, options_.window_max_size);
+  }
   /// A new session has its first pose at `t_state`.
   void beginSession(int64_t t_state) {
     initialized_ = true;
@@ -486,16 +491,22 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
   initializeLandmarks();
   optimizeWindow(options_.max_iterations, &result->timing);
   KeptReprojections kept;
-  rejectOutliers(window_, T_b_c_, camera_.focalLength(), noise_.sigmaPx(), &kept);
+  kept.collect_speed_components = noise_.measuresKappa();
+  OutlierTest outlier_test;
+  outlier_test.bearing = residuals_.bearingNoise();
+  rejectOutliers(window_, T_b_c_, camera_.focalLength(), noise_.sigmaPx(), &kept, outlier_test);
   noise_.update(kept, window_.size());
   stats_.measured_pixel_sigma_px = noise_.measuredPx();
   stats_.pixel_sigma_px = noise_.sigmaPx();
+  stats_.pixel_sigma_per_speed_s = noise_.kappaS();
   residuals_.setSigmaNormalized(noise_.sigmaNormalized());
+  residuals_.setSigmaPerSpeed(noise_.kappaS(), noise_.modelSigmaNormalized());
   result->landmarks_kept = kept.multi_view_inliers;
   result->landmarks_kept_free = kept.free_lambdas;
   result->landmarks_rejected = kept.rejected;
   result->landmarks_rejected_fixed = kept.rejected_fixed;
   result->sigma_tau_px = noise_.sigmaPx();
+  result->kappa_s = noise_.kappaS();
   if (health_.rejectedTracksTooLong(kept, t_state)) {
     *failure = "failure: the window rejected the tracks for more than " + std::to_string(options_.max_imu_only_s) +
                " s (" + std::to_string(kept.multi_view_inliers) + " landmarks kept, " +
@@ -515,9 +526,10 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
     *failure = "failure: " + problem;
     return;
   }
-  if (static_cast<int>(window_.size()) > options_.window_size) {
+  // More than one goes when the keyframes slow down after a fast stretch grew the window.
+  if (windowOverfull()) {
     const auto tm = Clock::now();
-    marginalizeOldest();
+    while (windowOverfull()) marginalizeOldest();
     result->timing.marginalization_ms = msSince(tm);
   }
 }

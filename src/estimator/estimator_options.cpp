@@ -58,6 +58,7 @@ void EstimatorOptions::validate() const {
     fail("split_depth_edges", "true with estimate_depth_scale (the paper's 3-d depth edge has no scale)");
   }
   if (init_min_keyframes > window_size + 1) fail("init_min_keyframes", "at most window_size + 1");
+  if (window_min_span_s > 0.0 && window_max_size < window_size) fail("window_max_size", "at least window_size");
   // The option structs' own rules (tracker.detect_min_missing at most tracker.max_features,
   // the depth noise's quadratic positive over the depths it is used for, ...).
   trackerOptions().validate();

@@ -69,6 +69,7 @@ struct EstimatorResult {
   int landmarks_rejected = 0;
   int landmarks_rejected_fixed = 0;
   double sigma_tau_px = 0.0;
+  double kappa_s = 0.0;  ///< κ in force after the keyframe's solve (EstimatorStats::pixel_sigma_per_speed_s)
   EstimatorTiming timing;
   std::string message;  ///< why a reset happened, why initialization failed, what was skipped
 };
@@ -97,6 +98,9 @@ struct EstimatorStats {
   /// σ_τ the factors use after the last keyframe, px: the measured noise, not below
   /// EstimatorOptions::pixel_sigma_px (that floor alone without adapt_pixel_sigma).
   double pixel_sigma_px = 0.0;
+  /// κ the factors use after the last keyframe, s (EstimatorOptions::pixel_sigma_per_speed_s,
+  /// or the measured one with adapt_pixel_sigma_per_speed).
+  double pixel_sigma_per_speed_s = 0.0;
   // Map reuse (EstimatorOptions::reuse_map).
   int64_t map_keyframes = 0;              ///< keyframes the map holds now
   int64_t map_points = 0;                 ///< their landmarks

@@ -36,6 +36,11 @@ enum class DepthUse {
 struct EstimatorOptions {
   EstimatorMode mode = EstimatorMode::rgbdvio;
   int window_size = 10;  ///< keyframes in the sliding window (the paper's n)
+  /// > 0: the window keeps more than window_size keyframes (up to window_max_size) while those
+  /// after its oldest span less than this. A camera that makes keyframes fast (a real one in
+  /// fast turns) then keeps a window as long in time as a slower one; 0: window_size decides alone.
+  double window_min_span_s = 0.0;
+  int window_max_size = 30;  ///< with window_min_span_s: the most keyframes the window holds
 
   /// The front end, with one default of its own: the template refinement is deferred to the
   /// keyframes (tracker.defer_template_refinement), the only frames that enter the window. It
@@ -65,6 +70,12 @@ struct EstimatorOptions {
   /// velocity of the anchor's and the observing keyframe's sight. 0: one σ_τ for every
   /// observation.
   double pixel_sigma_per_speed_s = 0.0;
+  /// κ measured online from the window's reprojection errors (TrackNoiseEstimator): σ_τ is then
+  /// the noise across the sights' motion, κ the growth along it, pixel_sigma_per_speed_s a floor.
+  /// Off by default: on fr1_rpy it lowers the median ATE over twelve conversions from 0.039 to
+  /// 0.027 m, but on rendered sequences its first fits after initialization are the young
+  /// window's errors, not blur (docs/experiments/real_camera.md, "Track noise along the motion").
+  bool adapt_pixel_sigma_per_speed = false;
   /// Rolling-shutter readout time (SensorCalibration::rolling_shutter_tr_s): each track is moved
   /// along its image velocity to the middle row's time (frontend/rolling_shutter.h). 0: off.
   double rolling_shutter_readout_s = 0.0;

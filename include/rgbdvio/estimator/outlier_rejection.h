@@ -3,6 +3,8 @@
 #pragma once
 
 #include <rgbdvio/estimator/sliding_window.h>
+#include <rgbdvio/estimator/track_noise.h>
+#include <rgbdvio/factors/bearing_noise.h>
 #include <rgbdvio/geometry/transform.h>
 
 #include <Eigen/Core>
@@ -19,6 +21,10 @@ struct KeptReprojections {
   /// Per-axis reprojection errors (px) of the kept landmarks' observations (what
   /// TrackNoiseEstimator reads), gathered in the outlier test's pass.
   std::vector<double> abs_errors_px;
+  /// Set before the test: also gather speed_components (TrackNoiseEstimator with a measured κ).
+  bool collect_speed_components = false;
+  /// The same errors split along and across their sights' motion (appendSpeedComponents).
+  std::vector<SpeedErrorComponent> speed_components;
   int free_lambdas = 0;        ///< kept landmarks with a free λ
   int multi_view_inliers = 0;  ///< landmarks seen from two keyframes or more that agree with the window
   int rejected = 0;            ///< landmarks removed as outliers
@@ -36,6 +42,10 @@ struct OutlierTest {
   double max_depth_m = 100.0;
   /// Error charged to an observation behind its camera (normalized units: far above any threshold).
   double behind_camera_error = 1e3;
+  /// The bearing noise in force (normalized): where it grows along the sights' motion
+  /// (BearingNoise::grows) an error counts as σ_τ |Σ^(-1/2) e|, so that a fast sight's larger
+  /// error along its motion is not taken for an outlier. kappa_s 0: |e|.
+  BearingNoise bearing;
 };
 
 /// Removes from `window` the landmarks that disagree with it, given σ_τ `pixel_sigma_px` and
@@ -46,6 +56,8 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
   const double f = focal_length_px;
   const double max_err = test.max_error_sigmas * pixel_sigma_px / f * test.margin;
   std::vector<double> errors_px;  // this landmark's, for `kept`
+  std::vector<SpeedErrorComponent> components;
+  const bool with_speed = kept != nullptr && kept->collect_speed_components;
   for (auto& [id, lm] : window.landmarks().landmarks()) {
     if (lm.state == LambdaState::unknown) continue;
     if (!(lm.inverse_depth > 1.0 / test.max_depth_m) || lm.inverse_depth > 1.0 / test.min_depth_m) {
@@ -61,6 +73,7 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
     double sum = 0.0;
     int n = 0;
     errors_px.clear();
+    components.clear();
     for (size_t k = 1; k < lm.observations.size(); ++k) {
       const Keyframe* kf = window.keyframeById(lm.observations[k].keyframe_id);
       if (kf == nullptr) continue;
@@ -69,9 +82,18 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
         sum += test.behind_camera_error;
       } else {
         const Eigen::Vector2d e = P_c.head<2>() / P_c.z() - lm.observations[k].xy;
-        sum += e.norm();
+        const Eigen::Vector2d& v_i = lm.anchor().velocity;
+        const Eigen::Vector2d& v_j = lm.observations[k].velocity;
+        if (test.bearing.grows(v_i, v_j)) {
+          sum += test.bearing.sigma * (test.bearing.sqrtInformation(v_i, v_j) * e).norm();
+        } else {
+          sum += e.norm();
+        }
         errors_px.push_back(f * std::abs(e.x()));
         errors_px.push_back(f * std::abs(e.y()));
+        if (with_speed) {
+          appendSpeedComponents(f * e, f * lm.anchor().velocity, f * lm.observations[k].velocity, &components);
+        }
       }
       ++n;
     }
@@ -80,6 +102,7 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
       if (kept != nullptr && lm.state == LambdaState::fixed) ++kept->rejected_fixed;
     } else if (kept != nullptr && lm.observations.size() >= 2) {
       kept->abs_errors_px.insert(kept->abs_errors_px.end(), errors_px.begin(), errors_px.end());
+      kept->speed_components.insert(kept->speed_components.end(), components.begin(), components.end());
       if (lm.state == LambdaState::free) ++kept->free_lambdas;
       if (n > 0) ++kept->multi_view_inliers;
     }
@@ -92,13 +115,24 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
 /// reprojection errors at the solution (those of the landmarks rejectOutliers kept), per axis,
 /// corrected for the degrees of freedom the solution absorbed (free inverse depths, poses),
 /// smoothed over keyframes. With `adapt`, the σ_τ in force follows it upwards from the
-/// configured one.
+/// configured one. With `adapt_kappa`, the errors are fitted by σ and a growth κ along the
+/// sights' motion instead (fitSpeedNoise), and the κ in force follows the measured one upwards
+/// from the configured κ.
 class TrackNoiseEstimator {
  public:
-  TrackNoiseEstimator(double configured_sigma_px, double focal_length_px, bool adapt)
-      : configured_px_(configured_sigma_px), focal_px_(focal_length_px), adapt_(adapt) {
+  TrackNoiseEstimator(double configured_sigma_px, double focal_length_px, bool adapt, double configured_kappa_s = 0.0,
+                      bool adapt_kappa = false)
+      : configured_px_(configured_sigma_px),
+        focal_px_(focal_length_px),
+        adapt_(adapt),
+        configured_kappa_s_(configured_kappa_s),
+        adapt_kappa_(adapt_kappa),
+        kappa_s_(configured_kappa_s) {
     setInForce(configured_px_);
   }
+
+  /// Whether update() reads KeptReprojections::speed_components (set collect_speed_components).
+  bool measuresKappa() const { return adapt_kappa_; }
 
   /// Reads the errors of one keyframe's solve of a window of `window_size` keyframes
   /// (reorders kept.abs_errors_px). Too few errors for the degrees of freedom: no update.
@@ -107,6 +141,16 @@ class TrackNoiseEstimator {
     const double n = static_cast<double>(errors.size());
     const double absorbed = kept.free_lambdas + 6.0 * (static_cast<double>(window_size) - 1.0);
     if (errors.size() < kMinErrors || absorbed >= 0.5 * n) return;
+    if (adapt_kappa_) {
+      double sigma = 0.0, kappa = 0.0;
+      if (!fitSpeedNoise(kept.speed_components, n / (n - absorbed), kMaxKappaS, &sigma, &kappa)) return;
+      const bool first = measured_px_ == 0.0;
+      measured_px_ = first ? sigma : measured_px_ + kSmoothing * (sigma - measured_px_);
+      measured_kappa_s_ = first ? kappa : measured_kappa_s_ + kSmoothing * (kappa - measured_kappa_s_);
+      kappa_s_ = std::max(configured_kappa_s_, measured_kappa_s_);
+      setInForce(adapt_ && measured_px_ > configured_px_ ? measured_px_ : configured_px_);
+      return;
+    }
     auto mid = errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2);
     std::nth_element(errors.begin(), mid, errors.end());
     const double measured = 1.4826 * *mid * std::sqrt(n / (n - absorbed));
@@ -115,6 +159,12 @@ class TrackNoiseEstimator {
   }
 
   double measuredPx() const { return measured_px_; }         ///< 0 before the first update
+  double measuredKappaS() const { return measured_kappa_s_; }  ///< with adapt_kappa; 0 before
+  /// The σ the κ model adds to: the measured one with adapt_kappa (normalized), else σ_τ in force.
+  double modelSigmaNormalized() const {
+    return adapt_kappa_ && measured_px_ > 0.0 ? measured_px_ / focal_px_ : sigma_normalized_;
+  }
+  double kappaS() const { return kappa_s_; }                  ///< κ in force, seconds
   double sigmaPx() const { return sigma_px_; }                ///< σ_τ in force, pixels
   double sigmaNormalized() const { return sigma_normalized_; }  ///< the same over the focal length
 
@@ -123,6 +173,8 @@ class TrackNoiseEstimator {
   static constexpr size_t kMinErrors = 100;
   /// Weight of a keyframe's measurement in the running value (about five keyframes' memory).
   static constexpr double kSmoothing = 0.2;
+  /// A κ this large (30 ms of image motion at every speed) is no tracker's: the fit's ceiling.
+  static constexpr double kMaxKappaS = 0.03;
 
   void setInForce(double px) {
     sigma_px_ = px;
@@ -132,6 +184,10 @@ class TrackNoiseEstimator {
   double configured_px_;
   double focal_px_;
   bool adapt_;
+  double configured_kappa_s_;
+  bool adapt_kappa_;
+  double kappa_s_;
+  double measured_kappa_s_ = 0.0;
   double measured_px_ = 0.0;
   double sigma_px_ = 1.0;
   double sigma_normalized_ = 0.0;

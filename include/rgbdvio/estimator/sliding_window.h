@@ -45,6 +45,19 @@ class SlidingWindow {
   Keyframe& operator[](size_t k) { return *keyframes_[k]; }
   const Keyframe& operator[](size_t k) const { return *keyframes_[k]; }
   const Keyframes& keyframes() const { return keyframes_; }
+  /// Seconds from the second-oldest keyframe to the newest: the span left once the oldest goes.
+  double spanWithoutOldestS() const {
+    return size() < 2 ? 0.0 : 1e-9 * static_cast<double>(keyframes_.back()->t_ns - keyframes_[1]->t_ns);
+  }
+  /// Whether the oldest keyframe is to go: more than `keep` keyframes, and either more than
+  /// `max_keep` or, with min_span_s > 0, the others spanning at least min_span_s
+  /// (EstimatorOptions::window_size, window_max_size, window_min_span_s).
+  bool overfull(int keep, double min_span_s, int max_keep) const {
+    const int n = static_cast<int>(size());
+    if (n <= keep) return false;
+    if (min_span_s <= 0.0 || n > max_keep) return true;
+    return spanWithoutOldestS() >= min_span_s;
+  }
 
   FeatureMap& landmarks() { return map_; }
   const FeatureMap& landmarks() const { return map_; }

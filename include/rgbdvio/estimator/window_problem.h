@@ -8,6 +8,7 @@
 
 #include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/estimator/sliding_window.h>
+#include <rgbdvio/factors/bearing_noise.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -78,6 +79,17 @@ class WindowResiduals {
   /// The σ_τ of the factors built from here on, over the focal length.
   void setSigmaNormalized(double sigma) { sigma_normalized_ = sigma; }
   double sigmaNormalized() const { return sigma_normalized_; }
+  /// κ of the factors built from here on (BearingNoise), seconds, over the model's own σ
+  /// (normalized; σ_τ in force when not given); 0: σ_τ alone.
+  void setSigmaPerSpeed(double kappa_s, double model_sigma_normalized = 0.0) {
+    kappa_s_ = kappa_s;
+    model_sigma_normalized_ = model_sigma_normalized;
+  }
+  double sigmaPerSpeed() const { return kappa_s_; }
+  /// The bearing noise in force.
+  BearingNoise bearingNoise() const {
+    return {sigma_normalized_, model_sigma_normalized_ > 0.0 ? model_sigma_normalized_ : sigma_normalized_, kappa_s_};
+  }
 
   /// Observations with depth in non-anchor keyframes get depth edges dr_kj.
   bool useDepthEdges() const { return o_.use_depth_edges && o_.modeReadsEveryDepth(); }
@@ -131,8 +143,10 @@ class WindowResiduals {
     if (useDepthEdges() && depth_m > 0.0) {
       addDepthEdge(ao, depth_m, loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic}, add);
     } else {
-      add(new ReprojectionFactor(ao, observationSigma(ao)), loss,
-          {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic});
+      add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
+            return new ReprojectionFactor(ao, noise);
+          }),
+          loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic});
     }
   }
 
@@ -157,13 +171,14 @@ class WindowResiduals {
     }
   }
 
-  /// The σ of one observation's bearing rows, normalized: σ_τ, grown with the image speed of
-  /// its two sights when pixel_sigma_per_speed_s is set.
-  double observationSigma(const AnchoredObservation& ao) const {
-    const double k = o_.pixel_sigma_per_speed_s;
-    if (k == 0.0) return sigma_normalized_;
-    return std::sqrt(sigma_normalized_ * sigma_normalized_ +
-                     k * k * (ao.velocity_i.squaredNorm() + ao.velocity_j.squaredNorm()));
+  /// make(noise) with the noise of one observation's bearing rows: σ_τ (a double, normalized),
+  /// or where the model grows beyond it along the motion of the sights the Σ^(-1/2) of
+  /// BearingNoise.
+  template <typename Make>
+  ceres::CostFunction* withBearingNoise(const AnchoredObservation& ao, Make&& make) const {
+    const BearingNoise noise = bearingNoise();
+    if (!noise.grows(ao.velocity_i, ao.velocity_j)) return make(sigma_normalized_);
+    return make(noise.sqrtInformation(ao.velocity_i, ao.velocity_j));
   }
 
  private:
@@ -176,18 +191,25 @@ class WindowResiduals {
   void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss,
                     std::vector<double*> blocks, Add&& add) const {
     if (!o_.split_depth_edges) {
-      add(new DepthEdgeFactor(ao, depth_m, observationSigma(ao), o_.depth_noise), loss, blocks);
+      add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
+            return new DepthEdgeFactor(ao, depth_m, noise, o_.depth_noise);
+          }),
+          loss, blocks);
       return;
     }
     blocks.push_back(calibration_.depth_scale);
-    add(new RobustDepthEdgeFactor(ao, depth_m, observationSigma(ao), o_.depth_noise, o_.robust_loss_scale,
-                                  o_.depth_edge_loss_scale),
+    add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
+          return new RobustDepthEdgeFactor(ao, depth_m, noise, o_.depth_noise, o_.robust_loss_scale,
+                                           o_.depth_edge_loss_scale);
+        }),
         nullptr, blocks);
   }
 
   const EstimatorOptions& o_;
   CalibrationBlocks& calibration_;
   double sigma_normalized_ = 0.0;
+  double kappa_s_ = 0.0;
+  double model_sigma_normalized_ = 0.0;
   /// The extrinsic's manifold when only its rotation is estimated (stateless; Ceres wants it
   /// mutable and does not own it).
   mutable RotationOnlyPoseManifold rotation_manifold_;

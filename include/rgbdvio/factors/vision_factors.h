@@ -36,11 +36,14 @@ class ReprojectionFactor final : public ceres::SizedCostFunction<2, 7, 7, 1, 1, 
  public:
   /// σ in normalized-plane units: σ_τ (px) / f.
   ReprojectionFactor(const AnchoredObservation& obs, double sigma_normalized);
+  /// Σ^(-1/2) of the bearing error in normalized-plane units, for a noise that is not the same
+  /// in every direction (bearingSqrtInformation).
+  ReprojectionFactor(const AnchoredObservation& obs, const Eigen::Matrix2d& sqrt_info);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   AnchoredObservation obs_;
-  double sqrt_info_;
+  Eigen::Matrix2d sqrt_info_;
 };
 
 /// (1/Z_k − λ_k/s)/σ_λ; blocks λ and s.
@@ -60,12 +63,15 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> 
   /// σ_λ = noise.sigmaInverseDepth(Z_j).
   DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
                   const DepthNoiseModel& noise);
+  /// The bearing's Σ^(-1/2) in normalized-plane units (bearingSqrtInformation); X, Y's is it / Z_j.
+  DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Eigen::Matrix2d& sqrt_info,
+                  const DepthNoiseModel& noise);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   AnchoredObservation obs_;
   double depth_j_;
-  double inv_sigma_xy_;
+  Eigen::Matrix2d sqrt_info_xy_;  ///< of X_j, Y_j (metres)
   double inv_sigma_lambda_;
 };
 
@@ -85,12 +91,15 @@ class RobustDepthEdgeFactor final : public ceres::SizedCostFunction<4, 7, 7, 1, 
  public:
   RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
                         const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
+  /// The bearing's Σ^(-1/2) in normalized-plane units (bearingSqrtInformation).
+  RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Eigen::Matrix2d& sqrt_info,
+                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   AnchoredObservation obs_;
   double inverse_depth_j_;
-  double sqrt_info_xy_;  ///< 1/σ in normalized-plane units
+  Eigen::Matrix2d sqrt_info_xy_;  ///< Σ^(-1/2) in normalized-plane units
   double inv_sigma_lambda_;
   double bearing_b_;  ///< Cauchy's b = scale², 0 for none
   double depth_b_;
@@ -154,7 +163,10 @@ inline Cauchy cauchy(double s, double b) {
 }  // namespace vision_detail
 
 inline ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, double sigma)
-    : obs_(obs), sqrt_info_(1.0 / sigma) {}
+    : ReprojectionFactor(obs, Eigen::Matrix2d::Identity() * (1.0 / sigma)) {}
+
+inline ReprojectionFactor::ReprojectionFactor(const AnchoredObservation& obs, const Eigen::Matrix2d& sqrt_info)
+    : obs_(obs), sqrt_info_(sqrt_info) {}
 
 inline bool ReprojectionFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
@@ -168,7 +180,7 @@ inline bool ReprojectionFactor::Evaluate(double const* const* parameters, double
   Eigen::Matrix<double, 2, 3> dr_dP;
   dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
       0.0, inv_z, -P.y() * inv_z * inv_z;
-  dr_dP *= sqrt_info_;
+  dr_dP = sqrt_info_ * dr_dP;
   // x̄_j = x_j − (t_d − t_ref) ẋ_j enters with a minus sign: d r / d t_d gains +ẋ_j.
   const Eigen::Vector2d dr_dtd = sqrt_info_ * obs_.velocity_j;
   writeChainJacobians<2>(chain, dr_dP, dr_dtd, jacobians);
@@ -192,7 +204,14 @@ inline DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double d
                                         const DepthNoiseModel& noise)
     : obs_(obs),
       depth_j_(depth_j_m),
-      inv_sigma_xy_(1.0 / (depth_j_m * sigma_normalized)),
+      sqrt_info_xy_(Eigen::Matrix2d::Identity() * (1.0 / (depth_j_m * sigma_normalized))),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+
+inline DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
+                                        const Eigen::Matrix2d& sqrt_info, const DepthNoiseModel& noise)
+    : obs_(obs),
+      depth_j_(depth_j_m),
+      sqrt_info_xy_(sqrt_info / depth_j_m),
       inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
 
 inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
@@ -202,17 +221,15 @@ inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* r
   const Eigen::Vector3d& P = chain.p_cj;
   const Eigen::Vector3d measured = depth_j_ * obs_.rayJ(td);
   Eigen::Map<Eigen::Vector3d> r(residuals);
-  r.x() = inv_sigma_xy_ * (measured.x() - P.x());
-  r.y() = inv_sigma_xy_ * (measured.y() - P.y());
+  r.head<2>() = sqrt_info_xy_ * (measured.head<2>() - P.head<2>());
   r.z() = inv_sigma_lambda_ * (1.0 / depth_j_ - 1.0 / P.z());
   if (!need_j) return true;
   Eigen::Matrix3d dr_dP = Eigen::Matrix3d::Zero();
-  dr_dP(0, 0) = -inv_sigma_xy_;
-  dr_dP(1, 1) = -inv_sigma_xy_;
+  dr_dP.topLeftCorner<2, 2>() = -sqrt_info_xy_;
   dr_dP(2, 2) = inv_sigma_lambda_ / (P.z() * P.z());
   // The measured X, Y move with the time-shifted ray: d/d t_d = −Z_j ẋ_j.
-  const Eigen::Vector3d dr_dtd(-inv_sigma_xy_ * depth_j_ * obs_.velocity_j.x(),
-                               -inv_sigma_xy_ * depth_j_ * obs_.velocity_j.y(), 0.0);
+  Eigen::Vector3d dr_dtd = Eigen::Vector3d::Zero();
+  dr_dtd.head<2>() = (-sqrt_info_xy_ * depth_j_) * obs_.velocity_j;
   writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
   return true;
 }
@@ -220,9 +237,15 @@ inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* r
 inline RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
                                                     double sigma_normalized, const DepthNoiseModel& noise,
                                                     double bearing_loss_scale, double depth_loss_scale)
+    : RobustDepthEdgeFactor(obs, depth_j_m, Eigen::Matrix2d::Identity() * (1.0 / sigma_normalized), noise,
+                            bearing_loss_scale, depth_loss_scale) {}
+
+inline RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
+                                                    const Eigen::Matrix2d& sqrt_info, const DepthNoiseModel& noise,
+                                                    double bearing_loss_scale, double depth_loss_scale)
     : obs_(obs),
       inverse_depth_j_(1.0 / depth_j_m),
-      sqrt_info_xy_(1.0 / sigma_normalized),
+      sqrt_info_xy_(sqrt_info),
       inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)),
       bearing_b_(bearing_loss_scale > 0.0 ? bearing_loss_scale * bearing_loss_scale : 0.0),
       depth_b_(depth_loss_scale > 0.0 ? depth_loss_scale * depth_loss_scale : 0.0) {}
@@ -254,11 +277,12 @@ inline bool RobustDepthEdgeFactor::Evaluate(double const* const* parameters, dou
   dr_dP << inv_z, 0.0, -P.x() * inv_z * inv_z,  //
       0.0, inv_z, -P.y() * inv_z * inv_z,       //
       0.0, 0.0, inv_z * inv_z * inv_s;
-  dr_dP.topRows<2>() *= w_xy * sqrt_info_xy_;
+  const Eigen::Matrix2d w_sqrt_info = w_xy * sqrt_info_xy_;
+  dr_dP.topRows<2>() = w_sqrt_info * dr_dP.topRows<2>();
   dr_dP.row(2) *= w_lambda * inv_sigma_lambda_;
   // x̄_j = x_j − (t_d − t_ref) ẋ_j enters the bearing rows with a minus sign.
-  const Eigen::Vector3d dr_dtd((w_xy * sqrt_info_xy_) * obs_.velocity_j.x(),
-                               (w_xy * sqrt_info_xy_) * obs_.velocity_j.y(), 0.0);
+  Eigen::Vector3d dr_dtd = Eigen::Vector3d::Zero();
+  dr_dtd.head<2>() = w_sqrt_info * obs_.velocity_j;
   // Ceres' storage is row-major, 4 × (block size): the first three rows are a 3-row Jacobian's
   // storage, the fourth follows it.
   writeChainJacobians<3>(chain, dr_dP, dr_dtd, jacobians);
