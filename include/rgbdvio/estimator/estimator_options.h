@@ -63,7 +63,7 @@ struct EstimatorOptions {
   /// The σ_τ in force is max(pixel_sigma_px, the image noise the window's tracks show), in the
   /// factors and the outlier gate alike: pixel_sigma_px is a floor, not a claim about the
   /// camera. Rendered images track to a few tenths of a pixel, below the floor, so it rarely acts on the
-  /// simulator; a real Kinect's tracks show 3.5-4.6 px (docs/estimator.md, "Real cameras").
+  /// simulator; a real Kinect's tracks show 2.3-2.9 px (docs/estimator.md, "Real cameras").
   bool adapt_pixel_sigma = true;
   /// A track's error grows with the image's speed (motion blur, the rows' timing): each visual
   /// factor's σ is √(σ_τ² + (κ |u̇_i|)² + (κ |u̇_j|)²), κ this many seconds and u̇ the image

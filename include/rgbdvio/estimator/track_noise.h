@@ -47,7 +47,9 @@ inline bool fitSpeedNoise(std::vector<SpeedErrorComponent>& components, double d
   // The median of c²/(σ² + κ² μ) over [begin, end): it falls as σ or κ grows.
   const auto median = [&](auto begin, auto end, double sigma2, double kappa2) {
     z.clear();
-    for (auto it = begin; it != end; ++it) z.push_back(dof_factor * it->error_px * it->error_px / (sigma2 + kappa2 * it->speed_sq));
+    for (auto it = begin; it != end; ++it) {
+      z.push_back(dof_factor * it->error_px * it->error_px / (sigma2 + kappa2 * it->speed_sq));
+    }
     auto m = z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2);
     std::nth_element(z.begin(), m, z.end());
     return *m;
