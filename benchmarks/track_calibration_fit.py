@@ -38,6 +38,7 @@ except ImportError:
 SETS = [[], ["rot"], ["rot", "dt"], ["rot", "lever"], ["rot", "scale"], ["rot", "K"], ["rot", "k1"],
         ["rot", "lever", "scale", "K", "k1", "dt"]]
 SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1}
+SPEED_BINS = [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, float("inf"))]  # px/s
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
@@ -138,7 +139,7 @@ def main():
         return np.concatenate([fx * (x1 - q[:, 0] / q[:, 2]), fy * (y1 - q[:, 1] / q[:, 2])])
 
     print(f"{n} observations of tracks up to {args.max_age} frames after their first sight with depth")
-    by_speed = None
+    rot_residuals = None
     print("| corrections | median error [px] | p90 [px] | fitted |")
     print("|---|---:|---:|---|")
     for names in SETS:
@@ -164,12 +165,13 @@ def main():
             fitted.append("dt %+.1f ms" % p["dt"])
         print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
         if names == ["rot"]:
-            by_speed, rot_residuals = e, r
+            rot_residuals = r
     # The error by the pixel's speed, with the rotation corrected: motion blur and any error of
     # the rows' timing grow with it.
+    by_speed = np.hypot(rot_residuals[:n], rot_residuals[n:])
     print("\nerror by image speed, rotation corrected (median [px] / observations): "
           "all ages | 1-3 frames after the first sight")
-    for lo, hi in [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, np.inf)]:
+    for lo, hi in SPEED_BINS:
         m = (A[:, 7] >= lo) & (A[:, 7] < hi)
         young = m & (A[:, 8] <= 3)
         cells = [f"{np.median(by_speed[x]):.2f} / {int(x.sum())}" if x.sum() else "- / 0" for x in (m, young)]
@@ -181,7 +183,7 @@ def main():
     across = (rot_residuals[n:] * A[:, 9] - rot_residuals[:n] * A[:, 10]) / speed
     print("\nerror along and across the pixel's motion, rotation corrected (median |along| / |across| [px], "
           "mean along [px])")
-    for lo, hi in [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, np.inf)]:
+    for lo, hi in SPEED_BINS:
         m = (A[:, 7] >= lo) & (A[:, 7] < hi)
         if m.sum():
             print(f"  {lo:4.0f}-{hi:<5.0f} px/s: {np.median(np.abs(along[m])):.2f} / {np.median(np.abs(across[m])):.2f}, "

@@ -65,10 +65,11 @@ struct EstimatorOptions {
   /// camera. Rendered images track to a few tenths of a pixel, below the floor, so it rarely acts on the
   /// simulator; a real Kinect's tracks show 2.3-2.9 px (docs/estimator.md, "Real cameras").
   bool adapt_pixel_sigma = true;
-  /// A track's error grows with the image's speed (motion blur, the rows' timing): each visual
-  /// factor's σ is √(σ_τ² + (κ |u̇_i|)² + (κ |u̇_j|)²), κ this many seconds and u̇ the image
-  /// velocity of the anchor's and the observing keyframe's sight. 0: one σ_τ for every
-  /// observation.
+  /// A track's error grows with the image's speed along its motion (motion blur): each visual
+  /// factor's bearing has Σ = σ_τ² I + κ² (u̇_i u̇_iᵀ + u̇_j u̇_jᵀ), κ this many seconds and u̇
+  /// the image velocity of the anchor's and the observing keyframe's sight (BearingNoise), no
+  /// direction below σ_τ. With adapt_pixel_sigma_per_speed, the floor of the measured κ. 0: one
+  /// σ_τ for every observation.
   double pixel_sigma_per_speed_s = 0.0;
   /// κ measured online from the window's reprojection errors (TrackNoiseEstimator): σ_τ is then
   /// the noise across the sights' motion, κ the growth along it, pixel_sigma_per_speed_s a floor.

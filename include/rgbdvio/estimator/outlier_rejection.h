@@ -92,7 +92,7 @@ inline void rejectOutliers(SlidingWindow& window, const Transform& T_b_c, double
         errors_px.push_back(f * std::abs(e.x()));
         errors_px.push_back(f * std::abs(e.y()));
         if (with_speed) {
-          appendSpeedComponents(f * e, f * lm.anchor().velocity, f * lm.observations[k].velocity, &components);
+          appendSpeedComponents(f * e, f * v_i, f * v_j, &components);
         }
       }
       ++n;

@@ -3,6 +3,8 @@
 // errors. Eigen only, header-only.
 #pragma once
 
+#include <rgbdvio/factors/bearing_noise.h>
+
 #include <Eigen/Core>
 
 #include <algorithm>
@@ -21,13 +23,9 @@ struct SpeedErrorComponent {
 /// Appends the two components of an observation's error e (px) with sight velocities u̇_i, u̇_j (px/s).
 inline void appendSpeedComponents(const Eigen::Vector2d& e_px, const Eigen::Vector2d& velocity_i_px,
                                   const Eigen::Vector2d& velocity_j_px, std::vector<SpeedErrorComponent>* out) {
-  const Eigen::Matrix2d M = velocity_i_px * velocity_i_px.transpose() + velocity_j_px * velocity_j_px.transpose();
-  // The eigenvectors of a symmetric 2 × 2 in closed form: the angle 2θ = atan2(2b, a − c).
-  const double theta = 0.5 * std::atan2(2.0 * M(0, 1), M(0, 0) - M(1, 1));
-  const Eigen::Vector2d u1(std::cos(theta), std::sin(theta));
-  const Eigen::Vector2d u2(-u1.y(), u1.x());
-  out->push_back({u1.dot(e_px), u1.dot(M * u1)});
-  out->push_back({u2.dot(e_px), u2.dot(M * u2)});
+  const SpeedEigenbasis b = speedEigenbasis(velocity_i_px, velocity_j_px);
+  out->push_back({b.u1.dot(e_px), b.u1.dot(b.M * b.u1)});
+  out->push_back({b.u2.dot(e_px), b.u2.dot(b.M * b.u2)});
 }
 
 /// σ (px) and κ (s) such that the normalized squared errors c²/(σ² + κ² μ) have the median of

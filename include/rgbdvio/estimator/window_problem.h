@@ -85,7 +85,6 @@ class WindowResiduals {
     kappa_s_ = kappa_s;
     model_sigma_normalized_ = model_sigma_normalized;
   }
-  double sigmaPerSpeed() const { return kappa_s_; }
   /// The bearing noise in force.
   BearingNoise bearingNoise() const {
     return {sigma_normalized_, model_sigma_normalized_ > 0.0 ? model_sigma_normalized_ : sigma_normalized_, kappa_s_};

@@ -20,6 +20,23 @@ inline Eigen::Matrix2d bearingCovariance(double sigma, double kappa_s, const Eig
          kappa_s * kappa_s * (velocity_i * velocity_i.transpose() + velocity_j * velocity_j.transpose());
 }
 
+/// The eigenvectors u1 (the larger eigenvalue's), u2 of a sight pair's speed term
+/// M = u̇_i u̇_iᵀ + u̇_j u̇_jᵀ, and M itself.
+struct SpeedEigenbasis {
+  Eigen::Matrix2d M;
+  Eigen::Vector2d u1, u2;
+};
+
+inline SpeedEigenbasis speedEigenbasis(const Eigen::Vector2d& velocity_i, const Eigen::Vector2d& velocity_j) {
+  SpeedEigenbasis b;
+  b.M = velocity_i * velocity_i.transpose() + velocity_j * velocity_j.transpose();
+  // The eigenvectors of a symmetric 2 × 2 in closed form: the angle 2θ = atan2(2b, a − c).
+  const double theta = 0.5 * std::atan2(2.0 * b.M(0, 1), b.M(0, 0) - b.M(1, 1));
+  b.u1 = Eigen::Vector2d(std::cos(theta), std::sin(theta));
+  b.u2 = Eigen::Vector2d(-b.u1.y(), b.u1.x());
+  return b;
+}
+
 /// The bearing noise in force: bearingCovariance of the measured σ (`model_sigma`) and κ, with
 /// no direction's σ below `sigma`, the σ_τ in force (its configured floor included). Where the
 /// model stays below that floor in every direction the noise is σ_τ alone, as without κ.
@@ -38,15 +55,11 @@ struct BearingNoise {
 
   /// Σ^(-1/2), each eigenvalue of the model's Σ raised to σ_τ² where it is below.
   Eigen::Matrix2d sqrtInformation(const Eigen::Vector2d& velocity_i, const Eigen::Vector2d& velocity_j) const {
-    const Eigen::Matrix2d M = velocity_i * velocity_i.transpose() + velocity_j * velocity_j.transpose();
-    // The eigenvectors of a symmetric 2 × 2 in closed form: the angle 2θ = atan2(2b, a − c).
-    const double theta = 0.5 * std::atan2(2.0 * M(0, 1), M(0, 0) - M(1, 1));
-    const Eigen::Vector2d u1(std::cos(theta), std::sin(theta));
-    const Eigen::Vector2d u2(-u1.y(), u1.x());
+    const SpeedEigenbasis b = speedEigenbasis(velocity_i, velocity_j);
     const auto weight = [&](const Eigen::Vector2d& u) {
-      return 1.0 / std::sqrt(std::max(sigma * sigma, model_sigma * model_sigma + kappa_s * kappa_s * u.dot(M * u)));
+      return 1.0 / std::sqrt(std::max(sigma * sigma, model_sigma * model_sigma + kappa_s * kappa_s * u.dot(b.M * u)));
     };
-    return weight(u1) * u1 * u1.transpose() + weight(u2) * u2 * u2.transpose();
+    return weight(b.u1) * b.u1 * b.u1.transpose() + weight(b.u2) * b.u2 * b.u2.transpose();
   }
 };
 
