@@ -15,6 +15,12 @@ with that point's projection. The corrections, fitted by robust least squares (s
 A set that lowers the median error by little names errors the tracks do not show; what no set
 removes is the tracks' own error.
 
+It then splits that error along and across each pixel's motion, by image speed, and asks
+whether the sights of one frame share their error along the motion, as a wrong stamp of that
+frame would: it fits each frame one time shift δ (r ≈ δ u̇ over the frame's sights) and prints
+how much of the along-motion error that removes, against the same fit on frames whose sights
+were shuffled among them (what one parameter per frame removes from errors that share nothing).
+
     rgbdvio_run DIR --out T.tum --tracks-csv TRACKS.csv
     /usr/bin/python3 benchmarks/track_calibration_fit.py DIR TRACKS.csv [--max-age 20] [--samples 40000]
 
@@ -42,9 +48,10 @@ SPEED_BINS = [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, float("inf")
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
-    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇ [px/s]) for each later
-    sight of a track within max_age frames of its first sight with depth; at most `samples` of
-    them, drawn at random. The velocity is the pixel's motion since the track's previous frame."""
+    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇, u̇0, v̇0 [px/s]) for each
+    later sight of a track within max_age frames of its first sight with depth; at most `samples`
+    of them, drawn at random. The velocity u̇ is the pixel's motion since the track's previous
+    frame; u̇0 is the one at the first sight (to it, or from it when the track starts there)."""
     try:
         tr = np.loadtxt(tracks_csv, delimiter=",", skiprows=1, ndmin=2)
     except (OSError, ValueError) as e:
@@ -62,11 +69,16 @@ def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
         if not len(with_depth):
             continue
         k0 = with_depth[0]
+        if len(o) < 2:
+            continue
+        a, b = (k0 - 1, k0) if k0 > 0 else (k0, k0 + 1)
+        dt0 = 1e-9 * (o[b, 0] - o[a, 0])
+        du0, dv0 = (o[b, 3] - o[a, 3]) / dt0, (o[b, 4] - o[a, 4]) / dt0
         for k in range(k0 + 1, min(len(o), k0 + 1 + max_age)):
             dt = 1e-9 * (o[k, 0] - o[k - 1, 0])
             du, dv = (o[k, 3] - o[k - 1, 3]) / dt, (o[k, 4] - o[k - 1, 4]) / dt
             rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6],
-                         np.hypot(du, dv), k - k0, du, dv))
+                         np.hypot(du, dv), k - k0, du, dv, du0, dv0))
     a = np.array(rows)
     if len(a) == 0:
         sys.exit("track_calibration_fit: no track seen again after a sight with depth")
@@ -83,6 +95,7 @@ def main():
     ap.add_argument("--max-age", type=int, default=20, help="frames after the first sight with depth")
     ap.add_argument("--samples", type=int, default=40000, help="observations used (drawn at random)")
     ap.add_argument("--seed", type=int, default=1, help="of the draw")
+    ap.add_argument("--frame-shifts-csv", help="write each frame's fitted time shift here (t [s], shift [s])")
     args = ap.parse_args()
     if args.max_age < 1 or args.samples < 100:
         sys.exit("track_calibration_fit: --max-age must be >= 1 and --samples >= 100")
@@ -188,6 +201,63 @@ def main():
         if m.sum():
             print(f"  {lo:4.0f}-{hi:<5.0f} px/s: {np.median(np.abs(along[m])):.2f} / {np.median(np.abs(across[m])):.2f}, "
                   f"{np.mean(along[m]):+.2f}")
+    times, shifts = frame_time_shifts(A, rot_residuals[:n], rot_residuals[n:], np.random.default_rng(args.seed + 1))
+    if args.frame_shifts_csv:
+        np.savetxt(args.frame_shifts_csv, np.c_[times + t_ref, shifts], delimiter=",", fmt="%.6f,%.6f",
+                   header="t_s,shift_s", comments="")
+
+
+def per_frame_shift(frame0, frame1, du0, dv0, du1, dv1, ru, rv):
+    """Each frame's time shift δ, fitted jointly to every sight: a sight's error is
+    r ≈ δ_t u̇_t − δ_0 u̇_0, its later frame's shift moving the pixel and its first frame's the
+    point placed from it. Damped sparse least squares, twice, the second time without the sights
+    beyond 3× the first pass's median absolute residual. Returns the shifts and the residual left."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import lsqr
+    frames, idx = np.unique(np.r_[frame0, frame1], return_inverse=True)
+    n = len(frame0)
+    i0, i1 = idx[:n], idx[n:]
+    rows = np.r_[np.arange(n), np.arange(n), n + np.arange(n), n + np.arange(n)]
+    cols = np.r_[i1, i0, i1, i0]
+    vals = np.r_[du1, -du0, dv1, -dv0]
+    b = np.r_[ru, rv]
+    keep = np.ones(n, bool)
+    for _ in range(2):
+        w = np.r_[keep, keep].astype(float)
+        M = coo_matrix((vals * w[rows], (rows, cols)), shape=(2 * n, len(frames))).tocsr()
+        delta = lsqr(M, b * w, damp=1.0)[0]  # 1 px/s against a shift of 1 s: a frame seen by none stays at 0
+        left_u = ru - (delta[i1] * du1 - delta[i0] * du0)
+        left_v = rv - (delta[i1] * dv1 - delta[i0] * dv0)
+        res = np.hypot(left_u, left_v)
+        keep = res <= 3.0 * np.median(res)
+    return frames, delta, left_u, left_v
+
+
+def frame_time_shifts(A, ru, rv, rng):
+    """Prints the per-frame time shifts that the sights of each frame share, and the control."""
+    frame0 = np.round(A[:, 0] * 1e4).astype(np.int64)  # stamps to 0.1 ms
+    frame1 = np.round(A[:, 4] * 1e4).astype(np.int64)
+    du0, dv0, du1, dv1 = A[:, 11], A[:, 12], A[:, 9], A[:, 10]
+    speed = np.maximum(A[:, 7], 1e-9)
+
+    def along(u, v):
+        return np.abs(u * du1 + v * dv1) / speed
+
+    fast = A[:, 7] >= 400
+    frames, delta, lu, lv = per_frame_shift(frame0, frame1, du0, dv0, du1, dv1, ru, rv)
+    all_frames = np.r_[frame0, frame1]
+    shuffled = rng.permutation(all_frames)
+    n = len(frame0)
+    _, _, su, sv = per_frame_shift(shuffled[:n], shuffled[n:], du0, dv0, du1, dv1, ru, rv)
+    print(f"\nper-frame time shift shared by a frame's sights ({len(frames)} frames)")
+    print(f"  δ: median {1e3 * np.median(delta):+.1f} ms, std {1e3 * np.std(delta):.1f} ms, "
+          f"MAD {1e3 * 1.4826 * np.median(np.abs(delta - np.median(delta))):.1f} ms, "
+          f"lag-1 correlation {np.corrcoef(delta[:-1], delta[1:])[0, 1]:+.2f}")
+    print("  median |along| [px]: all sights | >= 400 px/s")
+    for name, u, v in (("none", ru, rv), ("per frame", lu, lv), ("per shuffled frame", su, sv)):
+        a = along(u, v)
+        print(f"    {name:<19} {np.median(a):.2f} | {np.median(a[fast]):.2f}")
+    return frames * 1e-4, delta
 
 
 if __name__ == "__main__":

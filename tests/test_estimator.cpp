@@ -605,6 +605,17 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
   });
   ASSERT_FALSE(held.td_s.empty());
   EXPECT_DOUBLE_EQ(held.td_s.back(), 0.0);
+  // A prior of 10 ms about the calibration's 0 (td_sigma_s), 2.5σ from the truth, still lets
+  // the moving window's tracks find the offset.
+  const EstimatorRun with_prior = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) {
+    holdCalibration(o);
+    o->estimate_td = true;
+    o->td_sigma_s = 0.01;
+  });
+  ASSERT_FALSE(with_prior.td_s.empty());
+  std::cout << "with a 10 ms prior: t_d estimated " << 1e3 * with_prior.td_s.back() << " ms\n";
+  EXPECT_NEAR(with_prior.td_s.back(), 1e-9 * kOffsetNs, 0.004);
+  EXPECT_LT(ate(with_prior), 0.8 * ate_fixed);
 }
 
 TEST(Estimator, CalibratesAWrongExtrinsicRotationOnline) {

@@ -225,6 +225,7 @@ TEST(WindowResiduals, ALandmarkGetsItsDepthPriorThenOneFactorPerLaterObservation
 
 TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
   EstimatorOptions o;
+  o.td_sigma_s = 0.0;
   CalibrationBlocks cal;
   cal.setExtrinsic(test::sceneExtrinsic());
   WindowResiduals r(o, cal);
@@ -250,6 +251,26 @@ TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
     ASSERT_EQ(ids.size(), 2u);  // t_d has no prior
     EXPECT_NE(dynamic_cast<const PosePrior*>(p.GetCostFunctionForResidualBlock(ids[0])), nullptr);
     EXPECT_NE(dynamic_cast<const ScalarPrior*>(p.GetCostFunctionForResidualBlock(ids[1])), nullptr);
+  }
+  {
+    // With td_sigma_s, t_d's prior about td_s comes first: one σ off it, a residual of 1.
+    o.td_s = 0.004;
+    o.td_sigma_s = 0.01;
+    WindowResiduals with_td_prior(o, cal);
+    ceres::Problem p(borrowing());
+    with_td_prior.addCalibrationBlocks(p, &manifold, CalibrationEstimates{true, false, false}, test::sceneExtrinsic());
+    std::vector<ceres::ResidualBlockId> ids;
+    p.GetResidualBlocks(&ids);
+    ASSERT_EQ(ids.size(), 1u);
+    std::vector<double*> blocks;
+    p.GetParameterBlocksForResidualBlock(ids[0], &blocks);
+    ASSERT_EQ(blocks.size(), 1u);
+    EXPECT_EQ(blocks[0], cal.td);
+    cal.td[0] = 0.014;
+    double residual = 0.0;
+    ASSERT_TRUE(p.EvaluateResidualBlock(ids[0], false, nullptr, &residual, nullptr));
+    EXPECT_NEAR(residual, 1.0, 1e-12);
+    cal.td[0] = 0.0;
   }
   // What the window estimates under its options.
   EstimatorOptions e;
@@ -903,9 +924,9 @@ SlidingWindow twoKeyframes(const NavState& prev, const NavState& last) {
 }
 
 std::string failureOf(const EstimatorOptions& o, const NavState& last, const Transform& T_b_c = Transform(),
-                      double depth_scale = 1.0, const NavState& prev = NavState{}) {
+                      double depth_scale = 1.0, const NavState& prev = NavState{}, double td_s = 0.0) {
   const HealthMonitor h(o);
-  return h.detectFailure(twoKeyframes(prev, last), T_b_c, Transform(), depth_scale);
+  return h.detectFailure(twoKeyframes(prev, last), T_b_c, Transform(), depth_scale, td_s);
 }
 
 }  // namespace
@@ -987,6 +1008,17 @@ TEST(HealthMonitor, OnlineCalibrationRunsAwayBeyondFiveSigmas) {
   EXPECT_NE(failureOf(d, s, Transform(), 0.849).find("depth scale estimate"), std::string::npos);
   d.mode = EstimatorMode::fixed_depth;
   EXPECT_EQ(failureOf(d, s, Transform(), 1.3), "");
+  // The time offset: 5 × 0.01 s about td_s, checked where it is estimated with a prior.
+  EstimatorOptions t;
+  t.td_s = 0.02;
+  EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, 0.5), "");
+  t.td_sigma_s = 0.01;
+  EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, 0.069), "");
+  EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, -0.029), "");
+  EXPECT_NE(failureOf(t, s, Transform(), 1.0, NavState{}, 0.071).find("time offset estimate"), std::string::npos);
+  EXPECT_NE(failureOf(t, s, Transform(), 1.0, NavState{}, -0.031).find("time offset estimate"), std::string::npos);
+  t.estimate_td = false;
+  EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, 0.5), "");
 }
 
 TEST(HealthMonitor, ImuChi2PerDofIsNearZeroOnExactStates) {

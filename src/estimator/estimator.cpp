@@ -521,7 +521,8 @@ void Estimator::Impl::solveKeyframe(const FrameFeatures& features, int64_t t_sta
     result->timing.map_ms += msSince(tm);
   }
   result->imu_chi2 = HealthMonitor::imuChi2PerDof(window_, gravityVector(options_.g_norm));
-  const std::string problem = health_.detectFailure(window_, T_b_c_, T_b_c_calibration_, calibration_.depth_scale[0]);
+  const std::string problem = health_.detectFailure(window_, T_b_c_, T_b_c_calibration_, calibration_.depth_scale[0],
+                                                    calibration_.td[0]);
   if (!problem.empty()) {
     *failure = "failure: " + problem;
     return;

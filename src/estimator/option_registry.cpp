@@ -344,6 +344,7 @@ const std::vector<Option>& table() {
       flag(RGBDVIO_OPTION(estimate_td), "estimate t_d online"),
       number(RGBDVIO_OPTION(td_hold_keyframes), atLeast(0), "",
              "estimate_td: keyframes after initialization before t_d is estimated"),
+      number(RGBDVIO_OPTION(td_sigma_s), atLeast(0), "s", "estimate_td: the σ of t_d's prior about td_s (0: none)"),
       flag(RGBDVIO_OPTION(estimate_extrinsic), "calibrate T_b_c online, held near the calibration by a prior"),
       number(RGBDVIO_OPTION(extrinsic_sigma_m), positive(), "m", "the extrinsic prior's σ on translation"),
       number(RGBDVIO_OPTION(extrinsic_sigma_deg), openClosed(0, 30), "deg", "the extrinsic prior's σ on rotation"),

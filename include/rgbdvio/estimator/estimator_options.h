@@ -139,6 +139,10 @@ struct EstimatorOptions {
   /// initialization, while the young window's biases settle (the two trade there); 0:
   /// estimated from the first solve.
   int td_hold_keyframes = 0;
+  /// With estimate_td, a prior of this σ holds t_d near td_s in every solve (0: none). Where
+  /// the image barely moves, t_d has next to no information and a solve can move it far;
+  /// it then trades against the biases once the motion starts.
+  double td_sigma_s = 0.0;
 
   // ---- camera-IMU extrinsic T_b_c ----
   /// Calibrate T_b_c online: it becomes a parameter block of every visual factor, held near

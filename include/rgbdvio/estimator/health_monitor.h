@@ -51,7 +51,7 @@ class HealthMonitor {
   /// What is wrong with the window's newest state and the online calibration; empty if
   /// nothing. `T_b_c`: the extrinsic in force, `T_b_c_calibration` the one given.
   std::string detectFailure(const SlidingWindow& window, const Transform& T_b_c, const Transform& T_b_c_calibration,
-                            double depth_scale) const {
+                            double depth_scale, double td_s) const {
     const NavState s = window.back().state();
     std::ostringstream os;
     if (s.accel_bias.norm() > o_.max_accel_bias) os << "accelerometer bias " << s.accel_bias.norm() << " m/s²";
@@ -71,6 +71,9 @@ class HealthMonitor {
       if (moved_m > kRunawaySigmas * o_.extrinsic_sigma_m || turned_deg > kRunawaySigmas * o_.extrinsic_sigma_deg) {
         os << "extrinsic estimate " << 1e3 * moved_m << " mm and " << turned_deg << " deg from the calibration";
       }
+    }
+    if (o_.estimate_td && o_.td_sigma_s > 0.0 && std::abs(td_s - o_.td_s) > kRunawaySigmas * o_.td_sigma_s) {
+      os << "time offset estimate " << 1e3 * td_s << " ms";
     }
     if (o_.depthScaleEstimated() && std::abs(depth_scale - 1.0) > kRunawaySigmas * o_.depth_scale_sigma) {
       os << "depth scale estimate " << depth_scale;

@@ -52,7 +52,7 @@ struct CalibrationBlocks {
 
 /// Which calibration blocks a problem estimates; the others are constant in it.
 struct CalibrationEstimates {
-  bool td = false;
+  bool td = false;           ///< with its prior about td_s where td_sigma_s > 0 (ScalarPrior)
   bool extrinsic = false;    ///< with the calibration's prior (PosePrior)
   bool depth_scale = false;  ///< with its prior about 1 (ScalarPrior)
   /// The extrinsic's rotation only, on RotationOnlyPoseManifold (the translation stays the
@@ -100,7 +100,11 @@ class WindowResiduals {
   void addCalibrationBlocks(ceres::Problem& problem, ceres::Manifold* pose_manifold, const CalibrationEstimates& e,
                             const Transform& T_b_c_calibration) const {
     problem.AddParameterBlock(calibration_.td, 1);
-    if (!e.td) problem.SetParameterBlockConstant(calibration_.td);
+    if (!e.td) {
+      problem.SetParameterBlockConstant(calibration_.td);
+    } else if (o_.td_sigma_s > 0.0) {
+      problem.AddResidualBlock(new ScalarPrior(o_.td_s, o_.td_sigma_s), nullptr, calibration_.td);
+    }
     const bool rotation_only = e.extrinsic_rotation && !e.extrinsic;
     problem.AddParameterBlock(calibration_.extrinsic, kPoseSize,
                               rotation_only ? static_cast<ceres::Manifold*>(&rotation_manifold_) : pose_manifold);
