@@ -295,6 +295,7 @@ TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
 TEST(WindowResiduals, TheExtrinsicsRotationAloneIsEstimatedOnARotationOnlyManifold) {
   EstimatorOptions o;
   o.estimate_extrinsic_rotation = true;
+  o.td_sigma_s = 0.0;  // the extrinsic's prior the one residual
   const CalibrationEstimates e = CalibrationEstimates::ofWindow(o);
   EXPECT_TRUE(e.extrinsic_rotation);
   EXPECT_FALSE(e.extrinsic);
@@ -1011,6 +1012,7 @@ TEST(HealthMonitor, OnlineCalibrationRunsAwayBeyondFiveSigmas) {
   // The time offset: 5 × 0.01 s about td_s, checked where it is estimated with a prior.
   EstimatorOptions t;
   t.td_s = 0.02;
+  t.td_sigma_s = 0.0;
   EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, 0.5), "");
   t.td_sigma_s = 0.01;
   EXPECT_EQ(failureOf(t, s, Transform(), 1.0, NavState{}, 0.069), "");

@@ -73,10 +73,10 @@ struct EstimatorOptions {
   double pixel_sigma_per_speed_s = 0.0;
   /// κ measured online from the window's reprojection errors (TrackNoiseEstimator): σ_τ is then
   /// the noise across the sights' motion, κ the growth along it, pixel_sigma_per_speed_s a floor.
-  /// Off by default: on fr1_rpy it lowers the median ATE over twelve conversions from 0.039 to
-  /// 0.027 m, but on rendered sequences its first fits after initialization are the young
-  /// window's errors, not blur (docs/experiments/real_camera.md, "Track noise along the motion").
-  bool adapt_pixel_sigma_per_speed = false;
+  /// With td_sigma_s it is better than without on fr1_rpy and on rendered sequences (it needs
+  /// the prior: a time offset run away in a still start reads as blur; docs/experiments/
+  /// real_camera.md, "The time offset in a still start").
+  bool adapt_pixel_sigma_per_speed = true;
   /// Rolling-shutter readout time (SensorCalibration::rolling_shutter_tr_s): each track is moved
   /// along its image velocity to the middle row's time (frontend/rolling_shutter.h). 0: off.
   double rolling_shutter_readout_s = 0.0;
@@ -142,7 +142,7 @@ struct EstimatorOptions {
   /// With estimate_td, a prior of this σ holds t_d near td_s in every solve (0: none). Where
   /// the image barely moves, t_d has next to no information and a solve can move it far;
   /// it then trades against the biases once the motion starts.
-  double td_sigma_s = 0.0;
+  double td_sigma_s = 0.01;
 
   // ---- camera-IMU extrinsic T_b_c ----
   /// Calibrate T_b_c online: it becomes a parameter block of every visual factor, held near

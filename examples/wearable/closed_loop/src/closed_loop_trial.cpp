@@ -7,6 +7,7 @@
 
 #include <rgbdvio/error.h>
 #include <rgbdvio/estimator/estimator.h>
+#include <rgbdvio/estimator/option_registry.h>
 #include <rgbdvio/io/calibration.h>
 #include <rgbdvio/io/imu_csv.h>
 #include <rgbdvio/io/trajectory_io.h>
@@ -941,7 +942,11 @@ ClosedLoopResult runClosedLoopTrial(const ClosedLoopOptions& o, uint64_t seed, c
   cal.depth = rig.depth;
   cal.g_norm = cfg.imu.g_norm;
   cal.accel_scale = 1.0;
-  rgbdvio::Estimator estimator(camera, T_b_c, rgbdvio::EstimatorOptions::fromCalibration(cal));
+  rgbdvio::EstimatorOptions estimator_options = rgbdvio::EstimatorOptions::fromCalibration(cal);
+  for (const std::string& setting : o.estimator_settings) {
+    rgbdvio::setEstimatorOptionAssignment(&estimator_options, setting);
+  }
+  rgbdvio::Estimator estimator(camera, T_b_c, estimator_options);
   NanoDetOptions no;
   no.model_path = o.model_path;
   no.class_filter = {o.target_class_id};

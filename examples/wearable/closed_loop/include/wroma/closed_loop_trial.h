@@ -311,6 +311,9 @@ struct ClosedLoopOptions {
   DevicePolicyOptions policy;
   ContinuousUserOptions user;
   PerceptionOracle oracle = PerceptionOracle::none;
+  /// "name=value" settings of the device's estimator over its defaults, as rgbdvio_run's --set
+  /// (rgbdvio::setEstimatorOptionAssignment; docs/options.md).
+  std::vector<std::string> estimator_settings;
   void validate() const;
 };
 
