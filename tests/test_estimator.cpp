@@ -585,6 +585,7 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
   const EstimatorRun estimated = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) {
     holdCalibration(o);
     o->estimate_td = true;
+    o->td_sigma_s = 0.0;
   });
   ASSERT_FALSE(estimated.td_s.empty());
   // The ground truth is on the IMU clock, the output is too (stamp + t_d): both comparable.
@@ -605,8 +606,8 @@ TEST(Estimator, EstimatesTheCameraImuTimeOffsetOnline) {
   });
   ASSERT_FALSE(held.td_s.empty());
   EXPECT_DOUBLE_EQ(held.td_s.back(), 0.0);
-  // A prior of 10 ms about the calibration's 0 (td_sigma_s), 2.5σ from the truth, still lets
-  // the moving window's tracks find the offset.
+  // The default prior of 10 ms about the calibration's 0 (td_sigma_s), 2.5σ from the truth,
+  // still lets the moving window's tracks find the offset.
   const EstimatorRun with_prior = runSequence(EstimatorMode::rgbdvio, shift, [](EstimatorOptions* o) {
     holdCalibration(o);
     o->estimate_td = true;

@@ -295,7 +295,7 @@ TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
 TEST(WindowResiduals, TheExtrinsicsRotationAloneIsEstimatedOnARotationOnlyManifold) {
   EstimatorOptions o;
   o.estimate_extrinsic_rotation = true;
-  o.td_sigma_s = 0.0;  // the extrinsic's prior the one residual
+  o.td_sigma_s = 0.0;  // no prior on t_d: the extrinsic's is the one residual
   const CalibrationEstimates e = CalibrationEstimates::ofWindow(o);
   EXPECT_TRUE(e.extrinsic_rotation);
   EXPECT_FALSE(e.extrinsic);
