@@ -130,8 +130,9 @@ TEST(PerceptionOracle, AReachIntoTheTablesDepthShadowIsPulledBackAndReachesTheBo
   // from the bowl, closer to the table than the depth's minimum range, and tracking is lost
   // there before the next command. With the distance of the last guided command (1.06 m, before
   // the reach) the device held the user still until the limit; with the last pose's it pulls
-  // the hand back and the bowl is reached. The estimator as it was set when the loss was found
-  // (with the track noise along the motion measured and t_d's prior, tracking holds there).
+  // the hand back and the bowl is reached. The estimator runs without the track noise model
+  // along the motion and without t_d's prior, with which tracking is lost there (with the
+  // defaults it holds, and the pull-back would go untested).
   ClosedLoopOptions o;
   o.estimator_settings = {"adapt_pixel_sigma_per_speed=false", "td_sigma_s=0"};
   applyPolicyPreset("steer", &o);
