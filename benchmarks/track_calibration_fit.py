@@ -17,7 +17,8 @@ removes is the tracks' own error.
 
 It then splits that error along and across each pixel's motion, by image speed, and asks
 whether the sights of one frame share their error along the motion, as a wrong stamp of that
-frame would: it fits each frame one time shift δ (r ≈ δ u̇ over the frame's sights) and prints
+frame would: it fits each frame one time shift δ, jointly over all sights (r ≈ δ_t u̇_t − δ_0 u̇_0
+for a sight in frame t of a point placed in frame 0; --frame-shifts-csv writes them), and prints
 how much of the along-motion error that removes, against the same fit on frames whose sights
 were shuffled among them (what one parameter per frame removes from errors that share nothing).
 
