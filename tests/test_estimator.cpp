@@ -516,10 +516,15 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
 // Blind for 3 s from 12 s on the same walk: the estimator loses track and re-initializes, and
 // the new session continues from IMU dead reckoning. The map outlives the reset, so the new
 // session is tied back to it (0.0083 m against 0.0176 m without the map when this was written).
+// The depth's slope in its noise and the accelerometer-bias prior are off: with them the new
+// session drifts less by itself (0.0054 m without the map, 0.0035 m with it), and the test is
+// of what the map does to a drifting one.
 TEST(Estimator, MapReuseTiesTheSessionAfterAResetBackToTheMap) {
   const std::string dir = revisitingSequenceDir();
   const auto withMap = [](EstimatorOptions* o) {
     holdCalibration(o);
+    o->depth_noise_from_slope = false;
+    o->accel_bias_prior_sigma = 0.0;
     o->reuse_map = true;
   };
   int64_t t0 = -1;
@@ -527,6 +532,8 @@ TEST(Estimator, MapReuseTiesTheSessionAfterAResetBackToTheMap) {
       EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0),
       [](EstimatorOptions* o) {
         holdCalibration(o);
+        o->depth_noise_from_slope = false;
+        o->accel_bias_prior_sigma = 0.0;
         o->reuse_map = false;
       },
       dir);

@@ -5,6 +5,7 @@
 
 #include <rgbdvio/error.h>
 #include <rgbdvio/factors/bearing_noise.h>
+#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/heading_position_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -219,6 +220,16 @@ TEST(ScalarPrior, ResidualAndJacobian) {
   double r = 0.0;
   ASSERT_TRUE(prior.Evaluate(blockPointers(blocks).data(), &r, nullptr));
   EXPECT_NEAR(r, 0.012 / 0.03, 1e-12);
+  expectJacobiansMatch(prior, blocks);
+}
+
+// Only the accelerometer-bias rows (3-5) of the speed-and-biases block are held.
+TEST(AccelBiasPrior, ResidualAndJacobian) {
+  const AccelBiasPrior prior(Eigen::Vector3d(0.02, -0.01, 0.05), 0.5);
+  Blocks blocks = {{0.3, -0.2, 0.1, 0.12, -0.31, 0.05, 0.002, -0.001, 0.003}};
+  Eigen::Vector3d r;
+  ASSERT_TRUE(prior.Evaluate(blockPointers(blocks).data(), r.data(), nullptr));
+  EXPECT_NEAR((r - Eigen::Vector3d(0.10, -0.30, 0.0) / 0.5).norm(), 0.0, 1e-12);
   expectJacobiansMatch(prior, blocks);
 }
 

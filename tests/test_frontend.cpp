@@ -148,6 +148,34 @@ TEST(DepthAssociation, SubpixelSlopeGivesTheDepthAtTheFeatureOnASlantedSurface) 
   EXPECT_NEAR(associateDepth(depth, uv, o), plane(20.0, 30.0), 1e-6);
 }
 
+// readDepth's slope is the window's least-squares plane, in metres per pixel, with or without
+// subpixel_slope; none where the reading is refused or the window is one pixel.
+TEST(DepthAssociation, ReadsTheDepthImagesSlopeAtTheFeature) {
+  cv::Mat depth(60, 60, CV_32F);
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) depth.at<float>(v, u) = static_cast<float>(2.0 + 0.01 * u - 0.004 * v);
+  }
+  DepthAssociationOptions o;
+  DepthReading r = readDepth(depth, {20.4, 30.3}, o);
+  EXPECT_NEAR(r.depth_m, 2.0 + 0.01 * 20 - 0.004 * 30, 1e-6);
+  EXPECT_NEAR(r.gradient_m_px.x(), 0.01, 1e-6);
+  EXPECT_NEAR(r.gradient_m_px.y(), -0.004, 1e-6);
+  depth.at<float>(29, 18) = 0.0f;  // a hole: the plane still fits the others
+  o.subpixel_slope = true;
+  r = readDepth(depth, {20.4, 30.3}, o);
+  EXPECT_NEAR(r.gradient_m_px.x(), 0.01, 1e-5);
+  EXPECT_NEAR(r.gradient_m_px.y(), -0.004, 1e-5);
+  EXPECT_DOUBLE_EQ(r.depth_m, associateDepth(depth, {20.4, 30.3}, o));
+  depth(cv::Rect(40, 0, 20, 60)).setTo(4.0f);  // a step: refused, no slope
+  r = readDepth(depth, {40.0, 30.0}, o);
+  EXPECT_EQ(r.depth_m, 0.0);
+  EXPECT_EQ(r.gradient_m_px, Eigen::Vector2d::Zero());
+  o.window_radius_px = 0;
+  r = readDepth(depth, {20.0, 30.0}, o);
+  EXPECT_GT(r.depth_m, 0.0);
+  EXPECT_EQ(r.gradient_m_px, Eigen::Vector2d::Zero());
+}
+
 struct SweepStats {
   std::vector<double> errors_px;
   std::vector<int> ages;  ///< track length of each entry of errors_px

@@ -120,7 +120,7 @@ TEST(WindowResiduals, AnObservationWithDepthIsADepthEdgeElseAReprojection) {
     WindowResiduals r(o, cal);
     r.setSigmaNormalized(1.0 / 400.0);
     Recorder rec;
-    r.addObservation(ao, depth, &loss, pose_i, pose_j, &lambda, rec.add());
+    r.addObservation(ao, depth, Eigen::Vector2d::Zero(), &loss, pose_i, pose_j, &lambda, rec.add());
     EXPECT_EQ(rec.calls.size(), 1u);
     return std::move(rec.calls.front());
   };
@@ -166,7 +166,7 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsAlongTheImageMotionOfItsSights) {
     r.setSigmaNormalized(sigma);
     r.setSigmaPerSpeed(per_speed_s);
     Recorder rec;
-    r.addObservation(ao, 0.0, nullptr, pose_i, pose_j, &lambda, rec.add());
+    r.addObservation(ao, 0.0, Eigen::Vector2d::Zero(), nullptr, pose_i, pose_j, &lambda, rec.add());
     EXPECT_TRUE(is<ReprojectionFactor>(rec.calls.front()));
     std::vector<double*> blocks = rec.calls.front().blocks;
     std::vector<const double*> params(blocks.begin(), blocks.end());
@@ -185,6 +185,47 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsAlongTheImageMotionOfItsSights) {
   ao.velocity_i.setZero();
   ao.velocity_j.setZero();
   EXPECT_NEAR((residual(0.002) - residual(0.0)).norm(), 0.0, 1e-12 * plain.norm());
+}
+
+// depth_noise_from_slope: the depth row's σ_z is √(σ_model(Z)² + ∇Zᵀ Σ ∇Z), Σ = σ_τ² I + κ² u̇ u̇ᵀ
+// of the observing sight, so its whitened residual shrinks by σ_model / that; the bearing rows
+// and a flat reading keep theirs.
+TEST(WindowResiduals, ADepthReadingOnASlopeOwesTheTracksErrorToIt) {
+  CalibrationBlocks cal;
+  double pose_i[7] = {0, 0, 0, 0, 0, 0, 1}, pose_j[7] = {0.1, 0, 0, 0, 0, 0, 1}, lambda = 0.5;
+  AnchoredObservation ao;
+  ao.xy_i = Eigen::Vector2d(0.05, -0.02);
+  ao.xy_j = Eigen::Vector2d(0.1, 0.03);
+  ao.velocity_j = Eigen::Vector2d(0.0, 2.0);
+  const double sigma = 1.0 / 400.0, kappa = 0.002, depth = 2.3;
+  const Eigen::Vector2d gradient(3.0, 4.0);  // metres per normalized unit: 7.5, 10 mm per px at f = 400
+  const auto residual = [&](bool from_slope, const Eigen::Vector2d& g) {
+    EstimatorOptions o;
+    o.depth_noise_from_slope = from_slope;
+    o.split_depth_edges = false;  // the paper's factor: its depth row is the whitened residual itself
+    WindowResiduals r(o, cal);
+    r.setSigmaNormalized(sigma);
+    r.setSigmaPerSpeed(kappa);
+    Recorder rec;
+    r.addObservation(ao, depth, g, nullptr, pose_i, pose_j, &lambda, rec.add());
+    EXPECT_TRUE(is<DepthEdgeFactor>(rec.calls.front()));
+    std::vector<double*> blocks = rec.calls.front().blocks;
+    std::vector<const double*> params(blocks.begin(), blocks.end());
+    Eigen::Vector3d res;
+    rec.calls.front().cost->Evaluate(params.data(), res.data(), nullptr);
+    return res;
+  };
+  const Eigen::Vector3d plain = residual(false, gradient);
+  ASSERT_GT(std::abs(plain.z()), 1e-3);
+  const double along = kappa * gradient.dot(ao.velocity_j);
+  const double slope_sigma = std::sqrt(sigma * sigma * gradient.squaredNorm() + along * along);
+  const double model = EstimatorOptions().depth_noise.sigmaDepth(depth);
+  const Eigen::Vector3d sloped = residual(true, gradient);
+  const double ratio = model / std::hypot(model, slope_sigma);
+  ASSERT_LT(ratio, 0.5);  // the slope's share dominates
+  EXPECT_NEAR(sloped.z() / plain.z(), ratio, 1e-12);
+  EXPECT_NEAR((sloped.head<2>() - plain.head<2>()).norm(), 0.0, 1e-12);
+  EXPECT_EQ(residual(true, Eigen::Vector2d::Zero()), plain);
 }
 
 TEST(WindowResiduals, ALandmarkGetsItsDepthPriorThenOneFactorPerLaterObservation) {
@@ -795,6 +836,43 @@ TEST(MarginalizeOldestKeyframe, APreviousPriorIsCarriedOn) {
     return (p.J.middleCols(col, 6).transpose() * p.J.middleCols(col, 6)).trace();
   };
   EXPECT_GT(infoOn(*second, w[1].pose), infoOn(*without, w[1].pose));
+}
+
+// With accel_bias_prior_sigma, the first marginalization (no prior yet) carries the prior on the
+// oldest keyframe's accelerometer bias into what the next keyframe keeps, through the IMU
+// factor's bias random walk; with a prior already there (which carries it) it adds nothing,
+// nor without the option.
+TEST(MarginalizeOldestKeyframe, TheFirstPriorCarriesTheAccelerometerBiasPrior) {
+  EstimatorOptions o;
+  SlidingWindow w;
+  Scene s = sceneWindow(&w, o, 4);
+  CalibrationBlocks cal;
+  cal.setExtrinsic(s.T_b_c);
+  WindowResiduals r(o, cal);
+  r.setSigmaNormalized(1.0 / test::kSceneFocal);
+  bool on_map = false;
+  const Eigen::Vector3d b0 = Eigen::Vector3d::Zero();
+  // The information on the accelerometer-bias rows (3-5) of keyframe 1's speed-and-biases block.
+  const auto biasInfo = [&](const LinearizedPrior& p) {
+    const auto it = std::find(p.blocks.begin(), p.blocks.end(), w[1].speed_bias);
+    EXPECT_NE(it, p.blocks.end());
+    const int col = p.tangent_offsets[static_cast<size_t>(it - p.blocks.begin())] + 3;
+    return (p.J.middleCols(col, 3).transpose() * p.J.middleCols(col, 3)).trace();
+  };
+  const auto without = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map);
+  ASSERT_NE(without, nullptr);
+  o.accel_bias_prior_sigma = 0.0;
+  const auto unset = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map, &b0);  // sigma 0: none
+  EXPECT_NEAR(biasInfo(*unset), biasInfo(*without), 1e-9 * biasInfo(*without));
+  o.accel_bias_prior_sigma = 0.05;
+  const auto with = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map, &b0);
+  ASSERT_NE(with, nullptr);
+  // The bias random walk over one keyframe interval is far tighter than 5 cm/s²: keyframe 1's
+  // bias gets nearly all of the prior's information, 1/σ² per axis.
+  EXPECT_NEAR(biasInfo(*with) - biasInfo(*without), 3.0 / (0.05 * 0.05), 0.02 * 3.0 / (0.05 * 0.05));
+  const auto carried = marginalizeOldestKeyframe(w, without, r, cal, o, &on_map, &b0);
+  const auto carried_plain = marginalizeOldestKeyframe(w, without, r, cal, o, &on_map);
+  EXPECT_NEAR(biasInfo(*carried), biasInfo(*carried_plain), 1e-9 * biasInfo(*carried_plain));
 }
 
 // ---- frame refinement -----------------------------------------------------------------------

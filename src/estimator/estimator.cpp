@@ -16,6 +16,7 @@
 #include <rgbdvio/estimator/window_initializer.h>
 #include <rgbdvio/estimator/window_marginalizer.h>
 #include <rgbdvio/estimator/window_problem.h>
+#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -141,6 +142,7 @@ class Estimator::Impl {
   /// A new session has its first pose at `t_state`.
   void beginSession(int64_t t_state) {
     initialized_ = true;
+    accel_bias_prior_ = window_.front().state().accel_bias;
     keyframes_in_session_ = 0;
     health_.startSession(t_state);
     if (stats_.first_pose_t_ns < 0) stats_.first_pose_t_ns = t_state;
@@ -171,6 +173,8 @@ class Estimator::Impl {
   /// The prior holds marginalized map observations: position and heading are observed, so
   /// the gauge is held softly, not reset after each solve.
   bool prior_anchored_to_map_ = false;
+  /// The session's first accelerometer bias, which accel_bias_prior_sigma holds it near.
+  Eigen::Vector3d accel_bias_prior_ = Eigen::Vector3d::Zero();
 
   std::optional<ImuSample> last_imu_;         ///< last accepted sample
   bool previous_frame_in_imu_gap_ = false;    ///< the last frame was placed across an IMU gap
@@ -552,6 +556,12 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   residuals_.addCalibrationBlocks(problem, &pose_manifold_, estimates, T_b_c_calibration_);
   gauge_.fixWithoutPrior(problem, window_, prior_ != nullptr);
   addPriorFactor(problem, prior_);
+  // The session's first keyframe holds the accelerometer-bias prior until its
+  // marginalization puts it into prior_.
+  if (prior_ == nullptr && options_.accel_bias_prior_sigma > 0.0) {
+    problem.AddResidualBlock(new AccelBiasPrior(accel_bias_prior_, options_.accel_bias_prior_sigma), nullptr,
+                             window_[0].speed_bias);
+  }
   addImuFactors(problem, window_, options_);
   addLandmarkFactors(problem, window_, residuals_, &loss);
   bool anchored_to_map = prior_anchored_to_map_;
@@ -575,7 +585,8 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
 }
 
 void Estimator::Impl::marginalizeOldest() {
-  prior_ = marginalizeOldestKeyframe(window_, prior_, residuals_, calibration_, options_, &prior_anchored_to_map_);
+  prior_ = marginalizeOldestKeyframe(window_, prior_, residuals_, calibration_, options_, &prior_anchored_to_map_,
+                                     &accel_bias_prior_);
   const Keyframe& k0 = window_.front();
   const bool settled = 1e-9 * static_cast<double>(k0.t_ns - health_.sessionStart()) >= options_.map_settle_s;
   if (options_.reuse_map && settled) map_reuse_.store(k0, window_, T_b_c_, session_.worldFromSession(), &stats_);

@@ -321,6 +321,8 @@ const std::vector<Option>& table() {
            "a depth edge's bearing and inverse-depth rows each under its own Cauchy loss"),
       number(RGBDVIO_OPTION(depth_edge_loss_scale), positive(), "σ",
              "Cauchy scale of the depth edges' inverse-depth row (split_depth_edges)"),
+      flag(RGBDVIO_OPTION(depth_noise_from_slope),
+           "a depth reading's σ also holds the depth image's slope times the track noise"),
       number(RGBDVIO_OPTION(robust_loss_scale), positive(), "σ", "Cauchy scale on the whitened visual residuals"),
       // ---- IMU ----
       number(RGBDVIO_OPTION(imu_noise.gyro_noise_density), positive(), "rad/s/√Hz", "gyroscope white noise σ_g"),
@@ -339,6 +341,8 @@ const std::vector<Option>& table() {
              "repropagate a preintegration when the accelerometer bias moved more from its linearization point"),
       number(RGBDVIO_OPTION(repropagate_gyro_bias), atLeast(0), "rad/s",
              "repropagate a preintegration when the gyroscope bias moved more from its linearization point"),
+      number(RGBDVIO_OPTION(accel_bias_prior_sigma), atLeast(0), "m/s²",
+             "σ of the prior on each session's first accelerometer bias (0: none)"),
       // ---- time offset, extrinsic ----
       number(RGBDVIO_OPTION(td_s), closed(-0.5, 0.5), "s", "time offset camera − IMU t_d: initial, or fixed"),
       flag(RGBDVIO_OPTION(estimate_td), "estimate t_d online"),

@@ -41,12 +41,13 @@ double medianOf(float* v, int n) {
 
 }  // namespace
 
-double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options) {
-  if (depth.empty() || depth.type() != CV_32FC1) return 0.0;
+DepthReading readDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options) {
+  DepthReading reading;
+  if (depth.empty() || depth.type() != CV_32FC1) return reading;
   const int cu = static_cast<int>(std::lround(uv.x()));
   const int cv_ = static_cast<int>(std::lround(uv.y()));
   const int r = std::clamp(options.window_radius_px, 0, kMaxDepthWindowRadius);
-  if (cu < 0 || cv_ < 0 || cu >= depth.cols || cv_ >= depth.rows) return 0.0;
+  if (cu < 0 || cv_ < 0 || cu >= depth.cols || cv_ >= depth.rows) return reading;
 
   constexpr int kMaxSide = 2 * kMaxDepthWindowRadius + 1;
   const float lo = static_cast<float>(options.min_depth_m);
@@ -75,15 +76,14 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
   });
   // The window counts as (2r+1)² even when clipped by the border, so edge pixels need more support.
   const int full = (2 * r + 1) * (2 * r + 1);
-  if (n == 0 || n < options.min_valid_fraction * full) return 0.0;
+  if (n == 0 || n < options.min_valid_fraction * full) return reading;
   double median = medianOf(values.data(), n);
-  if ((vmax - vmin) > options.max_relative_spread * median) return 0.0;
-  if (options.subpixel_slope && r > 0) {
-    // The plane z = z0 + gx x + gy y through the readings (least squares, centred sums); the
-    // level is the median of the readings less the slope, robust as the plain median is.
+  if ((vmax - vmin) > options.max_relative_spread * median) return reading;
+  if (r > 0) {
+    // The plane z = z0 + gx x + gy y through the readings (least squares, centred sums).
     double sx = 0.0, sy = 0.0, sz = 0.0, sxx = 0.0, syy = 0.0, sxy = 0.0, sxz = 0.0, syz = 0.0;
-    forEachReading([&](float reading, int dx, int dy) {
-      const double x = dx, y = dy, z = reading;
+    forEachReading([&](float z_reading, int dx, int dy) {
+      const double x = dx, y = dy, z = z_reading;
       sx += x;
       sy += y;
       sz += z;
@@ -100,12 +100,17 @@ double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const Dep
     if (det > 1e-9 * (cxx + cyy) * (cxx + cyy)) {
       const double gx = (cyy * cxz - cxy * cyz) / det;
       const double gy = (cxx * cyz - cxy * cxz) / det;
-      int k = 0;
-      forEachReading([&](float z, int x, int y) { values[k++] = static_cast<float>(z - gx * x - gy * y); });
-      median = medianOf(values.data(), n) + gx * (uv.x() - cu) + gy * (uv.y() - cv_);
+      reading.gradient_m_px = Eigen::Vector2d(gx, gy);
+      if (options.subpixel_slope) {
+        // The level is the median of the readings less the slope, robust as the plain median is.
+        int k = 0;
+        forEachReading([&](float z, int x, int y) { values[k++] = static_cast<float>(z - gx * x - gy * y); });
+        median = medianOf(values.data(), n) + gx * (uv.x() - cu) + gy * (uv.y() - cv_);
+      }
     }
   }
-  return median;
+  reading.depth_m = median;
+  return reading;
 }
 
 }  // namespace rgbdvio

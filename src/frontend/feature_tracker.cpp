@@ -426,7 +426,7 @@ FrameFeatures FeatureTracker::track(const RgbdFrame& frame, const Eigen::Matrix3
       }
     }
     if (frame.hasDepth()) {
-      f.depth_m = associateDepth(frame.depth, depthPixel(f), options_.depth);
+      readFeatureDepth(frame.depth, &f);
       if (f.depth_m > 0.0) ++out.num_with_depth;
     }
     out.features.push_back(f);
@@ -475,13 +475,21 @@ void FeatureTracker::refineTracks(const RgbdFrame& frame, FrameFeatures* feature
     f.xy = prev_xy_[i];
     if (depth) {
       const bool had = f.depth_m > 0.0;
-      f.depth_m = associateDepth(frame.depth, depthPixel(f), options_.depth);
+      readFeatureDepth(frame.depth, &f);
       features->num_with_depth += (f.depth_m > 0.0 ? 1 : 0) - (had ? 1 : 0);
     }
   }
   const double ms = msSince(t0);
   features->timing.refine_ms += ms;
   features->timing.total_ms += ms;
+}
+
+void FeatureTracker::readFeatureDepth(const cv::Mat& depth, TrackedFeature* f) const {
+  const DepthReading reading = readDepth(depth, depthPixel(*f), options_.depth);
+  f->depth_m = reading.depth_m;
+  // Per unit of the normalized plane: u = fx x + cx, v = fy y + cy (the distortion's share of
+  // the Jacobian left out).
+  f->depth_gradient_xy = reading.gradient_m_px.cwiseProduct(Eigen::Vector2d(camera_.fx(), camera_.fy()));
 }
 
 Eigen::Vector2d FeatureTracker::depthPixel(const TrackedFeature& f) const {

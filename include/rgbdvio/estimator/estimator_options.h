@@ -105,6 +105,15 @@ struct EstimatorOptions {
   /// depth noise (0.972 at 4 times it) but far worse where it underestimates it (1.631 against
   /// 1.191 for 1), so 1.
   double depth_edge_loss_scale = 1.0;
+  /// A depth reading's σ_z also holds the depth image's slope at it times the track's error:
+  /// a feature tracked δu off reads Z + ∇Z·δu, so σ_z² = σ_depth_noise(Z)² + ∇Zᵀ Σ_τ ∇Z with Σ_τ
+  /// the bearing noise in force (σ_τ, and κ along the sight's motion). For the depth edges and
+  /// the depth priors of free λ. The Kinect's depth error at fr1_rpy's tracks grows from 4 mm
+  /// where the depth image is flat to 29 mm where it falls 10–30 mm per pixel; over the model's
+  /// σ_z it has a robust σ of 2.47, with the slope's share at the run's σ_τ (2.56 px) 1.13.
+  /// Median ATE over twelve conversions 0.0271 → 0.0242 m, over six rendered sequences
+  /// 0.0139 → 0.0119 m (docs/experiments/real_camera.md, "The depth error at the tracks").
+  bool depth_noise_from_slope = true;
   double robust_loss_scale = 1.0;  ///< Cauchy scale on whitened visual residuals
 
   // ---- IMU ----
@@ -128,6 +137,15 @@ struct EstimatorOptions {
   /// linearization point (first-order correction beyond).
   double repropagate_accel_bias = 0.1;
   double repropagate_gyro_bias = 0.01;
+  /// σ (m/s²) of a prior that holds each session's first keyframe's accelerometer bias near the
+  /// value it was initialized with (zero unless the initialization estimated it), carried
+  /// into the marginalization prior with that keyframe; 0: none. A young window that turns
+  /// more than it moves lets the bias trade with gravity and the velocities almost freely: on
+  /// fr1_rpy it reached 2.9 m/s² three keyframes after the first pose and reset the window
+  /// twice. 0.5 m/s² is of the order of a consumer accelerometer's turn-on offset (BMI055:
+  /// ±70 mg at most); with it no conversion of fr1_rpy resets (docs/experiments/real_camera.md,
+  /// "The accelerometer bias at the start").
+  double accel_bias_prior_sigma = 0.5;
 
   // ---- time offset camera − IMU ----
   double td_s = 0.0;  ///< initial (or fixed) t_d

@@ -19,6 +19,7 @@ struct LandmarkObservation {
   Eigen::Vector2d xy = Eigen::Vector2d::Zero();        ///< undistorted normalized
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< normalized units per second
   double depth_m = 0.0;                                ///< 0 = no valid depth
+  Eigen::Vector2d depth_gradient = Eigen::Vector2d::Zero();  ///< TrackedFeature::depth_gradient_xy
 };
 
 /// How λ is determined in the optimization.

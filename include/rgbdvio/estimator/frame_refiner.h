@@ -71,8 +71,8 @@ inline NavState refineFrame(SlidingWindow& window, const FrameFeatures& features
     problem.AddParameterBlock(&lm->inverse_depth, 1);
     problem.SetParameterBlockConstant(&lm->inverse_depth);
     const bool depth_in_range = f.depth_m >= o.min_depth_m && f.depth_m <= o.max_depth_m;
-    residuals.addObservation(ao, depth_in_range ? f.depth_m : 0.0, &loss, pose_i, pose, &lm->inverse_depth,
-                             addTo(problem));
+    residuals.addObservation(ao, depth_in_range ? f.depth_m : 0.0, f.depth_gradient_xy, &loss, pose_i, pose,
+                             &lm->inverse_depth, addTo(problem));
     ++used;
   }
   *num_used = used;

@@ -85,6 +85,7 @@ class SlidingWindow {
       o.xy = f.xy;
       o.velocity = f.velocity_xy_s;
       o.depth_m = f.depth_m >= min_depth_m && f.depth_m <= max_depth_m ? f.depth_m : 0.0;
+      if (o.depth_m > 0.0) o.depth_gradient = f.depth_gradient_xy;
       obs.push_back(o);
       ids.push_back(f.id);
     }

@@ -8,6 +8,7 @@
 #include <rgbdvio/estimator/sliding_window.h>
 #include <rgbdvio/estimator/window_gauge.h>
 #include <rgbdvio/estimator/window_problem.h>
+#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/vision_factors.h>
@@ -48,11 +49,14 @@ class MarginalizationBlocks {
 /// The prior after marginalizing `window`'s oldest keyframe (two keyframes at least) out of
 /// `prior` (null: none yet) and its factors; `anchored_to_map` becomes true when map
 /// observations went into it. Null when nothing touched the oldest keyframe.
+/// `accel_bias_prior` (with accel_bias_prior_sigma, and no `prior` yet): the value the session's
+/// first keyframe's accelerometer bias is held near, which the new prior then carries.
 inline std::shared_ptr<LinearizedPrior> marginalizeOldestKeyframe(const SlidingWindow& window,
                                                                   const std::shared_ptr<LinearizedPrior>& prior,
                                                                   const WindowResiduals& residuals,
                                                                   CalibrationBlocks& calibration,
-                                                                  const EstimatorOptions& o, bool* anchored_to_map) {
+                                                                  const EstimatorOptions& o, bool* anchored_to_map,
+                                                                  const Eigen::Vector3d* accel_bias_prior = nullptr) {
   const Keyframe& k0 = window.front();
   const Keyframe& k1 = window[1];
   double* k0_pose = const_cast<double*>(k0.pose);
@@ -70,6 +74,10 @@ inline std::shared_ptr<LinearizedPrior> marginalizeOldestKeyframe(const SlidingW
   if (prior) {
     keep.emplace_back(new MarginalizationFactor(prior));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior->blocks);
+  }
+  if (!prior && accel_bias_prior != nullptr && o.accel_bias_prior_sigma > 0.0) {
+    keep.emplace_back(new AccelBiasPrior(*accel_bias_prior, o.accel_bias_prior_sigma));
+    marginalizer.addResidualBlock(keep.back().get(), nullptr, {k0_speed_bias});
   }
   if (k1.hasImuFactor()) {
     keep.emplace_back(new ImuFactor(k1.preint, gravityVector(o.g_norm)));

@@ -140,17 +140,28 @@ class WindowResiduals {
 
   /// One observation's factor between the anchor's pose and pose_j: a depth edge when
   /// `depth_m` is given (> 0) and depth edges are used, else a reprojection, under `loss`.
+  /// `depth_gradient`: the depth image's slope at the reading (LandmarkObservation).
   template <typename Add>
-  void addObservation(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss, double* pose_i,
-                      double* pose_j, double* lambda, Add&& add) const {
+  void addObservation(const AnchoredObservation& ao, double depth_m, const Eigen::Vector2d& depth_gradient,
+                      ceres::LossFunction* loss, double* pose_i, double* pose_j, double* lambda, Add&& add) const {
     if (useDepthEdges() && depth_m > 0.0) {
-      addDepthEdge(ao, depth_m, loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic}, add);
+      addDepthEdge(ao, depth_m, slopeSigma(depth_gradient, ao.velocity_j), loss,
+                   {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic}, add);
     } else {
       add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
             return new ReprojectionFactor(ao, noise);
           }),
           loss, {pose_i, pose_j, lambda, calibration_.td, calibration_.extrinsic});
     }
+  }
+
+  /// The σ_z (m) a depth reading owes to the track's error on the depth image's slope, with
+  /// depth_noise_from_slope (else 0): √(∇Zᵀ Σ ∇Z), Σ = σ_τ² I + κ² u̇ u̇ᵀ of the sight (normalized).
+  double slopeSigma(const Eigen::Vector2d& depth_gradient, const Eigen::Vector2d& velocity) const {
+    if (!o_.depth_noise_from_slope) return 0.0;
+    const BearingNoise noise = bearingNoise();
+    const double along = noise.kappa_s * depth_gradient.dot(velocity);
+    return std::sqrt(noise.sigma * noise.sigma * depth_gradient.squaredNorm() + along * along);
   }
 
   /// Every factor of a landmark with an estimate: its depth prior, then one per non-anchor
@@ -161,8 +172,10 @@ class WindowResiduals {
     if (anchor == nullptr) return;
     double* lambda = const_cast<double*>(&lm.inverse_depth);
     if (lm.has_depth_prior) {
-      add(new InverseDepthPrior(lm.anchor().depth_m, o_.depth_noise.sigmaInverseDepth(lm.anchor().depth_m)), nullptr,
-          {lambda, calibration_.depth_scale});
+      const LandmarkObservation& a = lm.anchor();
+      add(new InverseDepthPrior(a.depth_m, o_.depth_noise.sigmaInverseDepth(
+                                               a.depth_m, slopeSigma(a.depth_gradient, a.velocity))),
+          nullptr, {lambda, calibration_.depth_scale});
     }
     double* pose_i = const_cast<double*>(anchor->pose);
     for (size_t k = 1; k < lm.observations.size(); ++k) {
@@ -170,7 +183,7 @@ class WindowResiduals {
       const Keyframe* kf = window.keyframeById(o.keyframe_id);
       if (kf == nullptr) continue;
       const AnchoredObservation ao = anchoredObservation(lm, *anchor, kf->td_reference_s, o.xy, o.velocity);
-      addObservation(ao, o.depth_m, loss, pose_i, const_cast<double*>(kf->pose), lambda, add);
+      addObservation(ao, o.depth_m, o.depth_gradient, loss, pose_i, const_cast<double*>(kf->pose), lambda, add);
     }
   }
 
@@ -191,11 +204,11 @@ class WindowResiduals {
   /// `blocks`: pose_i, pose_j, λ, t_d, T_b_c; add(cost, loss, blocks) gets them with the depth
   /// scale appended where the factor reads it.
   template <typename Add>
-  void addDepthEdge(const AnchoredObservation& ao, double depth_m, ceres::LossFunction* loss,
+  void addDepthEdge(const AnchoredObservation& ao, double depth_m, double slope_sigma_m, ceres::LossFunction* loss,
                     std::vector<double*> blocks, Add&& add) const {
     if (!o_.split_depth_edges) {
       add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
-            return new DepthEdgeFactor(ao, depth_m, noise, o_.depth_noise);
+            return new DepthEdgeFactor(ao, depth_m, noise, o_.depth_noise, slope_sigma_m);
           }),
           loss, blocks);
       return;
@@ -203,7 +216,7 @@ class WindowResiduals {
     blocks.push_back(calibration_.depth_scale);
     add(withBearingNoise(ao, [&](const auto& noise) -> ceres::CostFunction* {
           return new RobustDepthEdgeFactor(ao, depth_m, noise, o_.depth_noise, o_.robust_loss_scale,
-                                           o_.depth_edge_loss_scale);
+                                           o_.depth_edge_loss_scale, slope_sigma_m);
         }),
         nullptr, blocks);
   }

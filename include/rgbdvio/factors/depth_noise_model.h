@@ -45,6 +45,10 @@ struct DepthNoiseModel {
   }
 
   double sigmaInverseDepth(double z) const { return sigmaDepth(z) / (z * z); }
+  /// With a further independent error of σ `extra_sigma_z` (m) in the reading; 0: none.
+  double sigmaInverseDepth(double z, double extra_sigma_z) const {
+    return extra_sigma_z > 0.0 ? std::hypot(sigmaDepth(z), extra_sigma_z) / (z * z) : sigmaInverseDepth(z);
+  }
 
   void validate() const {
     const auto positive = [](double v, const char* name) {

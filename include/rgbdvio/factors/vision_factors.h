@@ -61,11 +61,12 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> 
  public:
   /// `depth_j_m`: the depth measured at the feature in keyframe j; σx = σy = Z_j σ_τ / f,
   /// σ_λ = noise.sigmaInverseDepth(Z_j).
+  /// `extra_sigma_z_m`: a further error of the reading beyond `noise` (σ_z, metres; 0: none).
   DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
-                  const DepthNoiseModel& noise);
+                  const DepthNoiseModel& noise, double extra_sigma_z_m = 0.0);
   /// The bearing's Σ^(-1/2) in normalized-plane units (bearingSqrtInformation); X, Y's is it / Z_j.
   DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Eigen::Matrix2d& sqrt_info,
-                  const DepthNoiseModel& noise);
+                  const DepthNoiseModel& noise, double extra_sigma_z_m = 0.0);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -89,11 +90,14 @@ class DepthEdgeFactor final : public ceres::SizedCostFunction<3, 7, 7, 1, 1, 7> 
 /// block instead of two: the landmark is carried through the poses once.
 class RobustDepthEdgeFactor final : public ceres::SizedCostFunction<4, 7, 7, 1, 1, 7, 1> {
  public:
+  /// `extra_sigma_z_m`: a further error of the reading beyond `noise` (σ_z, metres; 0: none).
   RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
-                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
+                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale,
+                        double extra_sigma_z_m = 0.0);
   /// The bearing's Σ^(-1/2) in normalized-plane units (bearingSqrtInformation).
   RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, const Eigen::Matrix2d& sqrt_info,
-                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale);
+                        const DepthNoiseModel& noise, double bearing_loss_scale, double depth_loss_scale,
+                        double extra_sigma_z_m = 0.0);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -201,18 +205,19 @@ inline bool InverseDepthPrior::Evaluate(double const* const* parameters, double*
 }
 
 inline DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m, double sigma_normalized,
-                                        const DepthNoiseModel& noise)
+                                        const DepthNoiseModel& noise, double extra_sigma_z_m)
     : obs_(obs),
       depth_j_(depth_j_m),
       sqrt_info_xy_(Eigen::Matrix2d::Identity() * (1.0 / (depth_j_m * sigma_normalized))),
-      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m, extra_sigma_z_m)) {}
 
 inline DepthEdgeFactor::DepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
-                                        const Eigen::Matrix2d& sqrt_info, const DepthNoiseModel& noise)
+                                        const Eigen::Matrix2d& sqrt_info, const DepthNoiseModel& noise,
+                                        double extra_sigma_z_m)
     : obs_(obs),
       depth_j_(depth_j_m),
       sqrt_info_xy_(sqrt_info / depth_j_m),
-      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)) {}
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m, extra_sigma_z_m)) {}
 
 inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double td = parameters[3][0];
@@ -236,17 +241,19 @@ inline bool DepthEdgeFactor::Evaluate(double const* const* parameters, double* r
 
 inline RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
                                                     double sigma_normalized, const DepthNoiseModel& noise,
-                                                    double bearing_loss_scale, double depth_loss_scale)
+                                                    double bearing_loss_scale, double depth_loss_scale,
+                                                    double extra_sigma_z_m)
     : RobustDepthEdgeFactor(obs, depth_j_m, Eigen::Matrix2d::Identity() * (1.0 / sigma_normalized), noise,
-                            bearing_loss_scale, depth_loss_scale) {}
+                            bearing_loss_scale, depth_loss_scale, extra_sigma_z_m) {}
 
 inline RobustDepthEdgeFactor::RobustDepthEdgeFactor(const AnchoredObservation& obs, double depth_j_m,
                                                     const Eigen::Matrix2d& sqrt_info, const DepthNoiseModel& noise,
-                                                    double bearing_loss_scale, double depth_loss_scale)
+                                                    double bearing_loss_scale, double depth_loss_scale,
+                                                    double extra_sigma_z_m)
     : obs_(obs),
       inverse_depth_j_(1.0 / depth_j_m),
       sqrt_info_xy_(sqrt_info),
-      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m)),
+      inv_sigma_lambda_(1.0 / noise.sigmaInverseDepth(depth_j_m, extra_sigma_z_m)),
       bearing_b_(bearing_loss_scale > 0.0 ? bearing_loss_scale * bearing_loss_scale : 0.0),
       depth_b_(depth_loss_scale > 0.0 ? depth_loss_scale * depth_loss_scale : 0.0) {}
 

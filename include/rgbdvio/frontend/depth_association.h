@@ -30,8 +30,22 @@ struct DepthAssociationOptions {
 /// The largest window_radius_px accepted (the median buffer is fixed-size, no allocation).
 inline constexpr int kMaxDepthWindowRadius = 4;
 
-/// Robust depth (metres) at pixel uv of a CV_32FC1 depth image (0 or NaN = no reading), or 0
-/// when refused. Options are not re-validated here (hot path); validate them once.
-double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options);
+/// A feature's depth and the depth image's slope where it was read.
+struct DepthReading {
+  double depth_m = 0.0;  ///< 0 = refused
+  /// ∂Z/∂u, ∂Z/∂v of the window's least-squares plane (metres per pixel); zero when refused or
+  /// without a plane (a single reading, or readings on one line). A feature tracked δu off
+  /// reads Z + ∇Z·δu: on a slanted surface the track's error becomes a depth error.
+  Eigen::Vector2d gradient_m_px = Eigen::Vector2d::Zero();
+};
+
+/// Robust depth at pixel uv of a CV_32FC1 depth image (0 or NaN = no reading), with the
+/// window's slope. Options are not re-validated here (hot path); validate them once.
+DepthReading readDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options);
+
+/// readDepth's depth alone (metres), or 0 when refused.
+inline double associateDepth(const cv::Mat& depth, const Eigen::Vector2d& uv, const DepthAssociationOptions& options) {
+  return readDepth(depth, uv, options).depth_m;
+}
 
 }  // namespace rgbdvio

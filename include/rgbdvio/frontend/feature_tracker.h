@@ -126,6 +126,9 @@ struct TrackedFeature {
   Eigen::Vector2d velocity_px_s = Eigen::Vector2d::Zero();  ///< d(uv)/dt; zero on a new feature
   Eigen::Vector2d velocity_xy_s = Eigen::Vector2d::Zero();  ///< d(xy)/dt (for time-offset estimation)
   double depth_m = 0.0;                                     ///< robust depth from the aligned depth image; 0 = none
+  /// The depth image's slope at the reading, ∂Z/∂(x, y) in metres per unit of the normalized
+  /// plane (DepthReading::gradient_m_px times fx, fy); zero without a reading.
+  Eigen::Vector2d depth_gradient_xy = Eigen::Vector2d::Zero();
 };
 
 /// Wall-clock time of each stage of one track() call (std::chrono::steady_clock), milliseconds.
@@ -199,6 +202,8 @@ class FeatureTracker {
   void refineAgainstTemplates(std::vector<cv::Point2f>& pts, int min_length, FrameFeatures& out);
   /// Where the depth image saw the feature (depth_time_offset_s, rolling_shutter_readout_s).
   Eigen::Vector2d depthPixel(const TrackedFeature& f) const;
+  /// f's depth_m and depth_gradient_xy from the depth image, read at depthPixel(f).
+  void readFeatureDepth(const cv::Mat& depth, TrackedFeature* f) const;
   /// Keeps entries i with keep_[i] != 0 in every per-track array, in order.
   void compact();
 
