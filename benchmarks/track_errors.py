@@ -48,16 +48,8 @@ import cv2
 import numpy as np
 
 from calibration_yaml import yaml_matrix, yaml_scalar
-from trajectory_math import interpolate_pose
-
-
-def exp_so3(r):
-    a = np.linalg.norm(r)
-    if a < 1e-12:
-        return np.eye(3)
-    k = r / a
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+from depth_images import DepthImages
+from trajectory_math import exp_so3, interpolate_pose
 
 
 def stats(e):
@@ -310,20 +302,7 @@ def main():
     tracks = tracks[order]
     if args.frame_fit > 0:
         print(frame_fits(tracks, T_w_c, fx, fy, args.frame_fit))
-    depth_cache = {}
-
-    def edge_at(t_ns, u, v):
-        if t_ns not in depth_cache:
-            f = os.path.join(d, "depth0", "data", f"{t_ns}.png")
-            depth_cache.clear()
-            depth_cache[t_ns] = cv2.imread(f, cv2.IMREAD_UNCHANGED) / depth_scale if os.path.exists(f) else None
-        Z = depth_cache[t_ns]
-        if Z is None:
-            return False
-        iu, iv = int(round(u)), int(round(v))
-        w = Z[max(iv - 2, 0):iv + 3, max(iu - 2, 0):iu + 3]
-        w = w[w > 0]
-        return len(w) > 0 and (w.max() - w.min()) > 0.1 * np.median(w)
+    depth = DepthImages(d, depth_scale)
 
     rec = []  # t_ns, length, err_px, inc_px, radius, row third, edge, keyframe, step
     pose_cache = {}
@@ -340,7 +319,7 @@ def main():
             continue
         R0, c0 = P
         P_w = R0 @ (np.array([obs[k0, 5], obs[k0, 6], 1.0]) * obs[k0, 7]) + c0
-        edge = edge_at(t0, obs[k0, 3], obs[k0, 4])
+        edge = depth.at_edge(t0, obs[k0, 3], obs[k0, 4])
         prev_e = np.zeros(2)
         for k in range(k0 + 1, len(obs)):
             t = int(obs[k, 0])

@@ -12,6 +12,16 @@ def rotation_matrix(q):
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
+def exp_so3(r):
+    """The rotation matrix of a rotation vector r (radians)."""
+    a = np.linalg.norm(r)
+    if a < 1e-12:
+        return np.eye(3)
+    k = r / a
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
 def umeyama(src, dst, with_scale):
     """R, t, s minimising |dst - (s R src + t)| over point rows (Umeyama 1991)."""
     ms, md = src.mean(0), dst.mean(0)
