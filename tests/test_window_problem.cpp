@@ -694,13 +694,22 @@ struct MargCase {
   CalibrationBlocks cal;
   Scene scene;
   std::unique_ptr<WindowResiduals> residuals;
-  explicit MargCase(const EstimatorOptions& options) : o(options) {
-    scene = sceneWindow(&w, o, 3);
+  explicit MargCase(const EstimatorOptions& options, int keyframes = 3) : o(options) {
+    scene = sceneWindow(&w, o, keyframes);
     cal.setExtrinsic(scene.T_b_c);
     residuals = std::make_unique<WindowResiduals>(o, cal);
     residuals->setSigmaNormalized(1.0 / test::kSceneFocal);
   }
 };
+
+// The information a prior holds on `dim` tangent coordinates of `block` from `first` on:
+// the trace of that diagonal block of JᵀJ.
+double informationOn(const LinearizedPrior& p, const double* block, int first, int dim) {
+  const auto it = std::find(p.blocks.begin(), p.blocks.end(), block);
+  EXPECT_NE(it, p.blocks.end());
+  const int col = p.tangent_offsets[static_cast<size_t>(it - p.blocks.begin())] + first;
+  return (p.J.middleCols(col, dim).transpose() * p.J.middleCols(col, dim)).trace();
+}
 
 }  // namespace
 
@@ -809,33 +818,23 @@ TEST(MarginalizeOldestKeyframe, MapObservationsAnchorThePriorToTheMap) {
 TEST(MarginalizeOldestKeyframe, APreviousPriorIsCarriedOn) {
   // Marginalize k0, remove it, marginalize k1 (the new oldest) with that prior: the second
   // prior keeps nothing of k0 or k1, and its information includes the first prior's.
-  EstimatorOptions o;
-  SlidingWindow w;
-  Scene s = sceneWindow(&w, o, 4);
-  CalibrationBlocks cal;
-  cal.setExtrinsic(s.T_b_c);
-  WindowResiduals r(o, cal);
-  r.setSigmaNormalized(1.0 / test::kSceneFocal);
+  MargCase c{EstimatorOptions{}, 4};
+  SlidingWindow& w = c.w;
   bool on_map = false;
-  const auto first = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map);
+  const auto first = marginalizeOldestKeyframe(w, nullptr, *c.residuals, c.cal, c.o, &on_map);
   ASSERT_NE(first, nullptr);
   const double* k1_pose = w[1].pose;
-  w.removeOldest(s.T_b_c, DepthPolicy(o), 1.0);
+  w.removeOldest(c.scene.T_b_c, DepthPolicy(c.o), 1.0);
   ASSERT_EQ(w.front().pose, k1_pose);
-  const auto second = marginalizeOldestKeyframe(w, first, r, cal, o, &on_map);
+  const auto second = marginalizeOldestKeyframe(w, first, *c.residuals, c.cal, c.o, &on_map);
   ASSERT_NE(second, nullptr);
   EXPECT_FALSE(contains(second->blocks, k1_pose));
   EXPECT_TRUE(contains(second->blocks, w[1].pose));
   EXPECT_TRUE(contains(second->blocks, w[1].speed_bias));
-  const auto without = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map);
+  const auto without = marginalizeOldestKeyframe(w, nullptr, *c.residuals, c.cal, c.o, &on_map);
   ASSERT_NE(without, nullptr);
   // The first prior adds information on what both keep: the new oldest keyframe's pose.
-  const auto infoOn = [](const LinearizedPrior& p, const double* block) {
-    const auto it = std::find(p.blocks.begin(), p.blocks.end(), block);
-    const int col = p.tangent_offsets[static_cast<size_t>(it - p.blocks.begin())];
-    return (p.J.middleCols(col, 6).transpose() * p.J.middleCols(col, 6)).trace();
-  };
-  EXPECT_GT(infoOn(*second, w[1].pose), infoOn(*without, w[1].pose));
+  EXPECT_GT(informationOn(*second, w[1].pose, 0, 6), informationOn(*without, w[1].pose, 0, 6));
 }
 
 // With accel_bias_prior_sigma, the first marginalization (no prior yet) carries the prior on the
@@ -843,35 +842,25 @@ TEST(MarginalizeOldestKeyframe, APreviousPriorIsCarriedOn) {
 // factor's bias random walk; with a prior already there (which carries it) it adds nothing,
 // nor without the option.
 TEST(MarginalizeOldestKeyframe, TheFirstPriorCarriesTheAccelerometerBiasPrior) {
-  EstimatorOptions o;
-  SlidingWindow w;
-  Scene s = sceneWindow(&w, o, 4);
-  CalibrationBlocks cal;
-  cal.setExtrinsic(s.T_b_c);
-  WindowResiduals r(o, cal);
-  r.setSigmaNormalized(1.0 / test::kSceneFocal);
+  MargCase c{EstimatorOptions{}, 4};
+  EstimatorOptions& o = c.o;
   bool on_map = false;
   const Eigen::Vector3d b0 = Eigen::Vector3d::Zero();
   // The information on the accelerometer-bias rows (3-5) of keyframe 1's speed-and-biases block.
-  const auto biasInfo = [&](const LinearizedPrior& p) {
-    const auto it = std::find(p.blocks.begin(), p.blocks.end(), w[1].speed_bias);
-    EXPECT_NE(it, p.blocks.end());
-    const int col = p.tangent_offsets[static_cast<size_t>(it - p.blocks.begin())] + 3;
-    return (p.J.middleCols(col, 3).transpose() * p.J.middleCols(col, 3)).trace();
-  };
-  const auto without = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map);
+  const auto biasInfo = [&](const LinearizedPrior& p) { return informationOn(p, c.w[1].speed_bias, 3, 3); };
+  const auto without = marginalizeOldestKeyframe(c.w, nullptr, *c.residuals, c.cal, o, &on_map);
   ASSERT_NE(without, nullptr);
   o.accel_bias_prior_sigma = 0.0;
-  const auto unset = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map, &b0);  // sigma 0: none
+  const auto unset = marginalizeOldestKeyframe(c.w, nullptr, *c.residuals, c.cal, o, &on_map, &b0);  // none
   EXPECT_NEAR(biasInfo(*unset), biasInfo(*without), 1e-9 * biasInfo(*without));
   o.accel_bias_prior_sigma = 0.05;
-  const auto with = marginalizeOldestKeyframe(w, nullptr, r, cal, o, &on_map, &b0);
+  const auto with = marginalizeOldestKeyframe(c.w, nullptr, *c.residuals, c.cal, o, &on_map, &b0);
   ASSERT_NE(with, nullptr);
   // The bias random walk over one keyframe interval is far tighter than 5 cm/s²: keyframe 1's
   // bias gets nearly all of the prior's information, 1/σ² per axis.
   EXPECT_NEAR(biasInfo(*with) - biasInfo(*without), 3.0 / (0.05 * 0.05), 0.02 * 3.0 / (0.05 * 0.05));
-  const auto carried = marginalizeOldestKeyframe(w, without, r, cal, o, &on_map, &b0);
-  const auto carried_plain = marginalizeOldestKeyframe(w, without, r, cal, o, &on_map);
+  const auto carried = marginalizeOldestKeyframe(c.w, without, *c.residuals, c.cal, o, &on_map, &b0);
+  const auto carried_plain = marginalizeOldestKeyframe(c.w, without, *c.residuals, c.cal, o, &on_map);
   EXPECT_NEAR(biasInfo(*carried), biasInfo(*carried_plain), 1e-9 * biasInfo(*carried_plain));
 }
 

@@ -201,8 +201,9 @@ class WindowResiduals {
   /// dr_kj for an observation with depth, handed to add(cost, loss): the paper's one 3-d factor
   /// under `loss`, or (option split_depth_edges) the factor that puts its bearing rows under the
   /// visual Cauchy and its depth row under its own (depth_edge_loss_scale), with no loss outside.
-  /// `blocks`: pose_i, pose_j, λ, t_d, T_b_c; add(cost, loss, blocks) gets them with the depth
-  /// scale appended where the factor reads it.
+  /// `slope_sigma_m`: the reading's σ_z beyond the depth noise model (slopeSigma). `blocks`:
+  /// pose_i, pose_j, λ, t_d, T_b_c; add(cost, loss, blocks) gets them with the depth scale
+  /// appended where the factor reads it.
   template <typename Add>
   void addDepthEdge(const AnchoredObservation& ao, double depth_m, double slope_sigma_m, ceres::LossFunction* loss,
                     std::vector<double*> blocks, Add&& add) const {
