@@ -1,7 +1,9 @@
 """Fields of the project's calibration.yaml (OpenCV matrices and scalars), read without a YAML
 library, for the benchmark scripts."""
+import os
 import re
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -20,3 +22,23 @@ def yaml_scalar(text, key):
     if not m:
         sys.exit(f"calibration.yaml: no {key}")
     return float(m.group(1))
+
+
+def sequence_camera(sequence_dir, turn_rotation=np.eye(3)):
+    """A sequence folder's camera (fx, fy, cx, cy, width, height, depth_scale) and T_b_c (R_b_c
+    made orthonormal, then turned by `turn_rotation` in the camera frame: R_b_c <- R_b_c turn)
+    from its calibration.yaml."""
+    cal = open(os.path.join(sequence_dir, "calibration.yaml")).read()
+    R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
+    U, _, Vt = np.linalg.svd(R_b_c)
+    return SimpleNamespace(
+        fx=yaml_scalar(cal, "fx"), fy=yaml_scalar(cal, "fy"), cx=yaml_scalar(cal, "cx"), cy=yaml_scalar(cal, "cy"),
+        width=yaml_scalar(cal, "image_width"), height=yaml_scalar(cal, "image_height"),
+        depth_scale=yaml_scalar(cal, "depth_scale"), R_b_c=U @ Vt @ turn_rotation,
+        p_b_c=yaml_matrix(cal, "extrinsicTranslation"))
+
+
+def ground_truth_rows(sequence_dir):
+    """The rows (t, p, q(x, y, z, w)) of a sequence folder's groundtruth.tum."""
+    return np.array([[float(x) for x in row.split()] for row in open(os.path.join(sequence_dir, "groundtruth.tum"))
+                     if row.strip() and not row.startswith("#")])

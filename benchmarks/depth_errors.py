@@ -30,12 +30,11 @@ Printed:
 - readings at a depth discontinuity (5 x 5 span > 10 % of the depth in the depth image).
 """
 import argparse
-import os
 import sys
 
 import numpy as np
 
-from calibration_yaml import yaml_matrix, yaml_scalar
+from calibration_yaml import ground_truth_rows, sequence_camera
 from depth_images import DepthImages
 from trajectory_math import exp_so3, interpolate_pose
 
@@ -83,16 +82,10 @@ def main():
     args = ap.parse_args()
     sigma_z = noise_model(args.noise)
     d = args.sequence
-    cal = open(os.path.join(d, "calibration.yaml")).read()
-    W, H = yaml_scalar(cal, "image_width"), yaml_scalar(cal, "image_height")
-    fx, fy = yaml_scalar(cal, "fx"), yaml_scalar(cal, "fy")
-    R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
-    U, _, Vt = np.linalg.svd(R_b_c)
-    R_b_c = U @ Vt @ exp_so3(np.radians([float(x) for x in args.rotvec_deg.split(",")]))
-    p_b_c = yaml_matrix(cal, "extrinsicTranslation")
-    depth_scale = yaml_scalar(cal, "depth_scale")
-    gt = np.array([[float(x) for x in row.split()] for row in open(os.path.join(d, "groundtruth.tum"))
-                   if row.strip() and not row.startswith("#")])
+    camera = sequence_camera(d, exp_so3(np.radians([float(x) for x in args.rotvec_deg.split(",")])))
+    W, H, fx, fy = camera.width, camera.height, camera.fx, camera.fy
+    R_b_c, p_b_c, depth_scale = camera.R_b_c, camera.p_b_c, camera.depth_scale
+    gt = ground_truth_rows(d)
 
     pose_cache = {}
 

@@ -47,7 +47,7 @@ import sys
 import cv2
 import numpy as np
 
-from calibration_yaml import yaml_matrix, yaml_scalar
+from calibration_yaml import ground_truth_rows, sequence_camera
 from depth_images import DepthImages
 from trajectory_math import exp_so3, interpolate_pose
 
@@ -258,16 +258,11 @@ def main():
                     help="fit each frame's time shift within +-MS ms, and its rotation (see above)")
     args = ap.parse_args()
     d = args.sequence
-    cal = open(os.path.join(d, "calibration.yaml")).read()
-    fx, fy, cx, cy = (yaml_scalar(cal, k) for k in ("fx", "fy", "cx", "cy"))
-    W, H = yaml_scalar(cal, "image_width"), yaml_scalar(cal, "image_height")
-    R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
-    U, _, Vt = np.linalg.svd(R_b_c)
-    R_b_c = U @ Vt @ exp_so3(np.radians([float(x) for x in args.rotvec_deg.split(",")]))
-    p_b_c = yaml_matrix(cal, "extrinsicTranslation")
-    depth_scale = yaml_scalar(cal, "depth_scale")
-    gt = np.array([[float(x) for x in line.split()] for line in open(os.path.join(d, "groundtruth.tum"))
-                   if line.strip() and not line.startswith("#")])
+    camera = sequence_camera(d, exp_so3(np.radians([float(x) for x in args.rotvec_deg.split(",")])))
+    fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
+    W, H = camera.width, camera.height
+    R_b_c, p_b_c, depth_scale = camera.R_b_c, camera.p_b_c, camera.depth_scale
+    gt = ground_truth_rows(d)
 
     def T_w_c(t_ns):
         t = 1e-9 * t_ns
