@@ -21,13 +21,20 @@ Printed:
 - by depth, against the model's σ_z at that depth;
 - the error against the track's first sight instead (e_k - e_0 plus what the pose transfer
   adds: what dr_kj sees when λ is fixed at the anchor's depth);
+- the correlation of e/σ between a track's readings k sights apart (how long an error lasts);
 - the share of the error shared within a frame: each frame's median relative error e/z (a
   frame-wide scale or offset error, which every dr_kj of that frame then pulls the same way)
   against the spread the per-reading noise alone would give it;
 - the relative error by image cell (a fixed pattern over the image, as a depth camera's
-  unmodelled distortion gives) and by the camera's rotation rate (a depth captured at
-  another time than its colour);
-- readings at a depth discontinuity (5 x 5 span > 10 % of the depth in the depth image).
+  unmodelled distortion gives) and by the camera's rotation rate;
+- a lookup time (per frame, against the same fit on shuffled readings, and constant, with a
+  share varying with the row): what a depth captured at another time than its colour explains;
+- by the depth image's slope at the reading (its 5 x 5 least-squares plane), and the
+  registration shift δ in e ≈ ∇Z·δ (a depth image registered off its colour image);
+- with --slope-px, the same over the model with the slope's share, √(σ_z² + (|∇Z| σ_u)²);
+- against the plane at the reading where the reference point projects (Z + ∇Z·(π(P) − x));
+- by the window's relative spread, and at depth discontinuities (5 x 5 span > 10 % of the
+  depth) against elsewhere.
 """
 import argparse
 import sys
@@ -112,7 +119,7 @@ def main():
     starts = np.flatnonzero(np.r_[True, ids[1:] != ids[:-1]])
     ends = np.r_[starts[1:], len(ids)]
 
-    rec = []  # t, z_ref, Z, e, e_vs_first, u, v, u_dot, v_dot, track, x_ref - x, y_ref - y
+    rec = []  # t, z_ref, e, e_vs_first, u, v, u_dot, v_dot, track, x_ref - x, y_ref - y
     for s, e_ in zip(starts, ends):
         obs = tracks[s:e_]
         if len(obs) < args.min_sights:
@@ -130,7 +137,8 @@ def main():
         ref = np.median(placed, axis=0)
         first = placed[0]
         for o, (R, c) in zip(obs, cams):
-            z = (R.T @ (ref - c))[2]
+            p_ref = R.T @ (ref - c)
+            z = p_ref[2]
             z0 = (R.T @ (first - c))[2]
             if z <= 0.1:
                 continue
@@ -141,13 +149,12 @@ def main():
                 pa, pb = a[0].T @ (ref - a[1]), b[0].T @ (ref - b[1])
                 if pa[2] > 0.1 and pb[2] > 0.1:
                     vel = (np.array([fx, fy]) * (pb[:2] / pb[2] - pa[:2] / pa[2])) / 0.01
-            p_ref = R.T @ (ref - c)
-            rec.append((o[0], z, o[7], o[7] - z, o[7] - z0, o[3], o[4], vel[0], vel[1], o[1],
+            rec.append((o[0], z, o[7] - z, o[7] - z0, o[3], o[4], vel[0], vel[1], o[1],
                         p_ref[0] / p_ref[2] - o[5], p_ref[1] / p_ref[2] - o[6]))
     if not rec:
         sys.exit("no track with enough depth readings inside the ground truth")
     r = np.array(rec)
-    t, z, Z, e, e_first, u, v, vu, vv, track, dx, dy = r.T
+    t, z, e, e_first, u, v, vu, vv, track, dx, dy = r.T
     sig = sigma_z(z)
     print(f"tracks with >= {args.min_sights} depth sights: {len(set(tracks[:, 1].astype(int)))} tracks read, "
           f"{len(r)} readings compared; noise model {args.noise}")
@@ -167,7 +174,6 @@ def main():
     # track's readings k sights apart (the readings of one track are in time order). Errors
     # that persist make the depth edges of one landmark count one error many times.
     w = np.clip(e / sig, -5, 5)
-    same = track[1:] == track[:-1]
     corr = []
     for k in (1, 2, 4, 8):
         m = (track[k:] == track[:-k])
@@ -175,7 +181,6 @@ def main():
             a, b = w[:-k][m], w[k:][m]
             corr.append(f"{k} {np.corrcoef(a, b)[0, 1]:+.2f} ({int(m.sum())})")
     print("correlation of e/sigma (clipped at 5) between a track's readings k sights apart: " + ", ".join(corr))
-    del same
 
     # The share of the error that a frame's readings have in common.
     rel = e / z
@@ -232,17 +237,26 @@ def main():
         (gx, gy, _), *_ = np.linalg.lstsq(A, w[ys, xs], rcond=None)
         return np.array([gx, gy])
 
-    order = np.argsort(t, kind="stable")
+    # One pass over the depth images in time order: the discontinuity, the slope and the 5 x 5
+    # window's spread (max - min over the median of its readings, which the front end refuses
+    # above tracker.depth.max_relative_spread, 0.08 by default) at each reading.
     edge = np.zeros(len(t), bool)
     grad = np.full((len(t), 2), np.nan)
-    for i in order:
+    spread = np.full(len(t), np.nan)
+    for i in np.argsort(t, kind="stable"):
         edge[i] = depth.at_edge(int(t[i]), u[i], v[i])
         grad[i] = gradient_at(int(t[i]), u[i], v[i])
-    # The same per frame: a depth image whose capture time jitters against its colour frame's
-    # reads each frame's features τ_k late; fitted per frame (>= 15 readings with |g| > 5 mm/s),
-    # with the variance it explains there, against the same fit on frames of shuffled readings.
-    gg = grad[:, 0] * vu + grad[:, 1] * vv
-    okf = np.isfinite(gg) & ~edge & (np.abs(e) < 5 * robust_sigma(e)) & (np.abs(gg) > 0.005)
+        w = depth.window(int(t[i]), u[i], v[i])
+        w = w[w > 0] if w is not None else []
+        if len(w):
+            spread[i] = (w.max() - w.min()) / np.median(w)
+    # ∇Z·u̇ (m/s): what a depth read τ late is off by, per second of τ.
+    g = grad[:, 0] * vu + grad[:, 1] * vv
+    # A depth read at the wrong time, per frame: a depth image whose capture time jitters
+    # against its colour frame's reads each frame's features τ_k late. Fitted per frame (>= 15
+    # readings with |g| > 5 mm/s), with the variance it explains there, against the same fit on
+    # frames of shuffled readings.
+    okf = np.isfinite(g) & ~edge & (np.abs(e) < 5 * robust_sigma(e)) & (np.abs(g) > 0.005)
     rng = np.random.default_rng(1)
     for label, ee in (("per frame", e), ("per frame, readings shuffled among frames", None)):
         taus, before, after = [], 0.0, 0.0
@@ -255,10 +269,10 @@ def main():
             idx = idx[okf[idx]]
             if len(idx) < 15:
                 continue
-            tk = np.dot(src[idx], gg[idx]) / np.dot(gg[idx], gg[idx])
+            tk = np.dot(src[idx], g[idx]) / np.dot(g[idx], g[idx])
             taus.append(tk)
             before += np.sum(src[idx] ** 2)
-            after += np.sum((src[idx] - tk * gg[idx]) ** 2)
+            after += np.sum((src[idx] - tk * g[idx]) ** 2)
         if taus:
             taus = np.array(taus) * 1000
             print(f"the depth lookup's time {label} ({len(taus)} frames): tau_k median {np.median(taus):+.2f} ms, "
@@ -267,7 +281,6 @@ def main():
     # will be at, Z(uv + u̇ τ) ≈ Z + τ ∇Z·u̇. Least squares of e on g = ∇Z·u̇ (m/s) over the
     # readings off discontinuities with |e| < 5 robust σ, and with τ varying linearly with the
     # row (a readout time the lookup gets wrong).
-    g = grad[:, 0] * vu + grad[:, 1] * vv
     ok = np.isfinite(g) & ~edge & (np.abs(e) < 5 * robust_sigma(e))
     if ok.sum() > 100:
         tau = np.dot(e[ok], g[ok]) / np.dot(g[ok], g[ok])
@@ -281,11 +294,15 @@ def main():
     # A track's pixel error δu reads the depth of a neighbouring surface point, Z + ∇Z·δu:
     # on a slanted surface the depth error grows with the depth image's slope.
     slope = np.hypot(grad[:, 0], grad[:, 1])
+
+    def by_slope(err, sigma):
+        for lo, hi in ((0, 0.001), (0.001, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, 1e9)):
+            m = np.isfinite(slope) & (slope >= lo) & (slope < hi)
+            if m.sum() >= 20:
+                print(line(f"{1000 * lo:g}-{f'{1000 * hi:g}' if hi < 1e9 else ''} mm/px", err[m], sigma[m]))
+
     print("by the depth image's slope at the reading (|grad Z|, the 5 x 5 window's plane):")
-    for lo, hi in ((0, 0.001), (0.001, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, 1e9)):
-        m = np.isfinite(slope) & (slope >= lo) & (slope < hi)
-        if m.sum() >= 20:
-            print(line(f"{1000 * lo:g}-{f'{1000 * hi:g}' if hi < 1e9 else ''} mm/px", e[m], sig[m]))
+    by_slope(e, sig)
     # The depth image registered a shift δ off the colour image: e ≈ ∇Z·δ at every reading, a
     # bias along the slope that no noise model averages out. Least squares over the readings
     # off discontinuities with |e| < 5 robust σ, by image third (a registration that is off
@@ -300,37 +317,22 @@ def main():
             A = grad[m]
             delta, *_ = np.linalg.lstsq(A, e[m], rcond=None)
             explained = 1 - np.sum((e[m] - A @ delta) ** 2) / np.sum(e[m] ** 2)
-            print(f"  depth registration shift (e ~ grad Z . delta), {name}: delta ({delta[0]:+.2f}, {delta[1]:+.2f}) px, "
-                  f"explains {100 * explained:.1f} % of sum e^2 ({int(m.sum())} readings)")
+            print(f"  depth registration shift (e ~ grad Z . delta), {name}: "
+                  f"delta ({delta[0]:+.2f}, {delta[1]:+.2f}) px, explains {100 * explained:.1f} % of sum e^2 "
+                  f"({int(m.sum())} readings)")
     if args.slope_px > 0:
         # The model with the slope's share: σ² = σ_z(z)² + (|∇Z| σ_u)², σ_u = --slope-px.
         sig_slope = np.sqrt(sig ** 2 + (np.nan_to_num(slope) * args.slope_px) ** 2)
         print(f"with the slope's share (sigma_u {args.slope_px:g} px):")
         print(line("all", e, sig_slope))
-        for lo, hi in ((0, 0.001), (0.001, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, 1e9)):
-            m = np.isfinite(slope) & (slope >= lo) & (slope < hi)
-            if m.sum() >= 20:
-                print(line(f"{1000 * lo:g}-{f'{1000 * hi:g}' if hi < 1e9 else ''} mm/px", e[m], sig_slope[m]))
-    # The 5 x 5 window's spread (max - min over the median of its readings), which the front end
-    # refuses above tracker.depth.max_relative_spread (0.08 by default).
-    spread = np.full(len(t), np.nan)
-    for i in order:
-        w = depth.window(int(t[i]), u[i], v[i])
-        if w is None:
-            continue
-        w = w[w > 0]
-        if len(w):
-            spread[i] = (w.max() - w.min()) / np.median(w)
+        by_slope(e, sig_slope)
     # Against the depth image's plane at the reading instead of the reading itself: the plane's
     # depth where the reference point projects, Z + ∇Z·(π(P) − x) (∇Z per normalized unit). The
     # track's own error then drops out of the depth.
     e_plane = e + np.nan_to_num(grad[:, 0]) * fx * dx + np.nan_to_num(grad[:, 1]) * fy * dy
     print("against the plane at the reading, where the reference point projects:")
     print(line("all", e_plane, sig))
-    for lo, hi in ((0, 0.001), (0.001, 0.003), (0.003, 0.01), (0.01, 0.03), (0.03, 1e9)):
-        m = np.isfinite(slope) & (slope >= lo) & (slope < hi)
-        if m.sum() >= 20:
-            print(line(f"{1000 * lo:g}-{f'{1000 * hi:g}' if hi < 1e9 else ''} mm/px", e_plane[m], sig[m]))
+    by_slope(e_plane, sig)
     print("by the window's relative spread:")
     for lo, hi in ((0, 0.01), (0.01, 0.02), (0.02, 0.04), (0.04, 0.08), (0.08, 1e9)):
         m = np.isfinite(spread) & (spread >= lo) & (spread < hi)
