@@ -77,6 +77,14 @@ bool is(const Recorded& r) {
   return dynamic_cast<const T*>(r.cost.get()) != nullptr;
 }
 
+// A recorded cost's residuals at its blocks' values.
+Eigen::VectorXd residualsOf(const Recorded& r) {
+  std::vector<const double*> params(r.blocks.begin(), r.blocks.end());
+  Eigen::VectorXd res(r.cost->num_residuals());
+  r.cost->Evaluate(params.data(), res.data(), nullptr);
+  return res;
+}
+
 // A scene window with the landmarks at the truth, then the depth policy of `o` on those with a
 // reading (exact readings: λ stays at the truth).
 Scene sceneWindow(SlidingWindow* w, const EstimatorOptions& o, int keyframes = 3) {
@@ -168,11 +176,7 @@ TEST(WindowResiduals, AnObservationsSigmaGrowsAlongTheImageMotionOfItsSights) {
     Recorder rec;
     r.addObservation(ao, 0.0, Eigen::Vector2d::Zero(), nullptr, pose_i, pose_j, &lambda, rec.add());
     EXPECT_TRUE(is<ReprojectionFactor>(rec.calls.front()));
-    std::vector<double*> blocks = rec.calls.front().blocks;
-    std::vector<const double*> params(blocks.begin(), blocks.end());
-    Eigen::Vector2d res;
-    rec.calls.front().cost->Evaluate(params.data(), res.data(), nullptr);
-    return res;
+    return Eigen::Vector2d(residualsOf(rec.calls.front()));
   };
   const Eigen::Vector2d plain = residual(0.0);
   ASSERT_GT(plain.norm(), 1.0);
@@ -209,11 +213,7 @@ TEST(WindowResiduals, ADepthReadingOnASlopeOwesTheTracksErrorToIt) {
     Recorder rec;
     r.addObservation(ao, depth, g, nullptr, pose_i, pose_j, &lambda, rec.add());
     EXPECT_TRUE(is<DepthEdgeFactor>(rec.calls.front()));
-    std::vector<double*> blocks = rec.calls.front().blocks;
-    std::vector<const double*> params(blocks.begin(), blocks.end());
-    Eigen::Vector3d res;
-    rec.calls.front().cost->Evaluate(params.data(), res.data(), nullptr);
-    return res;
+    return Eigen::Vector3d(residualsOf(rec.calls.front()));
   };
   const Eigen::Vector3d plain = residual(false, gradient);
   ASSERT_GT(std::abs(plain.z()), 1e-3);

@@ -16,7 +16,6 @@
 #include <rgbdvio/estimator/window_initializer.h>
 #include <rgbdvio/estimator/window_marginalizer.h>
 #include <rgbdvio/estimator/window_problem.h>
-#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -558,9 +557,8 @@ void Estimator::Impl::optimizeWindow(int max_iterations, EstimatorTiming* timing
   addPriorFactor(problem, prior_);
   // The session's first keyframe holds the accelerometer-bias prior until its
   // marginalization puts it into prior_.
-  if (prior_ == nullptr && options_.accel_bias_prior_sigma > 0.0) {
-    problem.AddResidualBlock(new AccelBiasPrior(accel_bias_prior_, options_.accel_bias_prior_sigma), nullptr,
-                             window_[0].speed_bias);
+  if (auto bias_prior = firstAccelBiasPrior(options_, prior_, &accel_bias_prior_)) {
+    problem.AddResidualBlock(bias_prior.release(), nullptr, window_[0].speed_bias);
   }
   addImuFactors(problem, window_, options_);
   addLandmarkFactors(problem, window_, residuals_, &loss);

@@ -8,7 +8,6 @@
 #include <rgbdvio/estimator/sliding_window.h>
 #include <rgbdvio/estimator/window_gauge.h>
 #include <rgbdvio/estimator/window_problem.h>
-#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/vision_factors.h>
@@ -20,6 +19,7 @@
 
 #include <memory>
 #include <set>
+#include <utility>
 #include <vector>
 
 namespace rgbdvio {
@@ -75,8 +75,8 @@ inline std::shared_ptr<LinearizedPrior> marginalizeOldestKeyframe(const SlidingW
     keep.emplace_back(new MarginalizationFactor(prior));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, prior->blocks);
   }
-  if (!prior && accel_bias_prior != nullptr && o.accel_bias_prior_sigma > 0.0) {
-    keep.emplace_back(new AccelBiasPrior(*accel_bias_prior, o.accel_bias_prior_sigma));
+  if (auto bias_prior = firstAccelBiasPrior(o, prior, accel_bias_prior)) {
+    keep.emplace_back(std::move(bias_prior));
     marginalizer.addResidualBlock(keep.back().get(), nullptr, {k0_speed_bias});
   }
   if (k1.hasImuFactor()) {

@@ -9,6 +9,7 @@
 #include <rgbdvio/estimator/estimator_options.h>
 #include <rgbdvio/estimator/sliding_window.h>
 #include <rgbdvio/factors/bearing_noise.h>
+#include <rgbdvio/factors/bias_prior.h>
 #include <rgbdvio/factors/imu_factor.h>
 #include <rgbdvio/factors/marginalization.h>
 #include <rgbdvio/factors/pose_manifold.h>
@@ -250,6 +251,17 @@ inline void addKeyframeBlocks(ceres::Problem& problem, SlidingWindow& window, ce
     problem.AddParameterBlock(window[k].pose, kPoseSize, pose_manifold);
     problem.AddParameterBlock(window[k].speed_bias, kSpeedBiasSize);
   }
+}
+
+/// The accelerometer-bias prior of a session's first keyframe (accel_bias_prior_sigma about
+/// `accel_bias`) while no marginalization `prior` carries it yet; null otherwise, or without
+/// `accel_bias`. The window solve puts it on the oldest keyframe, the first marginalization
+/// into the prior it makes.
+inline std::unique_ptr<AccelBiasPrior> firstAccelBiasPrior(const EstimatorOptions& o,
+                                                           const std::shared_ptr<LinearizedPrior>& prior,
+                                                           const Eigen::Vector3d* accel_bias) {
+  if (prior || accel_bias == nullptr || !(o.accel_bias_prior_sigma > 0.0)) return nullptr;
+  return std::make_unique<AccelBiasPrior>(*accel_bias, o.accel_bias_prior_sigma);
 }
 
 /// The marginalization prior, if any.
