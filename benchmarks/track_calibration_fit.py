@@ -12,6 +12,9 @@ with that point's projection. The corrections, fitted by robust least squares (s
   K      the focal lengths and the principal point (px)
   k1     a residual radial distortion of the undistorted image
   dt     the capture's clock shifted against the camera's (ms)
+  rs     the colour camera's rolling-shutter readout changed from the calibration's
+         rolling_shutter_tr (ms): each sight is then taken at its row's time, t + R (v/H - 1/2),
+         from its raw pixel, instead of the front end's correction to the middle row
 A set that lowers the median error by little names errors the tracks do not show; what no set
 removes is the tracks' own error.
 
@@ -30,6 +33,7 @@ capture's poses of the body and calibration.yaml the undistorted camera and T_b_
 """
 import argparse
 import os
+import re
 import sys
 
 import numpy as np
@@ -42,15 +46,15 @@ try:
 except ImportError:
     sys.exit("track_calibration_fit: needs scipy (Debian: python3-scipy)")
 
-SETS = [[], ["rot"], ["rot", "dt"], ["rot", "lever"], ["rot", "scale"], ["rot", "K"], ["rot", "k1"],
-        ["rot", "lever", "scale", "K", "k1", "dt"]]
-SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1}
+SETS = [[], ["rot"], ["rot", "dt"], ["rot", "rs"], ["rot", "dt", "rs"], ["rot", "lever"], ["rot", "scale"],
+        ["rot", "K"], ["rot", "k1"], ["rot", "lever", "scale", "K", "k1", "dt", "rs"]]
+SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1, "rs": 1}
 SPEED_BINS = [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, float("inf"))]  # px/s
 
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
-    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇, u̇0, v̇0 [px/s]) for each
-    later sight of a track within max_age frames of its first sight with depth; at most `samples`
+    """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇, u̇0, v̇0 [px/s], u0, v0,
+    u, v [px]) for each later sight of a track within max_age frames of its first sight with depth; at most `samples`
     of them, drawn at random. The velocity u̇ is the pixel's motion since the track's previous
     frame; u̇0 is the one at the first sight (to it, or from it when the track starts there)."""
     try:
@@ -79,7 +83,7 @@ def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
             dt = 1e-9 * (o[k, 0] - o[k - 1, 0])
             du, dv = (o[k, 3] - o[k - 1, 3]) / dt, (o[k, 4] - o[k - 1, 4]) / dt
             rows.append((o[k0, 0] * 1e-9, o[k0, 5], o[k0, 6], o[k0, 7], o[k, 0] * 1e-9, o[k, 5], o[k, 6],
-                         np.hypot(du, dv), k - k0, du, dv, du0, dv0))
+                         np.hypot(du, dv), k - k0, du, dv, du0, dv0, o[k0, 3], o[k0, 4], o[k, 3], o[k, 4]))
     a = np.array(rows)
     if len(a) == 0:
         sys.exit("track_calibration_fit: no track seen again after a sight with depth")
@@ -102,6 +106,8 @@ def main():
         sys.exit("track_calibration_fit: --max-age must be >= 1 and --samples >= 100")
     cal = open(os.path.join(args.sequence, "calibration.yaml")).read()
     fx, fy = yaml_scalar(cal, "fx"), yaml_scalar(cal, "fy")
+    cx, cy, height = yaml_scalar(cal, "cx"), yaml_scalar(cal, "cy"), yaml_scalar(cal, "image_height")
+    readout = yaml_scalar(cal, "rolling_shutter_tr") if re.search(r"^\s*rolling_shutter:\s*1", cal, re.M) else 0.0
     R_b_c = yaml_matrix(cal, "extrinsicRotation").reshape(3, 3)
     U, _, Vt = np.linalg.svd(R_b_c)
     R_b_c = U @ Vt
@@ -124,7 +130,8 @@ def main():
         return R_w_b @ R_b_c, np.einsum("nij,j->ni", R_w_b, p_b_c) + p_w_b
 
     def unpack(theta, names):
-        p = {"rot": np.zeros(3), "lever": np.zeros(3), "scale": 1.0, "K": np.zeros(4), "k1": 0.0, "dt": 0.0}
+        p = {"rot": np.zeros(3), "lever": np.zeros(3), "scale": 1.0, "K": np.zeros(4), "k1": 0.0, "dt": 0.0,
+             "rs": None}
         i = 0
         for name in names:
             v = theta[i:i + SIZE[name]]
@@ -142,11 +149,19 @@ def main():
             r2 = x * x + y * y
             return x * (1 + p["k1"] * r2), y * (1 + p["k1"] * r2)
 
-        x0, y0 = corrected(A[:, 1], A[:, 2])
-        x1, y1 = corrected(A[:, 5], A[:, 6])
+        if p["rs"] is None:  # the front end's sights, moved to the middle row's time
+            x0, y0 = corrected(A[:, 1], A[:, 2])
+            x1, y1 = corrected(A[:, 5], A[:, 6])
+            t0, t1 = A[:, 0], A[:, 4]
+        else:  # the raw pixels, each at its row's time
+            R = readout + 1e-3 * p["rs"]
+            x0, y0 = corrected((A[:, 13] - cx) / fx, (A[:, 14] - cy) / fy)
+            x1, y1 = corrected((A[:, 15] - cx) / fx, (A[:, 16] - cy) / fy)
+            t0 = A[:, 0] + R * (A[:, 14] / height - 0.5)
+            t1 = A[:, 4] + R * (A[:, 16] / height - 0.5)
         Rc = Rotation.from_rotvec(p["rot"]).as_matrix()
-        R0, c0 = camera_pose(A[:, 0] + 1e-3 * p["dt"])
-        R1, c1 = camera_pose(A[:, 4] + 1e-3 * p["dt"])
+        R0, c0 = camera_pose(t0 + 1e-3 * p["dt"])
+        R1, c1 = camera_pose(t1 + 1e-3 * p["dt"])
         ray = np.stack([x0, y0, np.ones(n)], 1) * (A[:, 3] / p["scale"])[:, None]
         P_w = np.einsum("nij,nj->ni", R0, ray @ Rc.T + p["lever"]) + c0
         q = (np.einsum("nji,nj->ni", R1, P_w - c1) - p["lever"]) @ Rc
@@ -177,6 +192,8 @@ def main():
             fitted.append("k1 %+.4f" % p["k1"])
         if "dt" in names:
             fitted.append("dt %+.1f ms" % p["dt"])
+        if "rs" in names:
+            fitted.append("readout %.1f ms" % (1e3 * readout + p["rs"]))
         print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
         if names == ["rot"]:
             rot_residuals = r

@@ -69,8 +69,9 @@ struct FeatureTrackerOptions {
   /// rotation, (x − π(R_cprev_ccur [x; 1])) / Δt, instead of zero. Whatever reads the velocity
   /// then treats a new feature as it treats a tracked one: the rolling-shutter correction of
   /// its coordinates (rolling_shutter.h, the first sight of a landmark included) and the
-  /// depth lookup at the depth's capture time.
-  bool new_feature_gyro_velocity = false;
+  /// depth lookup at the depth's capture time. Without it a new feature's first sight stays at
+  /// its row's time, up to half the readout of image motion off the stamp's.
+  bool new_feature_gyro_velocity = true;
   // ---- drift correction (patch_template.h) ----
   /// Refine every KLT result against the patch the track started with, so that the errors of
   /// frame-to-frame tracking do not add up along the track. On the suite's ten sequences the

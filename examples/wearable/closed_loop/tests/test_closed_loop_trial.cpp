@@ -131,12 +131,12 @@ TEST(PerceptionOracle, AReachIntoTheTablesDepthShadowIsPulledBackAndReachesTheBo
   // there before the next command. With the distance of the last guided command (1.06 m, before
   // the reach) the device held the user still until the limit; with the last pose's it pulls
   // the hand back and the bowl is reached. The estimator runs without the track noise model
-  // along the motion, t_d's prior, the depth's slope in its noise and the accelerometer-bias
-  // prior, with which tracking is lost there (with the defaults it holds, and the pull-back
-  // would go untested).
+  // along the motion, t_d's prior, the depth's slope in its noise, the accelerometer-bias prior
+  // and the new features' gyroscope velocity, with which tracking is lost there (with the
+  // defaults it holds, and the pull-back would go untested).
   ClosedLoopOptions o;
   o.estimator_settings = {"adapt_pixel_sigma_per_speed=false", "td_sigma_s=0", "depth_noise_from_slope=false",
-                          "accel_bias_prior_sigma=0"};
+                          "accel_bias_prior_sigma=0", "tracker.new_feature_gyro_velocity=false"};
   applyPolicyPreset("steer", &o);
   o.oracle = PerceptionOracle::target;
   o.time_limit_s = 40.0;
