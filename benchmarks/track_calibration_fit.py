@@ -12,9 +12,10 @@ with that point's projection. The corrections, fitted by robust least squares (s
   K      the focal lengths and the principal point (px)
   k1     a residual radial distortion of the undistorted image
   dt     the capture's clock shifted against the camera's (ms)
-  rs     the colour camera's rolling-shutter readout changed from the calibration's
-         rolling_shutter_tr (ms): each sight is then taken at its row's time, t + R (v/H - 1/2),
-         from its raw pixel, instead of the front end's correction to the middle row
+  rows   no parameter: each sight is taken from its raw pixel at its row's time,
+         t + R (v/H - 1/2) with R the calibration's rolling_shutter_tr, instead of as the front
+         end moved it to the middle row's time along its image velocity
+  rs     that readout R changed from the calibration's (ms), with the sights at their rows' times
 A set that lowers the median error by little names errors the tracks do not show; what no set
 removes is the tracks' own error.
 
@@ -46,9 +47,9 @@ try:
 except ImportError:
     sys.exit("track_calibration_fit: needs scipy (Debian: python3-scipy)")
 
-SETS = [[], ["rot"], ["rot", "dt"], ["rot", "rs"], ["rot", "dt", "rs"], ["rot", "lever"], ["rot", "scale"],
-        ["rot", "K"], ["rot", "k1"], ["rot", "lever", "scale", "K", "k1", "dt", "rs"]]
-SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1, "rs": 1}
+SETS = [[], ["rot"], ["rot", "dt"], ["rot", "rows"], ["rot", "dt", "rows"], ["rot", "rs"], ["rot", "dt", "rs"],
+        ["rot", "lever"], ["rot", "scale"], ["rot", "K"], ["rot", "k1"], ["rot", "lever", "scale", "K", "k1", "dt", "rs"]]
+SIZE = {"rot": 3, "lever": 3, "scale": 1, "K": 4, "k1": 1, "dt": 1, "rows": 0, "rs": 1}
 SPEED_BINS = [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, float("inf"))]  # px/s
 
 
@@ -132,8 +133,12 @@ def main():
     def unpack(theta, names):
         p = {"rot": np.zeros(3), "lever": np.zeros(3), "scale": 1.0, "K": np.zeros(4), "k1": 0.0, "dt": 0.0,
              "rs": None}
+        if "rows" in names or "rs" in names:
+            p["rs"] = 0.0
         i = 0
         for name in names:
+            if SIZE[name] == 0:
+                continue
             v = theta[i:i + SIZE[name]]
             p[name] = v if SIZE[name] > 1 else v[0]
             i += SIZE[name]
@@ -173,7 +178,7 @@ def main():
     print("|---|---:|---:|---|")
     for names in SETS:
         theta = np.concatenate([np.ones(1) if k == "scale" else np.zeros(SIZE[k]) for k in names]) if names else []
-        if names:
+        if len(theta):
             theta = least_squares(residuals, theta, args=(names,), loss="soft_l1", f_scale=3.0, x_scale="jac",
                                   diff_step=1e-3).x
         r = residuals(np.asarray(theta, float), names)
@@ -194,6 +199,8 @@ def main():
             fitted.append("dt %+.1f ms" % p["dt"])
         if "rs" in names:
             fitted.append("readout %.1f ms" % (1e3 * readout + p["rs"]))
+        elif "rows" in names:
+            fitted.append("readout %.1f ms (the calibration's)" % (1e3 * readout))
         print(f"| {' + '.join(names) or 'none'} | {np.median(e):.2f} | {np.percentile(e, 90):.2f} | {'; '.join(fitted)} |")
         if names == ["rot"]:
             rot_residuals = r
