@@ -55,8 +55,8 @@ SPEED_BINS = [(0, 200), (200, 400), (400, 700), (700, 1000), (1000, float("inf")
 
 def observations(tracks_csv, max_age, t_min, t_max, samples, rng):
     """(t0, x0, y0, z0, t, x, y, image speed [px/s], age [frames], u̇, v̇, u̇0, v̇0 [px/s], u0, v0,
-    u, v [px]) for each later sight of a track within max_age frames of its first sight with depth; at most `samples`
-    of them, drawn at random. The velocity u̇ is the pixel's motion since the track's previous
+    u, v [raw px]) for each later sight of a track within max_age frames of its first sight with
+    depth; at most `samples` of them, drawn at random. The velocity u̇ is the pixel's motion since the track's previous
     frame; u̇0 is the one at the first sight (to it, or from it when the track starts there)."""
     try:
         tr = np.loadtxt(tracks_csv, delimiter=",", skiprows=1, ndmin=2)
@@ -132,9 +132,7 @@ def main():
 
     def unpack(theta, names):
         p = {"rot": np.zeros(3), "lever": np.zeros(3), "scale": 1.0, "K": np.zeros(4), "k1": 0.0, "dt": 0.0,
-             "rs": None}
-        if "rows" in names or "rs" in names:
-            p["rs"] = 0.0
+             "rs": 0.0, "rows": "rows" in names or "rs" in names}
         i = 0
         for name in names:
             if SIZE[name] == 0:
@@ -154,7 +152,7 @@ def main():
             r2 = x * x + y * y
             return x * (1 + p["k1"] * r2), y * (1 + p["k1"] * r2)
 
-        if p["rs"] is None:  # the front end's sights, moved to the middle row's time
+        if not p["rows"]:  # the front end's sights, moved to the middle row's time
             x0, y0 = corrected(A[:, 1], A[:, 2])
             x1, y1 = corrected(A[:, 5], A[:, 6])
             t0, t1 = A[:, 0], A[:, 4]

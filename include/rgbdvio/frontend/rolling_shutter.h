@@ -15,9 +15,9 @@ inline double rollingShutterRowTime(double v, int height, double readout_s) {
 }
 
 /// Moves every feature's normalized coordinates to the middle row's time along its velocity
-/// (velocity_xy_s: zero on a new feature, which therefore stays where it was seen, unless the
-/// tracker gave it the gyroscope's, FeatureTrackerOptions::new_feature_gyro_velocity). readout_s
-/// = 0 leaves the frame as it is.
+/// (velocity_xy_s: on a new feature the gyroscope's, FeatureTrackerOptions::
+/// new_feature_gyro_velocity; without that option zero, and the feature stays where it was
+/// seen). readout_s = 0 leaves the frame as it is.
 inline void compensateRollingShutter(FrameFeatures* frame, int height, double readout_s) {
   if (readout_s == 0.0) return;
   for (TrackedFeature& f : frame->features) {
