@@ -521,24 +521,19 @@ TEST(Estimator, MapReuseTiesRevisitsToTheFirstVisitAndBoundsDrift) {
 // of what the map does to a drifting one.
 TEST(Estimator, MapReuseTiesTheSessionAfterAResetBackToTheMap) {
   const std::string dir = revisitingSequenceDir();
-  const auto withMap = [](EstimatorOptions* o) {
-    holdCalibration(o);
-    o->depth_noise_from_slope = false;
-    o->accel_bias_prior_sigma = 0.0;
-    o->reuse_map = true;
+  const auto mapReuse = [](bool on) {
+    return [on](EstimatorOptions* o) {
+      holdCalibration(o);
+      o->depth_noise_from_slope = false;
+      o->accel_bias_prior_sigma = 0.0;
+      o->reuse_map = on;
+    };
   };
   int64_t t0 = -1;
-  const EstimatorRun lost = runSequence(
-      EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0),
-      [](EstimatorOptions* o) {
-        holdCalibration(o);
-        o->depth_noise_from_slope = false;
-        o->accel_bias_prior_sigma = 0.0;
-        o->reuse_map = false;
-      },
-      dir);
+  const EstimatorRun lost = runSequence(EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), mapReuse(false), dir);
   t0 = -1;
-  const EstimatorRun relocalized = runSequence(EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), withMap, dir);
+  const EstimatorRun relocalized =
+      runSequence(EstimatorMode::rgbdvio, blindBetween(12.0, 15.0, &t0), mapReuse(true), dir);
   std::cout << "blind 12-15 s: ATE " << ate(lost, dir) << " m without the map, " << ate(relocalized, dir)
             << " m with it; resets " << lost.stats.resets << " / " << relocalized.stats.resets << "\n";
   EXPECT_GE(lost.stats.resets, 1);
