@@ -5,6 +5,8 @@
 #include <rgbdvio/error.h>
 #include <rgbdvio/estimator/estimator.h>
 #include <rgbdvio/estimator/estimator_options.h>
+#include <rgbdvio/estimator/estimator_run.h>
+#include <rgbdvio/eval/trajectory_metrics.h>
 #include <rgbdvio/geometry/so3.h>
 #include <rgbdvio/io/dataset_factory.h>
 #include <rgbdvio/io/tum_rgbd_dataset.h>
@@ -262,6 +264,42 @@ TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
       << "first pose at " << checked.t_s << " s, tilt " << checked.tilt_deg << " deg; without the check at "
       << unchecked.t_s << " s, tilt " << unchecked.tilt_deg << " deg";
   EXPECT_LT(checked.t_s, 2.0) << "initialization within 2 s (90 % of fr1_rpy's frames posed)";
+}
+
+// no_depth on the real clip: the camera turns far more than it moves, so the window's parallax
+// triangulates few landmarks. Without assumed depths their λ shrink together while the velocity
+// runs away (measured 0.58 m over the clip's 0.33 m path); with them 0.056 m.
+TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
+  const std::string clip = "data/tum-fr1-rpy-clip";
+  if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
+  const std::string out = scratchDir("recording_converter_tum_no_depth");
+  RecordingConversionOptions o;
+  o.camera = recordingCameraPreset("tum_fr1");
+  convertTumRecording(sharedPath(clip), out, o);
+  const auto ateWith = [&](double assumed_depth_m) {
+    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
+    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
+    eo.mode = EstimatorMode::no_depth;
+    eo.assumed_depth_m = assumed_depth_m;
+    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
+    Trajectory trajectory;
+    SensorEvent ev;
+    while (reader->next(&ev)) {
+      if (ev.kind == SensorEvent::Kind::imu) {
+        est.addImu(ev.imu);
+      } else {
+        appendPose(&trajectory, est.addFrame(ev.frame));
+      }
+    }
+    EXPECT_GT(trajectory.size(), 100u) << "assumed_depth_m " << assumed_depth_m;
+    return evaluateTrajectory(*reader->groundTruth(), trajectory).ate.position_m.rmse;
+  };
+  const double assumed = ateWith(EstimatorOptions{}.assumed_depth_m);
+  const double waiting = ateWith(0.0);
+  RecordProperty("ate_assumed_m", std::to_string(assumed));
+  RecordProperty("ate_waiting_m", std::to_string(waiting));
+  EXPECT_LT(assumed, 0.12);
+  EXPECT_LT(assumed, 0.4 * waiting) << "with assumed depths " << assumed << " m, without " << waiting << " m";
 }
 
 TEST(RecordingConverter, NamesWhatIsMissing) {

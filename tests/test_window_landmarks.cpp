@@ -372,6 +372,96 @@ TEST(SlidingWindow, InitializeLandmarksPerMode) {
   }
 }
 
+namespace {
+
+// Two cameras at one place, the second turned: nothing triangulates. Landmarks 1..n_read carry
+// a reading at depths 1.0, 1.1, …; landmark 100 has none and is seen by both; 101 has none and
+// is seen by the first only.
+struct RotationOnlyCase {
+  SlidingWindow w;
+  Transform T_b_c = test::sceneExtrinsic();
+  explicit RotationOnlyCase(int n_read) {
+    const Transform c0 = camera({0, 0, 0});
+    const Transform c1 = camera({0, 0, 0}, {0.0, 0.1, 0.0});
+    std::vector<TrackedFeature> f0, f1;
+    for (int k = 1; k <= n_read; ++k) {
+      const double z = 1.0 + 0.1 * (k - 1);
+      const Eigen::Vector3d P(0.02 * k - 0.1, 0.05, z);
+      f0.push_back(feature(static_cast<uint64_t>(k), project(c0, P), z));
+      f1.push_back(feature(static_cast<uint64_t>(k), project(c1, P)));
+    }
+    const Eigen::Vector3d P100(0.1, -0.1, 2.0), P101(-0.1, 0.1, 2.0);
+    f0.push_back(feature(100, project(c0, P100)));
+    f0.push_back(feature(101, project(c0, P101)));
+    f1.push_back(feature(100, project(c1, P100)));
+    addCameraKeyframe(w, c0, T_b_c, f0, 1 * kS);
+    addCameraKeyframe(w, c1, T_b_c, f1, 2 * kS);
+  }
+  const Landmark& lm(uint64_t id) { return *w.landmarks().find(id); }
+};
+
+}  // namespace
+
+TEST(SlidingWindow, WithoutParallaxALandmarkWaitsUnlessADepthIsAssumed) {
+  const DepthPolicy policy(optionsFor(EstimatorMode::rgbdvio));
+  {
+    RotationOnlyCase c(3);
+    c.w.initializeLandmarks(policy, 1.0, c.T_b_c);
+    EXPECT_EQ(c.lm(100).state, LambdaState::unknown);
+    EXPECT_EQ(c.lm(100).assumed_inverse_depth, 0.0);
+  }
+  {  // Three readings are too few to say how deep the scene is: the option's depth.
+    RotationOnlyCase c(3);
+    c.w.initializeLandmarks(policy, 1.0, c.T_b_c, AssumedDepth{2.5, 0.0});
+    EXPECT_EQ(c.lm(100).state, LambdaState::free);
+    EXPECT_DOUBLE_EQ(c.lm(100).inverse_depth, 1.0 / 2.5);
+    EXPECT_DOUBLE_EQ(c.lm(100).assumed_inverse_depth, 1.0 / 2.5);
+    EXPECT_FALSE(c.lm(100).has_depth_prior);
+    EXPECT_EQ(c.lm(101).state, LambdaState::unknown);  // one observation: nothing to hold
+    EXPECT_EQ(c.lm(1).assumed_inverse_depth, 0.0);     // read, not assumed
+  }
+  {  // Eleven readings (1.0 … 2.0 m): the median of their λ, that of 1.5 m.
+    RotationOnlyCase c(11);
+    c.w.initializeLandmarks(policy, 1.0, c.T_b_c, AssumedDepth{2.5, 0.0});
+    EXPECT_DOUBLE_EQ(c.lm(100).inverse_depth, 1.0 / 1.5);
+    EXPECT_DOUBLE_EQ(c.lm(100).assumed_inverse_depth, 1.0 / 1.5);
+  }
+  {  // no_depth ignores the readings: the option's depth again.
+    RotationOnlyCase c(11);
+    c.w.initializeLandmarks(DepthPolicy(optionsFor(EstimatorMode::no_depth)), 1.0, c.T_b_c, AssumedDepth{2.5, 0.0});
+    EXPECT_EQ(c.lm(1).state, LambdaState::free);
+    EXPECT_DOUBLE_EQ(c.lm(1).inverse_depth, 1.0 / 2.5);
+    EXPECT_DOUBLE_EQ(c.lm(100).inverse_depth, 1.0 / 2.5);
+  }
+}
+
+TEST(SlidingWindow, AnAssumedDepthGoesOnceTheParallaxMeasuresIt) {
+  // PolicyCase's landmark 3 is seen from two cameras 1 m apart at 3 m: 19° of parallax.
+  for (const double release_deg : {0.0, 3.0, 30.0}) {
+    PolicyCase c;
+    Landmark* l3 = c.w.landmarks().find(3);
+    l3->state = LambdaState::free;
+    l3->inverse_depth = 0.3;
+    l3->assumed_inverse_depth = 0.5;
+    c.w.initializeLandmarks(DepthPolicy(optionsFor(EstimatorMode::no_depth)), 1.0, c.T_b_c,
+                            AssumedDepth{2.0, release_deg});
+    EXPECT_EQ(l3->assumed_inverse_depth, release_deg == 3.0 ? 0.0 : 0.5) << release_deg;
+    EXPECT_EQ(l3->inverse_depth, 0.3) << release_deg;  // the estimate stays
+  }
+}
+
+TEST(EstimatorOptions, AssumedDepthsActInNoDepthUnlessAskedForWithReadings) {
+  EstimatorOptions o;
+  EXPECT_GT(o.assumed_depth_m, 0.0);
+  EXPECT_EQ(o.assumedDepthInForce(), 0.0);  // rgbdvio
+  o.mode = EstimatorMode::no_depth;
+  EXPECT_EQ(o.assumedDepthInForce(), o.assumed_depth_m);
+  EXPECT_EQ(assumedDepthOf(o).release_parallax_deg, o.assumed_depth_release_parallax_deg);
+  o.mode = EstimatorMode::fixed_depth;
+  o.assumed_depth_with_readings = true;
+  EXPECT_EQ(o.assumedDepthInForce(), o.assumed_depth_m);
+}
+
 // ---- the oldest keyframe out -----------------------------------------------------------------
 
 namespace {

@@ -264,6 +264,33 @@ TEST(WindowResiduals, ALandmarkGetsItsDepthPriorThenOneFactorPerLaterObservation
   EXPECT_GT(checked_plain, 0);
 }
 
+// An assumed depth (EstimatorOptions::assumed_depth_m) holds λ by a prior about λ₀ of σ a
+// fraction of λ₀ (assumed_inverse_depth_sigma), on λ alone and outside the robust loss, ahead
+// of the observations' factors.
+TEST(WindowResiduals, AnAssumedDepthIsHeldByAPriorOfAFractionOfItsInverseDepth) {
+  EstimatorOptions o;
+  SlidingWindow w;
+  sceneWindow(&w, o, 3);
+  CalibrationBlocks cal;
+  WindowResiduals r(o, cal);
+  ceres::CauchyLoss loss(1.0);
+  Landmark* lm = nullptr;
+  for (auto& [id, l] : w.landmarks().landmarks()) {
+    if (l.observations.size() >= 3 && !l.has_depth_prior) lm = &l;
+  }
+  ASSERT_NE(lm, nullptr);
+  const size_t later = lm->observations.size() - 1;
+  lm->assumed_inverse_depth = 0.4;
+  lm->inverse_depth = 0.6;
+  Recorder rec;
+  r.addLandmark(w, *lm, &loss, rec.add());
+  ASSERT_EQ(rec.calls.size(), later + 1);
+  EXPECT_TRUE(is<ScalarPrior>(rec.calls[0]));
+  EXPECT_EQ(rec.calls[0].loss, nullptr);
+  EXPECT_EQ(rec.calls[0].blocks, (std::vector<double*>{&lm->inverse_depth}));
+  EXPECT_NEAR(residualsOf(rec.calls[0])[0], (0.6 - 0.4) / (o.assumed_inverse_depth_sigma * 0.4), 1e-12);
+}
+
 TEST(WindowResiduals, CalibrationBlocksAreConstantOrEstimatedWithTheirPriors) {
   EstimatorOptions o;
   o.td_sigma_s = 0.0;

@@ -132,7 +132,9 @@ class Estimator::Impl {
     if (!initialized_ && session_.reinitializing()) kf.dead_reckoned = session_.deadReckoned();
     ++stats_.keyframes;
   }
-  void initializeLandmarks() { window_.initializeLandmarks(depth_policy_, calibration_.depth_scale[0], T_b_c_); }
+  void initializeLandmarks() {
+    window_.initializeLandmarks(depth_policy_, calibration_.depth_scale[0], T_b_c_, assumedDepthOf(options_));
+  }
   void optimizeWindow(int max_iterations, EstimatorTiming* timing);
   void marginalizeOldest();
   bool windowOverfull() const {

@@ -62,6 +62,7 @@ StoredKeyframe MapReuse::stored(const Keyframe& kf, const SlidingWindow& window,
     const Landmark* lm = window.landmarks().find(f.track_id);
     if (lm == nullptr || lm->state == LambdaState::unknown || lm->anchorKeyframe() != kf.id) continue;
     if (lm->state != LambdaState::fixed && !lm->has_depth_prior && lm->observations.size() < 3) continue;
+    if (lm->assumed_inverse_depth > 0.0) continue;  // its depth is a guess, not a place to return to
     const double z = 1.0 / lm->inverse_depth;
     if (!(z >= min_depth_m_ && z <= max_depth_m_)) continue;
     MapPoint p;

@@ -323,6 +323,13 @@ const std::vector<Option>& table() {
              "Cauchy scale of the depth edges' inverse-depth row (split_depth_edges)"),
       flag(RGBDVIO_OPTION(depth_noise_from_slope),
            "a depth reading's σ also holds the depth image's slope times the track noise"),
+      number(RGBDVIO_OPTION(assumed_depth_m), atLeast(0), "m",
+             "no_depth: a landmark without parallax enters at the median depth (this while few), with a prior; 0: waits"),
+      number(RGBDVIO_OPTION(assumed_inverse_depth_sigma), positive(), "λ₀",
+             "σ of an assumed depth's prior on λ, as a fraction of the assumed λ₀"),
+      number(RGBDVIO_OPTION(assumed_depth_release_parallax_deg), atLeast(0), "deg",
+             "an assumed depth's prior goes at this parallax (0: stays)"),
+      flag(RGBDVIO_OPTION(assumed_depth_with_readings), "assumed depths also in the modes that read depth"),
       number(RGBDVIO_OPTION(robust_loss_scale), positive(), "σ", "Cauchy scale on the whitened visual residuals"),
       // ---- IMU ----
       number(RGBDVIO_OPTION(imu_noise.gyro_noise_density), positive(), "rad/s/√Hz", "gyroscope white noise σ_g"),

@@ -114,6 +114,30 @@ struct EstimatorOptions {
   /// Median ATE over twelve conversions 0.0271 → 0.0242 m, over six rendered sequences
   /// 0.0139 → 0.0119 m (docs/experiments/real_camera.md, "The depth error at the tracks").
   bool depth_noise_from_slope = true;
+  /// Mode no_depth: a landmark seen in two keyframes or more that the window's parallax cannot
+  /// triangulate yet enters the window at an assumed depth, the median depth of the landmarks
+  /// placed so far (assumed_depth_m while fewer than ten are), held by a prior of σ =
+  /// assumed_inverse_depth_sigma × λ₀ on its inverse depth about λ₀, until its parallax reaches
+  /// assumed_depth_release_parallax_deg. The initialization's points keep the same prior at
+  /// their own depth. Without it a camera that turns more than it moves leaves the window with
+  /// few landmarks, whose λ can all shrink together while the velocity runs away: on fr1_rpy
+  /// the median ATE over twelve conversions was 12.4 m (nine reset), with it 0.050 m (none);
+  /// docs/experiments/real_camera.md, "no_depth: assumed depths". 0: such landmarks wait.
+  double assumed_depth_m = 2.0;
+  /// σ of the assumed depth's prior on λ as a fraction of λ₀: 0.5 keeps the depth between 2/3
+  /// and 2 times the assumed within one σ. 1.0 (infinity within one σ) let the λ shrink again
+  /// and fr1_rpy diverge on nine of twelve conversions.
+  double assumed_inverse_depth_sigma = 0.5;
+  /// The assumed depth's prior goes once the landmark's rays are this far apart (their depth is
+  /// then measured; the window's triangulation itself needs 1°). 0: the prior stays.
+  double assumed_depth_release_parallax_deg = 3.0;
+  /// Assumed depths also in the modes that read depth, for the landmarks without a reading
+  /// (mostly at depth holes and object edges, where a median depth is a poor guess).
+  bool assumed_depth_with_readings = false;
+  /// assumed_depth_m where the mode uses it (no_depth, or any with assumed_depth_with_readings), else 0.
+  double assumedDepthInForce() const {
+    return mode == EstimatorMode::no_depth || assumed_depth_with_readings ? assumed_depth_m : 0.0;
+  }
   double robust_loss_scale = 1.0;  ///< Cauchy scale on whitened visual residuals
 
   // ---- IMU ----

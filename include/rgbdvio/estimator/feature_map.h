@@ -35,6 +35,10 @@ struct Landmark {
   double inverse_depth = 0.0;                     ///< λ in the anchor camera
   LambdaState state = LambdaState::unknown;
   bool has_depth_prior = false;  ///< dr_k on λ (anchor depth, far policy)
+  /// > 0: nothing in the window measures this landmark's depth (no reading it may use, too
+  /// little parallax), so a prior holds λ near this assumed value
+  /// (EstimatorOptions::assumed_depth_m); 0: none.
+  double assumed_inverse_depth = 0.0;
 
   const LandmarkObservation& anchor() const { return observations.front(); }
   uint64_t anchorKeyframe() const { return observations.front().keyframe_id; }

@@ -14,7 +14,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <memory>
@@ -31,6 +33,18 @@ struct TriangulationLimits {
   double min_depth_m = 0.1;
   double max_depth_m = 60.0;
 };
+
+/// Where the window assumes a depth for landmarks that nothing places
+/// (EstimatorOptions::assumed_depth_m): `depth_m` while the window has too few measured depths
+/// for their median (0: no assumed depths), and the parallax at which the assumption goes.
+struct AssumedDepth {
+  double depth_m = 0.0;
+  double release_parallax_deg = 0.0;
+};
+
+inline AssumedDepth assumedDepthOf(const EstimatorOptions& o) {
+  return {o.assumedDepthInForce(), o.assumed_depth_release_parallax_deg};
+}
 
 class SlidingWindow {
  public:
@@ -147,18 +161,55 @@ class SlidingWindow {
 
   /// Gives every landmark without an estimate one: the depth policy where the anchor has a
   /// reading; else the reading itself as a free λ's start (every mode that reads depth); else
-  /// a two-view triangulation.
+  /// a two-view triangulation; else, with an assumed depth and a second observation, λ at the
+  /// median depth of the landmarks placed otherwise (assumed.depth_m while they are too few),
+  /// held there by its prior (Landmark::assumed_inverse_depth). An assumed depth's prior goes
+  /// once the landmark's rays part by assumed.release_parallax_deg.
   void initializeLandmarks(const DepthPolicy& policy, double depth_scale, const Transform& T_b_c,
-                           const TriangulationLimits& limits = {}) {
+                           const AssumedDepth& assumed = {}, const TriangulationLimits& limits = {}) {
+    TriangulationLimits release = limits;
+    release.min_parallax_deg = assumed.release_parallax_deg;
+    std::vector<Landmark*> unplaced;
     for (auto& [id, lm] : map_.landmarks()) {
-      if (lm.state != LambdaState::unknown) continue;
+      if (lm.state != LambdaState::unknown) {
+        if (lm.assumed_inverse_depth > 0.0 && release.min_parallax_deg > 0.0) {
+          Landmark probe = lm;  // triangulated only to test the parallax: the optimized λ stays
+          if (triangulate(probe, T_b_c, release)) lm.assumed_inverse_depth = 0.0;
+        }
+        continue;
+      }
+      lm.assumed_inverse_depth = 0.0;
       policy.apply(lm, depth_scale);
       if (lm.state == LambdaState::unknown && lm.anchor().depth_m > 0.0 && policy.readsDepth()) {
         lm.inverse_depth = depth_scale / lm.anchor().depth_m;
         lm.state = LambdaState::free;
       }
       if (lm.state == LambdaState::unknown) triangulate(lm, T_b_c, limits);
+      if (lm.state == LambdaState::unknown && lm.observations.size() >= 2) unplaced.push_back(&lm);
     }
+    if (!(assumed.depth_m > 0.0) || unplaced.empty()) return;
+    const double assumed_inverse_depth = medianMeasuredInverseDepth(1.0 / assumed.depth_m);
+    for (Landmark* lm : unplaced) {
+      lm->inverse_depth = assumed_inverse_depth;
+      lm->assumed_inverse_depth = assumed_inverse_depth;
+      lm->state = LambdaState::free;
+    }
+  }
+
+  /// The median λ of the landmarks whose depth is not assumed (a reading, a triangulation,
+  /// the initialization's points where they hold no assumed depth), or `fallback` while fewer than
+  /// kMinLandmarksForMedianDepth have one.
+  double medianMeasuredInverseDepth(double fallback) const {
+    std::vector<double> lambdas;
+    for (const auto& [id, lm] : map_.landmarks()) {
+      if (lm.state != LambdaState::unknown && lm.assumed_inverse_depth == 0.0 && lm.inverse_depth > 0.0) {
+        lambdas.push_back(lm.inverse_depth);
+      }
+    }
+    if (lambdas.size() < kMinLandmarksForMedianDepth) return fallback;
+    const auto mid = lambdas.begin() + static_cast<std::ptrdiff_t>(lambdas.size() / 2);
+    std::nth_element(lambdas.begin(), mid, lambdas.end());
+    return *mid;
   }
 
   /// Linear two-view triangulation (midpoint of the rays) of a landmark from its anchor and
@@ -226,6 +277,8 @@ class SlidingWindow {
  private:
   /// A re-anchored landmark nearer its new anchor than this has no usable estimate there.
   static constexpr double kMinReanchoredDepth_m = 0.05;
+  /// Fewer landmarks with a measured depth do not say how deep the scene is.
+  static constexpr size_t kMinLandmarksForMedianDepth = 10;
 
   Keyframes keyframes_;
   FeatureMap map_;

@@ -154,6 +154,7 @@ class WindowInitializer {
     for (auto& [id, lm] : window.landmarks().landmarks()) {
       lm.state = LambdaState::unknown;
       lm.has_depth_prior = false;
+      lm.assumed_inverse_depth = 0.0;
       policy.apply(lm, depth_scale);
       if (lm.state != LambdaState::unknown) continue;
       const auto p = init.points_w.find(id);
@@ -163,9 +164,11 @@ class WindowInitializer {
       if (P_c.z() > kMinSfmDepth_m) {
         lm.inverse_depth = 1.0 / P_c.z();
         lm.state = LambdaState::free;
+        // No depth reading holds this point in the window: it keeps its depth as an assumed one.
+        if (o_.assumedDepthInForce() > 0.0) lm.assumed_inverse_depth = lm.inverse_depth;
       }
     }
-    window.initializeLandmarks(policy, depth_scale, T_b_c);
+    window.initializeLandmarks(policy, depth_scale, T_b_c, assumedDepthOf(o_));
     return true;
   }
 

@@ -165,8 +165,8 @@ class WindowResiduals {
     return std::sqrt(noise.sigma * noise.sigma * depth_gradient.squaredNorm() + along * along);
   }
 
-  /// Every factor of a landmark with an estimate: its depth prior, then one per non-anchor
-  /// observation in the window.
+  /// Every factor of a landmark with an estimate: its depth prior, its assumed depth's prior,
+  /// then one per non-anchor observation in the window.
   template <typename Add>
   void addLandmark(const SlidingWindow& window, const Landmark& lm, ceres::LossFunction* loss, Add&& add) const {
     const Keyframe* anchor = window.keyframeById(lm.anchorKeyframe());
@@ -177,6 +177,10 @@ class WindowResiduals {
       add(new InverseDepthPrior(a.depth_m, o_.depth_noise.sigmaInverseDepth(
                                                a.depth_m, slopeSigma(a.depth_gradient, a.velocity))),
           nullptr, {lambda, calibration_.depth_scale});
+    }
+    if (lm.assumed_inverse_depth > 0.0) {
+      add(new ScalarPrior(lm.assumed_inverse_depth, o_.assumed_inverse_depth_sigma * lm.assumed_inverse_depth), nullptr,
+          {lambda});
     }
     double* pose_i = const_cast<double*>(anchor->pose);
     for (size_t k = 1; k < lm.observations.size(); ++k) {
