@@ -125,14 +125,14 @@ struct EstimatorOptions {
   /// docs/experiments/real_camera.md, "no_depth: assumed depths". 0: such landmarks wait.
   double assumed_depth_m = 2.0;
   /// σ of the assumed depth's prior on λ as a fraction of λ₀: 0.5 keeps the depth between 2/3
-  /// and 2 times the assumed within one σ. 1.0 (infinity within one σ) let the λ shrink again
-  /// and fr1_rpy diverge on nine of twelve conversions.
+  /// and 2 times the assumed within one σ. At 1.0 (infinity within one σ) the λ shrink again:
+  /// fr1_rpy's median 6.0 m; at 0.25 the rendered sequences lose (0.069 against 0.056 m).
   double assumed_inverse_depth_sigma = 0.5;
   /// The assumed depth's prior goes once the landmark's rays are this far apart (their depth is
   /// then measured; the window's triangulation itself needs 1°). 0: the prior stays.
   double assumed_depth_release_parallax_deg = 3.0;
-  /// Assumed depths also in the modes that read depth, for the landmarks without a reading
-  /// (mostly at depth holes and object edges, where a median depth is a poor guess).
+  /// Assumed depths also in the modes that read depth, for the landmarks without a reading:
+  /// fr1_rpy 0.0192 against 0.0195 m, rendered sequences 0.0121 against 0.0106 m.
   bool assumed_depth_with_readings = false;
   /// assumed_depth_m where the mode uses it (no_depth, or any with assumed_depth_with_readings), else 0.
   double assumedDepthInForce() const {
