@@ -39,6 +39,15 @@ StampedPose swayingPose(double t) {
   return p;
 }
 
+// The shared real clip converted with the tum_fr1 preset into the scratch folder `name`.
+std::string convertedClip(const std::string& name) {
+  const std::string out = scratchDir(name);
+  RecordingConversionOptions o;
+  o.camera = recordingCameraPreset("tum_fr1");
+  convertTumRecording(sharedPath("data/tum-fr1-rpy-clip"), out, o);
+  return out;
+}
+
 TEST(AccelerometerGravity, RecoversGravityMountingAndBiasFromARotatingCamera) {
   Trajectory traj;
   for (double t = 0.0; t <= 20.0; t += 0.01) traj.push_back(swayingPose(t));
@@ -216,10 +225,7 @@ TEST(RecordingConverter, ConvertsTheRealTumClipIntoADatasetTheReadersOpen) {
 TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
   const std::string clip = "data/tum-fr1-rpy-clip";
   if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
-  const std::string out = scratchDir("recording_converter_tum_first_pose");
-  RecordingConversionOptions o;
-  o.camera = recordingCameraPreset("tum_fr1");
-  convertTumRecording(sharedPath(clip), out, o);
+  const std::string out = convertedClip("recording_converter_tum_first_pose");
   struct FirstPose {
     double t_s = -1.0;
     double tilt_deg = 180.0;
@@ -272,10 +278,7 @@ TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
 TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
   const std::string clip = "data/tum-fr1-rpy-clip";
   if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
-  const std::string out = scratchDir("recording_converter_tum_no_depth");
-  RecordingConversionOptions o;
-  o.camera = recordingCameraPreset("tum_fr1");
-  convertTumRecording(sharedPath(clip), out, o);
+  const std::string out = convertedClip("recording_converter_tum_no_depth");
   const auto ateWith = [&](double assumed_depth_m) {
     const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
     EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
