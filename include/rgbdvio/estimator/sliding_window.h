@@ -172,9 +172,10 @@ class SlidingWindow {
     std::vector<Landmark*> unplaced;
     for (auto& [id, lm] : map_.landmarks()) {
       if (lm.state != LambdaState::unknown) {
-        if (lm.assumed_inverse_depth > 0.0 && release.min_parallax_deg > 0.0) {
-          Landmark probe = lm;  // triangulated only to test the parallax: the optimized λ stays
-          if (triangulate(probe, T_b_c, release)) lm.assumed_inverse_depth = 0.0;
+        // Only the parallax is tested: the optimized λ stays.
+        if (lm.assumed_inverse_depth > 0.0 && release.min_parallax_deg > 0.0 &&
+            triangulatedDepth(lm, T_b_c, release) > 0.0) {
+          lm.assumed_inverse_depth = 0.0;
         }
         continue;
       }
@@ -215,8 +216,18 @@ class SlidingWindow {
   /// Linear two-view triangulation (midpoint of the rays) of a landmark from its anchor and
   /// the observation with the widest baseline; false (λ untouched) when no pair qualifies.
   bool triangulate(Landmark& lm, const Transform& T_b_c, const TriangulationLimits& limits = {}) const {
+    const double depth = triangulatedDepth(lm, T_b_c, limits);
+    if (depth == 0.0) return false;
+    lm.inverse_depth = 1.0 / depth;
+    lm.state = LambdaState::free;
+    return true;
+  }
+
+  /// The depth along the anchor ray that triangulate() would give the landmark, 0 when no pair
+  /// of its rays qualifies under `limits`.
+  double triangulatedDepth(const Landmark& lm, const Transform& T_b_c, const TriangulationLimits& limits = {}) const {
     const Keyframe* anchor = keyframeById(lm.anchorKeyframe());
-    if (anchor == nullptr || lm.observations.size() < 2) return false;
+    if (anchor == nullptr || lm.observations.size() < 2) return 0.0;
     const Transform T_w_ci = anchor->T_w_c(T_b_c);
     const Eigen::Vector3d ray_i = T_w_ci.rotation() * Eigen::Vector3d(lm.anchor().xy.x(), lm.anchor().xy.y(), 1.0);
     const double max_cos_parallax = std::cos(limits.min_parallax_deg * M_PI / 180.0);
@@ -243,10 +254,8 @@ class SlidingWindow {
         best_depth = su.x();
       }
     }
-    if (best_depth < limits.min_depth_m || best_depth > limits.max_depth_m) return false;
-    lm.inverse_depth = 1.0 / best_depth;
-    lm.state = LambdaState::free;
-    return true;
+    if (best_depth < limits.min_depth_m || best_depth > limits.max_depth_m) return 0.0;
+    return best_depth;
   }
 
   /// Features of a frame that are window landmarks with an estimate.
