@@ -105,6 +105,9 @@ const char* kUsage =
     "  --no-prefetch    decode images on the estimator's thread (default: one frame decoder\n"
     "                   thread runs ahead, so decoding overlaps with estimation)\n"
     "  --max-frames N   stop after N frames\n"
+    "  --start-s S      begin S seconds after the dataset's first colour frame, as if the\n"
+    "                   recording began there (the frames and IMU samples before are skipped):\n"
+    "                   to try the initialization elsewhere in a sequence\n"
     "  --sim-duration S with sim:, simulate S seconds (built-in trajectories repeat their laps)\n"
     "  --sim-seed N     with sim:, the simulation's seed (default 1)\n"
     "  --batch FILE     several runs over one reading of DATASET (each frame decoded once for\n"
@@ -150,6 +153,7 @@ struct Arguments {
   std::vector<std::string> option_assignments;
   int threads = 1;
   long max_frames = -1;
+  double start_s = 0.0;  ///< --start-s
   std::string sim_duration;
   std::string sim_seed;
   std::string batch;
@@ -163,6 +167,15 @@ long parseInt(const std::string& flag, const std::string& text) {
   const long v = std::strtol(text.c_str(), &end, 10);
   if (text.empty() || end != text.c_str() + text.size() || v < 0) {
     throw rgbdvio::ConfigError(flag + ": expected a non-negative integer, got '" + text + "'");
+  }
+  return v;
+}
+
+double parseSeconds(const std::string& flag, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < 0.0) {
+    throw rgbdvio::ConfigError(flag + ": expected a non-negative number of seconds, got '" + text + "'");
   }
   return v;
 }
@@ -223,6 +236,8 @@ bool parseArguments(int argc, char** argv, Arguments* a) {
       a->print_options = true;
     } else if (s == "--max-frames") {
       a->max_frames = parseInt(s, value());
+    } else if (s == "--start-s") {
+      a->start_s = parseSeconds(s, value());
     } else if (s == "--sim-duration") {
       a->sim_duration = value();
     } else if (s == "--sim-seed") {
@@ -467,6 +482,7 @@ class EstimatorRun {
     if (done_) return false;
     rgbdvio::SensorEvent ev;
     if (!reader_->next(&ev)) return end();
+    if (beforeStart(ev)) return true;
     if (ev.kind == rgbdvio::SensorEvent::Kind::imu) {
       estimator_->addImu(ev.imu);
       return true;
@@ -673,6 +689,16 @@ class EstimatorRun {
     }
   }
 
+  // --start-s: the first colour frame fixes the start; what comes before it is skipped.
+  bool beforeStart(const rgbdvio::SensorEvent& ev) {
+    if (args_.start_s <= 0.0) return false;
+    if (ev.kind == rgbdvio::SensorEvent::Kind::frame && start_t_ns_ < 0) {
+      start_t_ns_ = ev.frame.t_ns + static_cast<int64_t>(std::llround(1e9 * args_.start_s));
+    }
+    const int64_t t = ev.kind == rgbdvio::SensorEvent::Kind::imu ? ev.imu.t_ns : ev.frame.t_ns;
+    return start_t_ns_ < 0 || t < start_t_ns_;
+  }
+
   void processFrame(const rgbdvio::RgbdFrame& frame) {
     const rgbdvio::EstimatorResult r = estimator_->addFrame(frame);
     ++frames_;
@@ -752,6 +778,7 @@ class EstimatorRun {
   std::map<std::pair<int64_t, uint64_t>, Eigen::Vector3d> viewer_map_;  ///< --html: (resets, id) → p_w
   std::vector<double> frame_ms_, frontend_ms_, kf_opt_ms_, marg_ms_, refine_ms_, map_ms_;
   int64_t first_frame_t_ = -1;
+  int64_t start_t_ns_ = -1;  ///< --start-s: events before this are skipped
   int64_t last_frame_t_ = -1;
   int64_t prev_frame_t_ = -1;
   long frames_ = 0;
