@@ -274,7 +274,7 @@ TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
 
 // no_depth on the real clip: the camera turns far more than it moves, so the window's parallax
 // triangulates few landmarks. Without assumed depths their λ shrink together while the velocity
-// runs away (measured 0.58 m over the clip's 0.33 m path); with them 0.056 m.
+// runs away (measured 0.122 m over the clip's 0.33 m path); with them 0.052 m.
 TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
   const std::string clip = "data/tum-fr1-rpy-clip";
   if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
@@ -302,7 +302,45 @@ TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
   RecordProperty("ate_assumed_m", std::to_string(assumed));
   RecordProperty("ate_waiting_m", std::to_string(waiting));
   EXPECT_LT(assumed, 0.12);
-  EXPECT_LT(assumed, 0.4 * waiting) << "with assumed depths " << assumed << " m, without " << waiting << " m";
+  EXPECT_LT(assumed, 0.6 * waiting) << "with assumed depths " << assumed << " m, without " << waiting << " m";
+}
+
+// The accelerometer bias while the window is young: a window that turns more than it moves
+// lets the bias trade with its tilt, and on the real clip a loose prior lets it wander far
+// beyond the synthesized IMU's (0.09 m/s²). Measured: at most 0.31 m/s² with the default prior,
+// 1.64 m/s² with σ = 0.5 m/s².
+TEST(RecordingConverter, TheAccelerometerBiasStaysNearItsOffsetOnTheRealClip) {
+  const std::string clip = "data/tum-fr1-rpy-clip";
+  if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
+  const std::string out = convertedClip("recording_converter_tum_accel_bias");
+  const auto largestBias = [&](double prior_sigma) {
+    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
+    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
+    eo.accel_bias_prior_sigma = prior_sigma;
+    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
+    double largest = 0.0;
+    int poses = 0;
+    SensorEvent ev;
+    while (reader->next(&ev)) {
+      if (ev.kind == SensorEvent::Kind::imu) {
+        est.addImu(ev.imu);
+        continue;
+      }
+      const EstimatorResult r = est.addFrame(ev.frame);
+      if (!r.has_pose) continue;
+      ++poses;
+      largest = std::max(largest, r.state.accel_bias.norm());
+    }
+    EXPECT_GT(poses, 100) << "accel_bias_prior_sigma " << prior_sigma;
+    EXPECT_EQ(est.stats().resets, 0) << "accel_bias_prior_sigma " << prior_sigma;
+    return largest;
+  };
+  const double held = largestBias(EstimatorOptions{}.accel_bias_prior_sigma);
+  const double loose = largestBias(0.5);
+  RecordProperty("largest_accel_bias_default", std::to_string(held));
+  RecordProperty("largest_accel_bias_loose", std::to_string(loose));
+  EXPECT_LT(held, 0.5);
+  EXPECT_LT(held, 0.4 * loose) << "default prior " << held << " m/s², σ = 0.5 m/s²: " << loose << " m/s²";
 }
 
 TEST(RecordingConverter, NamesWhatIsMissing) {

@@ -166,10 +166,12 @@ struct EstimatorOptions {
   /// into the marginalization prior with that keyframe; 0: none. A young window that turns
   /// more than it moves lets the bias trade with gravity and the velocities almost freely: on
   /// fr1_rpy it reached 2.9 m/s² three keyframes after the first pose and reset the window
-  /// twice. 0.5 m/s² is of the order of a consumer accelerometer's turn-on offset (BMI055:
-  /// ±70 mg at most); with it no conversion of fr1_rpy resets (docs/experiments/real_camera.md,
-  /// "The accelerometer bias at the start").
-  double accel_bias_prior_sigma = 0.5;
+  /// twice. 0.1 m/s² is the σ OKVIS's configurations give the first bias; at 0.5 m/s² (the
+  /// order of a BMI055's largest offset, ±70 mg) a start ten seconds into fr1_rpy lets the bias
+  /// trade with the window's tilt up to 1.6 m/s² and the window diverges
+  /// (docs/experiments/real_camera.md, "Starts within the sequence"). Raise it for an
+  /// accelerometer whose offset is known to be larger.
+  double accel_bias_prior_sigma = 0.1;
 
   // ---- time offset camera − IMU ----
   double td_s = 0.0;  ///< initial (or fixed) t_d
