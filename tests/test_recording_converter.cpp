@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 namespace rgbdvio::sim {
@@ -46,6 +47,25 @@ std::string convertedClip(const std::string& name) {
   o.camera = recordingCameraPreset("tum_fr1");
   convertTumRecording(sharedPath("data/tum-fr1-rpy-clip"), out, o);
   return out;
+}
+
+// Runs the estimator over the converted dataset `dir` with its calibration's options, `tune`d,
+// and hands each frame's result to `on_result` until it returns false; the run's stats.
+template <typename Tune, typename OnResult>
+EstimatorStats runEstimator(const std::string& dir, Tune tune, OnResult on_result) {
+  const std::unique_ptr<DatasetReader> reader = openDataset(dir, DatasetOpenOptions{});
+  EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
+  tune(eo);
+  Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
+  SensorEvent ev;
+  while (reader->next(&ev)) {
+    if (ev.kind == SensorEvent::Kind::imu) {
+      est.addImu(ev.imu);
+    } else if (!on_result(est.addFrame(ev.frame))) {
+      break;
+    }
+  }
+  return est.stats();
 }
 
 TEST(AccelerometerGravity, RecoversGravityMountingAndBiasFromARotatingCamera) {
@@ -230,40 +250,34 @@ TEST(RecordingConverter, TheEstimatorWaitsForAGravityTheRealClipObserves) {
     double t_s = -1.0;
     double tilt_deg = 180.0;
   };
+  const std::optional<Trajectory> gt = openDataset(out, DatasetOpenOptions{})->groundTruth();
+  ASSERT_TRUE(gt.has_value());
   const auto firstPose = [&](double max_tilt_std_deg) {
-    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
-    const std::optional<Trajectory> gt = reader->groundTruth();
-    EXPECT_TRUE(gt.has_value());
-    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
-    eo.init_max_gravity_tilt_std_deg = max_tilt_std_deg;
-    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
     FirstPose first;
     int64_t t0 = -1;
-    SensorEvent ev;
-    while (reader->next(&ev)) {
-      if (ev.kind == SensorEvent::Kind::imu) {
-        est.addImu(ev.imu);
-        continue;
-      }
-      if (t0 < 0) t0 = ev.frame.t_ns;
-      const EstimatorResult r = est.addFrame(ev.frame);
-      if (!r.has_pose) continue;
-      const auto nearest = std::min_element(gt->begin(), gt->end(), [&](const StampedPose& a, const StampedPose& b) {
-        return std::abs(a.t_ns - r.t_ns) < std::abs(b.t_ns - r.t_ns);
-      });
-      const Eigen::Vector3d up_est = r.state.q_w_b.conjugate() * Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d up_true = nearest->T_w_b.rotation().conjugate() * Eigen::Vector3d::UnitZ();
-      first.t_s = 1e-9 * static_cast<double>(r.t_ns - t0);
-      first.tilt_deg = std::atan2(up_est.cross(up_true).norm(), up_est.dot(up_true)) * 180.0 / M_PI;
-      break;
-    }
+    runEstimator(
+        out, [&](EstimatorOptions& eo) { eo.init_max_gravity_tilt_std_deg = max_tilt_std_deg; },
+        [&](const EstimatorResult& r) {
+          if (t0 < 0) t0 = r.t_ns;
+          if (!r.has_pose) return true;
+          const auto closer = [&](const StampedPose& a, const StampedPose& b) {
+            return std::abs(a.t_ns - r.t_ns) < std::abs(b.t_ns - r.t_ns);
+          };
+          const auto nearest = std::min_element(gt->begin(), gt->end(), closer);
+          const Eigen::Vector3d up_est = r.state.q_w_b.conjugate() * Eigen::Vector3d::UnitZ();
+          const Eigen::Vector3d up_true = nearest->T_w_b.rotation().conjugate() * Eigen::Vector3d::UnitZ();
+          first.t_s = 1e-9 * static_cast<double>(r.t_ns - t0);
+          first.tilt_deg = std::atan2(up_est.cross(up_true).norm(), up_est.dot(up_true)) * 180.0 / M_PI;
+          return false;
+        });
     return first;
   };
   const FirstPose checked = firstPose(EstimatorOptions{}.init_max_gravity_tilt_std_deg);
   const FirstPose unchecked = firstPose(1e9);
   ASSERT_GE(checked.t_s, 0.0) << "never initialized";
   ASSERT_GE(unchecked.t_s, 0.0) << "never initialized without the check";
-  RecordProperty("unchecked_first_pose", std::to_string(unchecked.t_s) + " s, tilt " + std::to_string(unchecked.tilt_deg));
+  RecordProperty("unchecked_first_pose",
+                 std::to_string(unchecked.t_s) + " s, tilt " + std::to_string(unchecked.tilt_deg));
   RecordProperty("checked_first_pose", std::to_string(checked.t_s) + " s, tilt " + std::to_string(checked.tilt_deg));
   EXPECT_GT(unchecked.tilt_deg, 4.0) << "the clip's first window must be one that gets gravity wrong";
   EXPECT_LT(checked.tilt_deg, 0.5 * unchecked.tilt_deg)
@@ -279,23 +293,22 @@ TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
   const std::string clip = "data/tum-fr1-rpy-clip";
   if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
   const std::string out = convertedClip("recording_converter_tum_no_depth");
+  const std::optional<Trajectory> gt = openDataset(out, DatasetOpenOptions{})->groundTruth();
+  ASSERT_TRUE(gt.has_value());
   const auto ateWith = [&](double assumed_depth_m) {
-    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
-    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
-    eo.mode = EstimatorMode::no_depth;
-    eo.assumed_depth_m = assumed_depth_m;
-    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
     Trajectory trajectory;
-    SensorEvent ev;
-    while (reader->next(&ev)) {
-      if (ev.kind == SensorEvent::Kind::imu) {
-        est.addImu(ev.imu);
-      } else {
-        appendPose(&trajectory, est.addFrame(ev.frame));
-      }
-    }
+    runEstimator(
+        out,
+        [&](EstimatorOptions& eo) {
+          eo.mode = EstimatorMode::no_depth;
+          eo.assumed_depth_m = assumed_depth_m;
+        },
+        [&](const EstimatorResult& r) {
+          appendPose(&trajectory, r);
+          return true;
+        });
     EXPECT_GT(trajectory.size(), 100u) << "assumed_depth_m " << assumed_depth_m;
-    return evaluateTrajectory(*reader->groundTruth(), trajectory).ate.position_m.rmse;
+    return evaluateTrajectory(*gt, trajectory).ate.position_m.rmse;
   };
   const double assumed = ateWith(EstimatorOptions{}.assumed_depth_m);
   const double waiting = ateWith(0.0);
@@ -307,32 +320,26 @@ TEST(RecordingConverter, NoDepthHoldsOnTheRealClipWithAssumedDepths) {
 
 // The accelerometer bias while the window is young: a window that turns more than it moves
 // lets the bias trade with its tilt, and on the real clip a loose prior lets it wander far
-// beyond the synthesized IMU's (0.09 m/s²). Measured: at most 0.31 m/s² with the default prior,
+// beyond the synthesized IMU's (about 0.1 m/s²). Measured: at most 0.31 m/s² with the default prior,
 // 1.64 m/s² with σ = 0.5 m/s².
 TEST(RecordingConverter, TheAccelerometerBiasStaysNearItsOffsetOnTheRealClip) {
   const std::string clip = "data/tum-fr1-rpy-clip";
   if (!sharedAvailable(clip)) GTEST_SKIP() << "the real TUM RGB-D clip is not beside the project";
   const std::string out = convertedClip("recording_converter_tum_accel_bias");
   const auto largestBias = [&](double prior_sigma) {
-    const std::unique_ptr<DatasetReader> reader = openDataset(out, DatasetOpenOptions{});
-    EstimatorOptions eo = EstimatorOptions::fromCalibration(*reader->calibration());
-    eo.accel_bias_prior_sigma = prior_sigma;
-    Estimator est(reader->calibration()->camera, reader->calibration()->T_b_c, eo);
     double largest = 0.0;
     int poses = 0;
-    SensorEvent ev;
-    while (reader->next(&ev)) {
-      if (ev.kind == SensorEvent::Kind::imu) {
-        est.addImu(ev.imu);
-        continue;
-      }
-      const EstimatorResult r = est.addFrame(ev.frame);
-      if (!r.has_pose) continue;
-      ++poses;
-      largest = std::max(largest, r.state.accel_bias.norm());
-    }
+    const EstimatorStats stats = runEstimator(
+        out, [&](EstimatorOptions& eo) { eo.accel_bias_prior_sigma = prior_sigma; },
+        [&](const EstimatorResult& r) {
+          if (r.has_pose) {
+            ++poses;
+            largest = std::max(largest, r.state.accel_bias.norm());
+          }
+          return true;
+        });
     EXPECT_GT(poses, 100) << "accel_bias_prior_sigma " << prior_sigma;
-    EXPECT_EQ(est.stats().resets, 0) << "accel_bias_prior_sigma " << prior_sigma;
+    EXPECT_EQ(stats.resets, 0) << "accel_bias_prior_sigma " << prior_sigma;
     return largest;
   };
   const double held = largestBias(EstimatorOptions{}.accel_bias_prior_sigma);
