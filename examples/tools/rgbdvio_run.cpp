@@ -638,6 +638,10 @@ class EstimatorRun {
       if (!js.good()) throw rgbdvio::DataError(args_.json + ": write failed");
     }
     if (!args_.html.empty()) writeViewer(gt, evaluation);
+    if (frames_ == 0 && args_.start_s > 0.0) {
+      std::cerr << "rgbdvio_run: --start-s " << args_.start_s << " is past the dataset's last frame\n";
+      return kExitNoInit;
+    }
     if (trajectory_.empty()) {
       std::cerr << "rgbdvio_run: " << (args_.batch_name.empty() ? "" : args_.batch_name + ": ")
                 << "the estimator never initialized" << (last_message_.empty() ? "" : ": ") << last_message_ << "\n";
